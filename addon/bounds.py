@@ -1,0 +1,130 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Lecture step 4: bounding volumes in object space and the ray's tests against them.
+
+"There are two popular BVs: axis-aligned bounding box (AABB) and bounding sphere.  An AABB is
+represented by the extents along the principal axes ... A bounding sphere is represented by its
+center and radius."  Both are built once per geometry, in the object's own space, so moving the
+object or the view never rebuilds them.
+
+The hit is "the point with the smallest positive t": a ray starting inside a volume hits it where
+it leaves.  Tests return t (``inf`` for a miss) so the callers can compare and cull.
+"""
+
+import numpy as np
+
+#: Bounding volumes are padded by this fraction of their size, so a triangle hit on the very rim
+#: (a vertex that defines the sphere, a face lying in a box side) is never culled by round-off.
+PAD = 1e-9
+
+
+def aabb(points):
+    """The axis-aligned bounding box of (N, 3) points: (min corner, max corner), padded by PAD."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    pad = PAD * max(float(np.abs(hi - lo).max()), float(np.abs(points).max()), 1e-300)
+    return lo - pad, hi + pad
+
+
+def bounding_sphere(points):
+    """A tight bounding sphere of (N, 3) points: (centre C, radius r).
+
+    Ritter's construction, vectorized: start from the sphere on the pair of points farthest apart
+    along the best of a few directions, then while a point lies outside, grow the sphere just
+    enough to take in the farthest one (the centre moves toward it).  This is within a few percent
+    of the smallest enclosing sphere, and far tighter than the AABB's circumsphere for rounded
+    shapes.  ``sphere_tightness`` tells how tight.
+    """
+    pts = np.asarray(points, dtype=float)
+    # Farthest pair among the extreme points along the axes and the four cube diagonals.
+    dirs = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [1, 1, -1], [1, -1, 1], [-1, 1, 1]], float)
+    proj = pts @ dirs.T
+    ext = np.unique(np.concatenate([proj.argmin(axis=0), proj.argmax(axis=0)]))
+    cand = pts[ext]
+    d2 = ((cand[:, None, :] - cand[None, :, :]) ** 2).sum(-1)
+    i, j = np.unravel_index(np.argmax(d2), d2.shape)
+    centre = (cand[i] + cand[j]) / 2.0
+    radius = np.sqrt(d2[i, j]) / 2.0
+    for _ in range(64):  # each pass takes in the farthest outside point; a handful usually suffice
+        dist = np.sqrt(((pts - centre) ** 2).sum(-1))
+        k = int(np.argmax(dist))
+        if dist[k] <= radius:
+            break
+        new_radius = (radius + dist[k]) / 2.0
+        centre = centre + (pts[k] - centre) * ((new_radius - radius) / dist[k])
+        radius = new_radius
+    radius = max(radius, float(np.sqrt(((pts - centre) ** 2).sum(-1)).max()))
+    radius += PAD * max(radius, float(np.abs(centre).max()), 1e-300)
+    return centre, radius
+
+
+def sphere_tightness(points, centre, radius):
+    """How tight the sphere is: (r / r_lower, r / r_aabb).
+
+    r_lower = half the largest distance between two of the points (no enclosing sphere can be
+    smaller, so the first ratio is ≥ 1 and 1 means optimal); r_aabb is the radius of the AABB's
+    circumsphere (the loose sphere the issue rules out; the second ratio is ≤ 1 when ours is
+    tighter).  The diameter is measured exactly for up to 2,000 points, on a sample above that.
+    """
+    pts = np.asarray(points, dtype=float)
+    sample = pts if len(pts) <= 2000 else pts[np.random.default_rng(0).choice(len(pts), 2000, replace=False)]
+    d2 = ((sample[:, None, :] - sample[None, :, :]) ** 2).sum(-1)
+    r_lower = np.sqrt(d2.max()) / 2.0
+    r_aabb = np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)) / 2.0
+    return radius / r_lower if r_lower > 0 else 1.0, radius / r_aabb if r_aabb > 0 else 1.0
+
+
+def ray_sphere_quadratic(s, d, centre, radius):
+    """The ray x(t) = s + t d put into "(x − C_x)² + (y − C_y)² + (z − C_z)² = r²":
+    a t² + b t + c = 0 with a = d·d, b = 2 d·(s − C), c = (s − C)·(s − C) − r².
+    Returns (a, b, c, discriminant b² − 4ac), each with the rays' leading shape."""
+    s = np.asarray(s, dtype=float)
+    d = np.asarray(d, dtype=float)
+    oc = s - centre
+    a = (d * d).sum(-1)
+    b = 2.0 * (d * oc).sum(-1)
+    c = (oc * oc).sum(-1) - radius * radius
+    return a, b, c, b * b - 4.0 * a * c
+
+
+def ray_sphere(s, d, centre, radius):
+    """The smallest positive root t = (−b ± √(b² − 4ac)) / 2a, or inf.
+
+    "Three cases determined by the discriminant": < 0 the ray misses, = 0 it touches, > 0 it
+    crosses.  A ray starting inside (c < 0) has one negative root: it hits where it leaves."""
+    a, b, c, disc = ray_sphere_quadratic(s, d, centre, radius)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = np.sqrt(np.where(disc >= 0.0, disc, np.nan))
+        # Numerically stable pair: q = −(b + sign(b)√disc)/2, t = q/a and c/q.
+        q = -0.5 * (b + np.copysign(root, b))
+        t1, t2 = q / a, c / q
+        t_near, t_far = np.minimum(t1, t2), np.maximum(t1, t2)
+        t = np.where(t_near > 0.0, t_near, np.where(t_far > 0.0, t_far, np.inf))
+    return np.where((disc >= 0.0) & (a > 0.0) & np.isfinite(t), t, np.inf)
+
+
+def ray_aabb_slabs(s, d, lo, hi):
+    """The slab test: for each axis the interval of t inside the slab lo ≤ s + t d ≤ hi.
+
+    Returns (t_enter, t_exit) per axis, shape (..., 3).  An axis the ray runs parallel to gives
+    (−inf, inf) when the start lies between its planes and an empty interval (inf, −inf) otherwise.
+    """
+    s = np.asarray(s, dtype=float)
+    d = np.asarray(d, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t0 = (lo - s) / d
+        t1 = (hi - s) / d
+    enter, leave = np.minimum(t0, t1), np.maximum(t0, t1)
+    parallel = d == 0.0
+    inside = (s >= lo) & (s <= hi)
+    enter = np.where(parallel, np.where(inside, -np.inf, np.inf), enter)
+    leave = np.where(parallel, np.where(inside, np.inf, -np.inf), leave)
+    return enter, leave
+
+
+def ray_aabb(s, d, lo, hi):
+    """The smallest positive t where the ray meets the box, or inf: the slabs' intervals
+    intersected, [max enter, min exit]; if max enter ≤ 0 < min exit the ray starts inside and hits
+    where it leaves."""
+    enter, leave = ray_aabb_slabs(s, d, lo, hi)
+    t_in, t_out = enter.max(-1), leave.min(-1)
+    hit = (t_in <= t_out) & (t_out > 0.0)
+    return np.where(hit, np.where(t_in > 0.0, t_in, t_out), np.inf)

@@ -1,0 +1,152 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Lecture steps 1–3: the picking ray from the screen, into camera, world and object space.
+
+All arrays are Blender's frame (see ``conventions``): column vectors, camera looking down −Z,
+projection matrices in OpenGL form (NDC z in [−1, 1]).  Functions take one point or many: the
+last axis holds the coordinates, everything before it is broadcast.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class View:
+    """A view, as the lecture needs it: the projection, the view transform and the screen size.
+
+    ``projection`` is Blender's window (projection) matrix, world-to-camera ``view_matrix`` is
+    M_view, both 4×4 for column vectors.  ``width`` × ``height`` is the screen in pixels (w, h).
+    Everything else is read off them: perspective or orthographic, n and f, m11 and m22, and the
+    off-centre terms a lens shift or a viewport's camera-view offset puts in the third (perspective)
+    or fourth (orthographic) column.
+    """
+
+    projection: np.ndarray
+    view_matrix: np.ndarray
+    width: float
+    height: float
+    is_perspective: bool = field(init=False)
+    near: float = field(init=False)
+    far: float = field(init=False)
+    m11: float = field(init=False)
+    m22: float = field(init=False)
+    shift: tuple = field(init=False)
+
+    def __post_init__(self):
+        p = np.array(self.projection, dtype=float).reshape(4, 4)
+        v = np.array(self.view_matrix, dtype=float).reshape(4, 4)
+        if not (np.isfinite(p).all() and np.isfinite(v).all()):
+            raise ValueError("view matrices must be finite")
+        if not (self.width > 0 and self.height > 0):
+            raise ValueError(f"screen size must be positive, got {self.width} x {self.height}")
+        persp = bool(abs(p[3, 3]) < 1e-12 and abs(p[3, 2] + 1.0) < 1e-9)
+        if persp:  # p22 = −(f+n)/(f−n), p23 = −2fn/(f−n)
+            near, far = p[2, 3] / (p[2, 2] - 1.0), p[2, 3] / (p[2, 2] + 1.0)
+            shift = (p[0, 2], p[1, 2])
+        else:  # p22 = −2/(f−n), p23 = −(f+n)/(f−n)
+            near, far = (p[2, 3] + 1.0) / p[2, 2], (p[2, 3] - 1.0) / p[2, 2]
+            shift = (p[0, 3], p[1, 3])
+        for name, value in (("projection", p), ("view_matrix", v), ("is_perspective", persp),
+                            ("near", float(near)), ("far", float(far)), ("m11", float(p[0, 0])),
+                            ("m22", float(p[1, 1])), ("shift", (float(shift[0]), float(shift[1])))):
+            object.__setattr__(self, name, value)
+
+
+def normalized_device_xy(x_s, y_s, w, h):
+    """The viewport matrix inverted for x and y: screen (x_s, y_s), y down, -> NDC (x, y) in [−1, 1].
+
+    The slide's viewport maps NDC to "(w/2 (x+1), −h/2 (y−1))", so x = 2x_s/w − 1 and
+    y = −(2y_s/h − 1) = 1 − 2y_s/h.  (The slide prints "2Y_s/w 1" for y: w where h belongs and
+    the minus sign lost.  This is the corrected form.)
+    """
+    return 2.0 * np.asarray(x_s, dtype=float) / w - 1.0, 1.0 - 2.0 * np.asarray(y_s, dtype=float) / h
+
+
+def camera_ray(x_s, y_s, view):
+    """Step 1 — "the camera-space ray's start point (x_c, y_c, n) ... on the near plane" and its
+    direction, for the screen point (x_s, y_s).
+
+    Perspective: x_c = n/m11 (2x_s/w − 1), y_c = n/m22 (1 − 2y_s/h)  (the corrected y_c), the start
+    point on the near plane and the direction "obtained by connecting the origin and the start
+    point", divided by n: (1/m11 (2x_s/w − 1), 1/m22 (1 − 2y_s/h), 1).
+    Orthographic: x_ndc = m11 x_c + shift, so x_c = (2x_s/w − 1 − shift)/m11, and every ray has
+    the direction of the view axis.
+
+    In Blender's camera frame the near plane is z = −n and the direction's z is −1 (the lecture's
+    z = +n and +1: see ``conventions``).  A lens shift / camera-view offset adds the projection's
+    off-centre term to the NDC coordinate before the division.  Returns (start, direction), each
+    (..., 3); the direction is not normalised (z = −1), as on the slide.
+    """
+    x_ndc, y_ndc = normalized_device_xy(x_s, y_s, view.width, view.height)
+    x_ndc, y_ndc = np.broadcast_arrays(x_ndc, y_ndc)
+    n = view.near
+    sx, sy = view.shift
+    if view.is_perspective:
+        dx = (x_ndc + sx) / view.m11
+        dy = (y_ndc + sy) / view.m22
+        direction = np.stack([dx, dy, -np.ones_like(dx)], axis=-1)
+        start = direction * n
+    else:
+        xc = (x_ndc - sx) / view.m11
+        yc = (y_ndc - sy) / view.m22
+        start = np.stack([xc, yc, np.full_like(xc, -n)], axis=-1)
+        direction = np.broadcast_to(np.array([0.0, 0.0, -1.0]), start.shape).copy()
+    return start, direction
+
+
+def inverse_view(view_matrix):
+    """M_view⁻¹ = R⁻¹T⁻¹ for a view transform M_view = TR (translate by −EYE, then rotate).
+
+    "The inverse of a rotation is simply its transpose", and T⁻¹ translates by +EYE, so no general
+    matrix inverse is needed.  Blender's view matrix is [R | −R·EYE] for column vectors: the rows
+    of R are the camera's axes u, v, n in world space, EYE = −Rᵀ(−R·EYE).
+    """
+    m = np.asarray(view_matrix, dtype=float)
+    r = m[:3, :3]
+    eye = -r.T @ m[:3, 3]
+    inv = np.eye(4)
+    inv[:3, :3] = r.T
+    inv[:3, 3] = eye
+    return inv
+
+
+def world_ray(start_c, direction_c, view):
+    """Step 2 — camera space -> world space by M_view⁻¹ (a point takes the translation, a direction
+    does not).  Returns (origin, direction) in world space, each (..., 3)."""
+    inv = inverse_view(view.view_matrix)
+    rt, eye = inv[:3, :3], inv[:3, 3]
+    return np.asarray(start_c) @ rt.T + eye, np.asarray(direction_c) @ rt.T
+
+
+def screen_ray(x_s, y_s, view):
+    """Steps 1 and 2 together: the world-space picking ray through screen point (x_s, y_s)."""
+    return world_ray(*camera_ray(x_s, y_s, view), view)
+
+
+def inverse_world(matrix_world):
+    """M_world⁻¹ of an object (any invertible affine matrix: scale, shear and mirror included), or
+    None when it cannot be inverted (a zero scale): such an object cannot be hit."""
+    m = np.asarray(matrix_world, dtype=float)
+    if not np.isfinite(m).all():
+        return None
+    lin = m[:3, :3]
+    det = np.linalg.det(lin)
+    scale = np.abs(lin).max()
+    if not np.isfinite(det) or scale == 0.0 or abs(det) <= 1e-12 * scale ** 3:
+        return None
+    inv = np.eye(4)
+    inv[:3, :3] = np.linalg.inv(lin)
+    inv[:3, 3] = -inv[:3, :3] @ m[:3, 3]
+    return inv
+
+
+def object_ray(origin_w, direction_w, inv_world):
+    """Step 3 — world space -> one object's space by its M_world⁻¹.
+
+    The direction is not renormalised, so the ray parameter t means the same point in both spaces:
+    M_world (s + t d) = s_w + t d_w.  (Distances still differ under scale, which is why hits are
+    compared by world distance.)
+    """
+    lin, tr = inv_world[:3, :3], inv_world[:3, 3]
+    return np.asarray(origin_w) @ lin.T + tr, np.asarray(direction_w) @ lin.T

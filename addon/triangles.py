@@ -1,0 +1,83 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Lecture step 5: ray–triangle intersection with barycentric coordinates, by Cramer's rule.
+
+"s + td = ua + vb + wc", with w = 1 − u − v, rearranges to "td + u(c − a) + v(c − b) = c − s",
+i.e. "td + uA + vB = S" with A = c − a, B = c − b, S = c − s: the 3×3 system
+[d A B] (t, u, v)ᵀ = S.  Cramer's rule:
+
+    t = |S A B| / |d A B|,   u = |d S B| / |d A B|,   v = |d A S| / |d A B|
+
+(the slides print the denominator of t, and all three fractions on the "Cramer's rule" slide,
+with a repeated d_y row: every denominator is the one 3×3 determinant |d A B|).  A 3×3
+determinant of columns x, y, z is the triple product x · (y × z), which is how it is computed
+here, for all triangles of an object at once.
+
+"In order for the intersection point to be confined to the triangle ... u ≥ 0, v ≥ 0, and
+u + v ≤ 1", and among the hits "choose the point with the smallest positive t".  Like Blender's
+ray casts the test is two-sided: the sign of |d A B| (which side the ray comes from) is not used.
+"""
+
+import numpy as np
+
+#: |d A B| below this fraction of |d|·|A|·|B| means the ray is parallel to the triangle's plane or
+#: the triangle is degenerate (a line or a point): no unique solution, no hit.  Relative, so
+#: triangles of 1e-6 and coordinates of 1e6 are treated alike.
+PARALLEL_EPS = 1e-12
+
+
+def cramer_determinants(s, d, a, b, c):
+    """The four determinants of the slide for one ray (s, d) against triangles <a, b, c>.
+
+    a, b, c are (T, 3).  Returns (det, det_t, det_u, det_v), each (T,):
+    det = |d A B|, det_t = |S A B|, det_u = |d S B|, det_v = |d A S|.
+    """
+    A = c - a
+    B = c - b
+    S = c - s
+    AxB = np.cross(A, B)
+    SxB = np.cross(S, B)
+    det = AxB @ d
+    det_t = (S * AxB).sum(-1)
+    det_u = SxB @ d
+    det_v = -(np.cross(S, A) @ d)  # |d A S| = d · (A × S) = −d · (S × A)
+    return det, det_t, det_u, det_v
+
+
+def ray_triangles(s, d, a, b, c):
+    """Intersect one ray with every triangle: (t, u, v) per triangle, t = inf where it misses.
+
+    s, d: (3,), the ray s + t d (d need not be unit length).  a, b, c: (T, 3) vertices.
+    A hit needs a unique solution (see PARALLEL_EPS), u ≥ 0, v ≥ 0, u + v ≤ 1 and t > 0.
+    Barycentric weights of the hit point p = u a + v b + w c are (u, v, 1 − u − v).
+    """
+    s = np.asarray(s, dtype=float)
+    d = np.asarray(d, dtype=float)
+    det, det_t, det_u, det_v = cramer_determinants(s, d, a, b, c)
+    scale = np.linalg.norm(d) * np.linalg.norm(c - a, axis=-1) * np.linalg.norm(c - b, axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        solvable = np.abs(det) > PARALLEL_EPS * scale
+        inv = np.where(solvable, 1.0 / np.where(solvable, det, 1.0), 0.0)
+        t = det_t * inv
+        u = det_u * inv
+        v = det_v * inv
+        inside = solvable & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t > 0.0) & np.isfinite(t)
+    return np.where(inside, t, np.inf), u, v
+
+
+def nearest_triangle(s, d, a, b, c):
+    """The triangle hit first: (index, t, u, v), or None when the ray hits none."""
+    if len(a) == 0:
+        return None
+    t, u, v = ray_triangles(s, d, a, b, c)
+    k = int(np.argmin(t))
+    if not np.isfinite(t[k]):
+        return None
+    return k, float(t[k]), float(u[k]), float(v[k])
+
+
+def triangle_normals(a, b, c):
+    """Unit face normals (b − a) × (c − a), the winding's side (as Blender's ray casts report)."""
+    n = np.cross(b - a, c - a)
+    length = np.linalg.norm(n, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(length > 0, n / length, 0.0)

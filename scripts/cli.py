@@ -1,0 +1,108 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What Pickball's command lines share, under Blender as a Python module and under a blender binary.
+
+- ``arguments()``: the script's own arguments (after ``--`` under a blender binary).
+- ``json_stdout()``: stdout for JSON only.  The process's file descriptor 1 is pointed at stderr,
+  so everything Blender itself prints (its banner, "Read blend: ...", "Blender quit", which C code
+  writes to stdout) lands on stderr; the JSON goes to the original stdout.
+- ``fail(message)``: a user's mistake: one line on stderr, exit status 2, no traceback.
+- ``load_pickball()``: the add-on package next to ``scripts/``, imported under the name
+  ``pickball`` (through importlib, without touching sys.path).
+"""
+
+import argparse
+import importlib.util
+import math
+import os
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+USAGE_ERROR = 2
+
+
+class UsageError(Exception):
+    """A mistake in what the user asked for: reported in one line, exit status 2."""
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse, but an error is a UsageError (one line), not argparse's usage text + exit."""
+
+    def error(self, message):
+        raise UsageError(message)
+
+
+def arguments(argv=None):
+    argv = sys.argv if argv is None else argv
+    return argv[argv.index("--") + 1:] if "--" in argv else argv[1:]
+
+
+def finite_float(text):
+    """An argparse type: a finite number (NaN and infinities are refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+    return value
+
+
+_json_out = None
+
+
+def json_stdout():
+    """The stream for JSON lines (the real stdout); from now on fd 1 goes to stderr."""
+    global _json_out
+    if _json_out is None:
+        sys.stdout.flush()
+        _json_out = os.fdopen(os.dup(1), "w", buffering=1)
+        os.dup2(2, 1)
+        sys.stdout = sys.stderr
+    return _json_out
+
+
+def fail(message, status=USAGE_ERROR):
+    """One line on stderr and exit; works alike under the bpy module and a blender binary."""
+    sys.stderr.write(f"{Path(sys.argv[0]).name if sys.argv else 'pickball'}: error: {message}\n")
+    sys.stderr.flush()
+    if _json_out is not None:
+        _json_out.flush()
+    os._exit(status)
+
+
+def load_pickball():
+    """Import the checkout's add-on package as ``pickball``."""
+    if "pickball" in sys.modules:
+        return sys.modules["pickball"]
+    spec = importlib.util.spec_from_file_location(
+        "pickball", ROOT / "__init__.py", submodule_search_locations=[str(ROOT)])
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["pickball"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def open_blend(bpy, path):
+    """Load a .blend for a script, or raise UsageError saying why it cannot be."""
+    p = Path(path)
+    if not p.is_file():
+        raise UsageError(f"no such .blend file: {path}")
+    with open(p, "rb") as f:
+        magic = f.read(7)
+    if magic not in (b"BLENDER",) and not magic.startswith((b"\x1f\x8b", b"\x28\xb5\x2f\xfd")):
+        raise UsageError(f"not a .blend file: {path}")
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(p), load_ui=False)
+    except RuntimeError as exc:
+        raise UsageError(f"cannot read {path}: {str(exc).strip().splitlines()[-1]}") from None

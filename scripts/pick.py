@@ -1,0 +1,136 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Pick from the command line: pixels of a camera's image, or world-space rays, one JSON line each.
+
+    python scripts/pick.py --blend SCENE.blend [options]                 (Blender as a Python module)
+    blender --background SCENE.blend --python scripts/pick.py -- [options]
+
+Options: --camera NAME, --resolution W H, --mode exact|sphere|box, --pixel X Y (repeatable),
+--ray OX OY OZ DX DY DZ (repeatable), --pixels-file F (one "X Y" per line).  Pixels are image
+coordinates: origin top-left, x right, y down, continuous (the centre of pixel i is i + 0.5).
+Output: stdout carries only JSON, one object per query, in the order the options give them.  Bad input: one line on stderr, exit status 2.
+"""
+
+import argparse
+import importlib.util
+import json
+import math
+import sys
+from pathlib import Path
+
+_spec = importlib.util.spec_from_file_location("pickball_cli", Path(__file__).resolve().parent / "cli.py")
+cli = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(cli)
+
+
+def parse(argv):
+    p = cli.ArgumentParser(prog="pick.py", description=__doc__.split("\n")[0])
+    p.add_argument("--blend", help="the .blend to load (with a blender binary: give it to blender)")
+    p.add_argument("--camera", help="camera object (default: the scene camera)")
+    p.add_argument("--resolution", nargs=2, type=cli.positive_int, metavar=("W", "H"))
+    p.add_argument("--mode", choices=("exact", "sphere", "box"), default="exact")
+    p.add_argument("--pixel", nargs=2, type=cli.finite_float, action=Query, dest="queries", metavar=("X", "Y"))
+    p.add_argument("--ray", nargs=6, type=cli.finite_float, action=Query, dest="queries",
+                   metavar=("OX", "OY", "OZ", "DX", "DY", "DZ"))
+    p.add_argument("--pixels-file", action=Query, dest="queries", metavar="F")
+    p.set_defaults(queries=[])
+    return p.parse_args(argv)
+
+
+class Query(argparse.Action):
+    """Keeps --pixel, --ray and --pixels-file in the order given: the output follows it."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        kind = option_string.lstrip("-")
+        if kind == "pixels-file":
+            namespace.queries = namespace.queries + [("pixel", p) for p in read_pixels_file(values)]
+        else:
+            namespace.queries = namespace.queries + [(kind, tuple(values))]
+
+
+def read_pixels_file(path):
+    try:
+        lines = Path(path).read_text().splitlines()
+    except OSError as exc:
+        raise cli.UsageError(f"cannot read pixels file {path}: {exc.strerror}") from None
+    pixels = []
+    for number, line in enumerate(lines, 1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        fields = line.replace(",", " ").split()
+        try:
+            x, y = (cli.finite_float(v) for v in fields) if len(fields) == 2 else (None, None)
+        except Exception:
+            x = None
+        if x is None:
+            raise cli.UsageError(f"{path}:{number}: expected two finite numbers 'X Y', got {line.strip()!r}")
+        pixels.append((x, y))
+    return pixels
+
+
+def vec(v):
+    return [float(x) for x in v]
+
+
+def hit_json(hit, passed, query):
+    if hit is None:
+        return {**query, "hit": False, "object": None, "instance": None, "polygon": None, "triangle": None,
+                "location": None, "normal": None, "distance": None, "barycentric": None, "bounds_passed": passed}
+    return {**query, "hit": True, "object": hit.name, "instance": hit.instance_name, "polygon": hit.polygon,
+            "triangle": hit.triangle, "location": vec(hit.location), "normal": vec(hit.normal),
+            "distance": hit.distance, "barycentric": vec(hit.barycentric) if hit.barycentric else None,
+            "bounds_passed": passed}
+
+
+def main():
+    out = cli.json_stdout()
+    try:
+        args = parse(cli.arguments())
+        queries = args.queries
+        if not queries:
+            raise cli.UsageError("nothing to pick: give --pixel X Y, --ray OX OY OZ DX DY DZ or --pixels-file F")
+        for kind, q in queries:
+            if kind == "ray" and not any(q[3:]):
+                raise cli.UsageError("a --ray direction must not be zero")
+        pixels = any(kind == "pixel" for kind, _ in queries)
+        import bpy
+        cli.load_pickball()
+        from pickball.addon import picking, rays, scene as adapter
+        if args.blend:
+            cli.open_blend(bpy, args.blend)
+        elif not bpy.data.filepath:
+            raise cli.UsageError("no scene: give --blend SCENE.blend (or the .blend to blender)")
+        scene = bpy.context.scene
+        view = None
+        if pixels:
+            if args.camera:
+                camera = bpy.data.objects.get(args.camera)
+                if camera is None:
+                    raise cli.UsageError(f"no object named {args.camera!r}")
+                if camera.type != "CAMERA":
+                    raise cli.UsageError(f"object {args.camera!r} is a {camera.type.lower()}, not a camera")
+            else:
+                camera = scene.camera
+                if camera is None:
+                    raise cli.UsageError(f"scene {scene.name!r} has no camera: give --camera NAME")
+            w, h = args.resolution or adapter.render_size(scene)
+            try:
+                view = adapter.view_from_camera(scene, camera, w, h)
+            except ValueError as exc:
+                raise cli.UsageError(str(exc)) from None
+    except cli.UsageError as exc:
+        cli.fail(str(exc))
+
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    items = adapter.pickables(depsgraph)
+    for kind, q in queries:
+        if kind == "pixel":
+            origin, direction = rays.screen_ray(q[0], q[1], view)
+        else:
+            origin, direction = q[:3], q[3:]
+        hit, passed = picking.pick(items, origin, direction, args.mode)
+        out.write(json.dumps(hit_json(hit, passed, {kind: list(q)})) + "\n")
+    out.flush()
+
+
+if __name__ == "__main__":
+    main()
