@@ -1,0 +1,127 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Seeded random scenes for the tests: many objects of every kind the depsgraph draws."""
+
+import math
+
+import bpy
+import numpy as np
+
+PRIMITIVES = [
+    ("cube", lambda: bpy.ops.mesh.primitive_cube_add(size=1.5)),
+    ("uv_sphere", lambda: bpy.ops.mesh.primitive_uv_sphere_add(segments=16, ring_count=8, radius=0.8)),
+    ("ico_sphere", lambda: bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=2, radius=0.9)),
+    ("cylinder_ngon", lambda: bpy.ops.mesh.primitive_cylinder_add(vertices=12, radius=0.6, depth=1.5,
+                                                                  end_fill_type="NGON")),
+    ("cone", lambda: bpy.ops.mesh.primitive_cone_add(vertices=9, radius1=0.8, depth=1.4)),
+    ("torus", lambda: bpy.ops.mesh.primitive_torus_add(major_segments=16, minor_segments=6,
+                                                       major_radius=0.8, minor_radius=0.25)),
+    ("monkey", lambda: bpy.ops.mesh.primitive_monkey_add(size=1.2)),
+    ("grid", lambda: bpy.ops.mesh.primitive_grid_add(x_subdivisions=4, y_subdivisions=3, size=1.6)),
+]
+
+SCENE_SIZE = 16.0  # objects lie within about ±7 of the origin; rays start within ±20
+
+
+def random_transform(obj, rng):
+    obj.location = rng.uniform(-6, 6, 3)
+    obj.rotation_euler = rng.uniform(-math.pi, math.pi, 3)
+    scale = rng.uniform(0.5, 1.6, 3)
+    if rng.random() < 0.3:
+        scale[rng.integers(3)] *= -1  # mirrored
+    obj.scale = scale
+
+
+def add_primitive(kind, rng, name):
+    dict(PRIMITIVES)[kind]()
+    obj = bpy.context.object
+    obj.name = name
+    random_transform(obj, rng)
+    return obj
+
+
+def build_random_scene(rng, count=24):
+    """An empty scene filled with ``count`` seeded random objects, plus:
+    subdivision and array modifiers, parents, n-gons, a curve, a text, a surface, two collection
+    instances of a collection the view layer excludes, and hidden, disabled and unselectable
+    objects.  Returns a dict of the special objects by role."""
+    bpy.ops.wm.read_homefile(use_empty=True)  # keeps the add-on enabled
+    scene = bpy.context.scene
+    kinds = [k for k, _ in PRIMITIVES]
+    objs = []
+    for i in range(count):
+        objs.append(add_primitive(kinds[i % len(kinds)], rng, f"obj{i:02d}_{kinds[i % len(kinds)]}"))
+    roles = {}
+    # modifiers
+    for obj in objs[1:count:5]:
+        mod = obj.modifiers.new("Subdivision", "SUBSURF")
+        mod.levels = 1
+    for obj in objs[2:count:7]:
+        mod = obj.modifiers.new("Array", "ARRAY")
+        mod.count = 3
+        mod.relative_offset_displace = (1.3, 0.2, 0.0)
+    # parents: a chain of three, keeping their world transforms
+    for child, parent in ((objs[3], objs[4]), (objs[4], objs[5])):
+        child.parent = parent
+        child.matrix_parent_inverse = parent.matrix_world.inverted()
+    objs[5].location.z += 0.5  # moves its children too
+    roles["parented"] = objs[3]
+    # curve, text and surface objects that evaluate to meshes
+    curve = bpy.data.curves.new("curve", "CURVE")
+    curve.dimensions = "3D"
+    curve.bevel_depth = 0.2
+    spline = curve.splines.new("BEZIER")
+    spline.bezier_points.add(2)
+    for p, co in zip(spline.bezier_points, [(-1, 0, 0), (0, 1, 0.5), (1, 0, 0)]):
+        p.co = co
+        p.handle_left_type = p.handle_right_type = "AUTO"
+    roles["curve"] = bpy.data.objects.new("curve", curve)
+    text = bpy.data.curves.new("text", "FONT")
+    text.body = "Pick"
+    text.extrude = 0.1
+    roles["text"] = bpy.data.objects.new("text", text)
+    bpy.ops.surface.primitive_nurbs_surface_sphere_add(radius=0.7)
+    roles["surface"] = bpy.context.object
+    roles["surface"].name = "surface"
+    for key in ("curve", "text"):
+        scene.collection.objects.link(roles[key])
+    for key in ("curve", "text", "surface"):
+        random_transform(roles[key], rng)
+    # a collection of two objects the view layer excludes, instanced twice
+    src = bpy.data.collections.new("InstanceSource")
+    scene.collection.children.link(src)
+    for i, kind in enumerate(("monkey", "cube")):
+        obj = add_primitive(kind, rng, f"inst_src_{kind}")
+        obj.location = (i * 1.2, 0, 0)
+        for c in obj.users_collection:
+            c.objects.unlink(obj)
+        src.objects.link(obj)
+    bpy.context.view_layer.layer_collection.children[src.name].exclude = True
+    for i in range(2):
+        empty = bpy.data.objects.new(f"instancer{i}", None)
+        empty.instance_type = "COLLECTION"
+        empty.instance_collection = src
+        scene.collection.objects.link(empty)
+        random_transform(empty, rng)
+        roles[f"instancer{i}"] = empty
+    # not pickable
+    roles["hidden"] = add_primitive("cube", rng, "hidden_cube")
+    roles["hidden"].hide_set(True)
+    roles["disabled"] = add_primitive("uv_sphere", rng, "disabled_sphere")
+    roles["disabled"].hide_viewport = True
+    roles["unselectable"] = add_primitive("ico_sphere", rng, "unselectable_ico")
+    roles["unselectable"].hide_select = True
+    bpy.context.view_layer.update()
+    return roles
+
+
+def random_rays(rng, n):
+    """n seeded rays: from a shell around the scene toward a point inside it, and a quarter
+    from inside the scene in any direction."""
+    origins = rng.normal(size=(n, 3))
+    origins *= (rng.uniform(12, 20, n) / np.linalg.norm(origins, axis=1))[:, None]
+    inside = rng.random(n) < 0.25
+    origins[inside] = rng.uniform(-6, 6, (inside.sum(), 3))
+    targets = rng.uniform(-6.5, 6.5, (n, 3))
+    dirs = targets - origins
+    dirs[inside] = rng.normal(size=(inside.sum(), 3))
+    return origins, dirs / np.linalg.norm(dirs, axis=1)[:, None]

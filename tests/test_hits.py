@@ -1,0 +1,155 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Hits on seeded random scenes against Blender's own ``Scene.ray_cast`` and ``Object.ray_cast``."""
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Vector
+
+from scenes import SCENE_SIZE, build_random_scene, random_rays
+
+TOL = 1e-4 * SCENE_SIZE
+RAYS = 2000
+
+
+@pytest.fixture
+def random_scene(pb, rng):
+    roles = build_random_scene(rng)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    return roles, depsgraph
+
+
+def blender_hit(scene, depsgraph, origin, direction):
+    ok, loc, normal, index, obj, mat = scene.ray_cast(depsgraph, Vector(origin), Vector(direction))
+    return (obj, np.array(loc), np.array(normal), index, mat) if ok else None
+
+
+def world_triangle_normal(items, hit):
+    """The unit normal of the hit triangle computed from its world-space vertices."""
+    item = next(i for i in items if i.object == hit.object and i.instance == hit.instance
+                and np.allclose(i.matrix_world[:3, :3] @ (i.inverse_world[:3, :3] @ hit.location
+                                                           + i.inverse_world[:3, 3]) + i.matrix_world[:3, 3],
+                                hit.location)
+                and hit.triangle in i.geometry.triangle)
+    g = item.geometry
+    k = int(np.flatnonzero(g.triangle == hit.triangle)[0])
+    m = item.matrix_world
+    a, b, c = (m[:3, :3] @ x + m[:3, 3] for x in (g.a[k], g.b[k], g.c[k]))
+    n = np.cross(b - a, c - a) * np.sign(np.linalg.det(m[:3, :3]))
+    return n / np.linalg.norm(n)
+
+
+def test_hits_agree_with_scene_ray_cast(pb, random_scene, rng):
+    """2,000 seeded rays through a scene of 30-odd objects (non-uniform and negative scale,
+    parents, subdivision and array modifiers, n-gons, curve/text/surface, collection instances,
+    hidden, disabled, unselectable objects): hit or miss, object, location and polygon as Blender's.
+
+    Pickball is compared with every object Blender's ray cast sees (``selectable_only=False``);
+    what differs by design (unselectable objects) is ``test_differences_by_design``."""
+    roles, depsgraph = random_scene
+    scene = bpy.context.scene
+    items = pb.addon.scene.pickables(depsgraph, selectable_only=False)
+    origins, dirs = random_rays(rng, RAYS)
+    hits = polygon_ties = object_ties = blender_normal_off = 0
+    seen = set()
+    for o, d in zip(origins, dirs):
+        ours, _ = pb.addon.picking.pick(items, o, d)
+        theirs = blender_hit(scene, depsgraph, o, d)
+        assert (ours is None) == (theirs is None), (o, d, ours and ours.name, theirs and theirs[0].name)
+        if ours is None:
+            continue
+        hits += 1
+        obj, loc, normal, index, mat = theirs
+        assert np.linalg.norm(ours.location - loc) <= TOL, (o, d, ours.name, obj.name, ours.location, loc)
+        if ours.object != obj:
+            # two surfaces at the same distance (overlapping array copies, instances): a tie
+            assert abs(ours.distance - np.linalg.norm(loc - o)) <= TOL, (ours.name, obj.name)
+            object_ties += 1
+            continue
+        seen.add(obj.name)
+        if ours.polygon != index:
+            # on an edge shared by two polygons either answer is right
+            assert min(ours.barycentric) < 1e-4, (ours.name, ours.polygon, index, ours.barycentric)
+            polygon_ties += 1
+            continue
+        if ours.normal @ normal < 1 - 1e-4:
+            # Blender 4.2's Scene.ray_cast returns skewed normals on non-uniformly scaled objects
+            # and instances (5.x does not): there the truth is the hit triangle's own normal,
+            # built from its world-space vertices (its winding flips under a mirroring matrix, where
+            # the normal keeps pointing out of the surface, as 5.x's does), and ours must be that.
+            assert ours.normal @ world_triangle_normal(items, ours) > 1 - 1e-9, (ours.name, normal)
+            blender_normal_off += 1
+    if bpy.app.version >= (5, 0, 0):
+        assert blender_normal_off == 0
+    print(f"\n{RAYS} rays, {hits} hits, {len(seen)} objects hit; ties: {object_ties} object, "
+          f"{polygon_ties} polygon; Blender {bpy.app.version_string} normal off on {blender_normal_off} "
+          "hits")
+    assert hits > RAYS / 5
+    assert object_ties + polygon_ties <= 0.01 * hits
+    # the scene's special cases were really exercised
+    for role in ("parented", "curve", "text", "surface"):
+        assert roles[role].name in seen, role
+    assert {"inst_src_monkey", "inst_src_cube"} & seen
+
+
+def test_object_space_hits_agree_with_object_ray_cast(pb, random_scene, rng):
+    """Each object's hit, in its own space (step 3), against ``Object.ray_cast`` on the evaluated
+    object with the same object-space ray: location (object space) and polygon."""
+    roles, depsgraph = random_scene
+    items = [i for i in pb.addon.scene.pickables(depsgraph, selectable_only=False) if i.instance is None]
+    origins, dirs = random_rays(rng, 800)
+    checked = 0
+    for o, d in zip(origins, dirs):
+        for hit in pb.addon.picking.hits_along(items, o, d)[0]:
+            item = next(i for i in items if i.object == hit.object)
+            s, dd = pb.addon.rays.object_ray(o, d, item.inverse_world)
+            ob_eval = hit.object.evaluated_get(depsgraph)
+            ok, loc, normal, index = ob_eval.ray_cast(Vector(s), Vector(dd))
+            assert ok, hit.name
+            p_obj = item.inverse_world[:3, :3] @ hit.location + item.inverse_world[:3, 3]
+            scale = max(1.0, float(np.abs(p_obj).max()))
+            assert np.linalg.norm(p_obj - np.array(loc)) <= 1e-4 * scale * 10, hit.name
+            assert index == hit.polygon or min(hit.barycentric) < 1e-4, (hit.name, index, hit.polygon)
+            checked += 1
+    assert checked > 200
+
+
+def test_differences_by_design(pb, clean_scene):
+    """What Pickball sees differs from ``Scene.ray_cast`` in one way, by design: an unselectable
+    object (``hide_select``, its own or its collection's) is hit by Blender's ray cast but is not
+    pickable, since picking is for selection.  Hidden (eye), disabled-in-viewports objects and
+    excluded collections: neither sees them.  One cube per case, a ray straight down at each."""
+    scene = clean_scene
+    cases = {}
+    for i, case in enumerate(("visible", "unselectable", "hidden", "disabled", "excluded",
+                              "unselectable_collection")):
+        bpy.ops.mesh.primitive_cube_add(location=(3.0 * i, 0, 0))
+        cases[case] = obj = bpy.context.object
+        obj.name = case
+    cases["unselectable"].hide_select = True
+    cases["hidden"].hide_set(True)
+    cases["disabled"].hide_viewport = True
+    for case, prop in (("excluded", "exclude"), ("unselectable_collection", None)):
+        col = bpy.data.collections.new(case)
+        scene.collection.children.link(col)
+        scene.collection.objects.unlink(cases[case])
+        col.objects.link(cases[case])
+        if prop:
+            bpy.context.view_layer.layer_collection.children[col.name].exclude = True
+        else:
+            col.hide_select = True
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    picked = pb.addon.scene.pickables(depsgraph)
+    everything = pb.addon.scene.pickables(depsgraph, selectable_only=False)
+    expect_blender = {"visible": True, "unselectable": True, "hidden": False, "disabled": False,
+                      "excluded": False, "unselectable_collection": True}
+    expect_pickball = {"visible": True}
+    for case, obj in cases.items():
+        origin, d = np.array([3.0 * list(cases).index(case) + 0.1, 0.2, 10.0]), np.array([0, 0, -1.0])
+        theirs = blender_hit(scene, depsgraph, origin, d)
+        ours, _ = pb.addon.picking.pick(picked, origin, d)
+        ours_all, _ = pb.addon.picking.pick(everything, origin, d)
+        assert (theirs is not None and theirs[0] == obj) == expect_blender[case], case
+        assert (ours is not None and ours.object == obj) == expect_pickball.get(case, False), case
+        # with selectable_only=False Pickball sees exactly what Blender's ray cast sees
+        assert (ours_all is not None and ours_all.object == obj) == expect_blender[case], case
