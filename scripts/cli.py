@@ -11,14 +11,17 @@
 """
 
 import argparse
+import contextlib
 import importlib.util
 import math
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 USAGE_ERROR = 2
+PROG = "pickball"  # the script's name in error lines: each script sets its own
 
 
 class UsageError(Exception):
@@ -74,7 +77,7 @@ def json_stdout():
 
 def fail(message, status=USAGE_ERROR):
     """One line on stderr and exit; works alike under the bpy module and a blender binary."""
-    sys.stderr.write(f"{Path(sys.argv[0]).name if sys.argv else 'pickball'}: error: {message}\n")
+    sys.stderr.write(f"{PROG}: error: {message}\n")
     sys.stderr.flush()
     if _json_out is not None:
         _json_out.flush()
@@ -93,16 +96,42 @@ def load_pickball():
     return module
 
 
+@contextlib.contextmanager
+def captured_output():
+    """Blender's own messages while loading a file (fd 1 and 2, C code included) go to a
+    temporary file, so a failure is reported in our one line and a success prints nothing."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 1)
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+
+
 def open_blend(bpy, path):
     """Load a .blend for a script, or raise UsageError saying why it cannot be."""
     p = Path(path)
     if not p.is_file():
         raise UsageError(f"no such .blend file: {path}")
-    with open(p, "rb") as f:
-        magic = f.read(7)
-    if magic not in (b"BLENDER",) and not magic.startswith((b"\x1f\x8b", b"\x28\xb5\x2f\xfd")):
-        raise UsageError(f"not a .blend file: {path}")
     try:
-        bpy.ops.wm.open_mainfile(filepath=str(p), load_ui=False)
+        with captured_output():
+            bpy.ops.wm.open_mainfile(filepath=str(p), load_ui=False)
     except RuntimeError as exc:
-        raise UsageError(f"cannot read {path}: {str(exc).strip().splitlines()[-1]}") from None
+        reason = str(exc).strip().splitlines()[-1].removeprefix("Error: ")
+        raise UsageError(f"cannot read {path}: {reason}") from None
+
+
+def blend_given_to_blender(argv=None):
+    """Under a blender binary: the .blend named on blender's own command line (before ``--``)."""
+    argv = sys.argv if argv is None else argv
+    head = argv[:argv.index("--")] if "--" in argv else argv
+    return next((a for a in head[1:] if a.endswith(".blend")), None)

@@ -20,6 +20,7 @@ from pathlib import Path
 _spec = importlib.util.spec_from_file_location("pickball_cli", Path(__file__).resolve().parent / "cli.py")
 cli = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(cli)
+cli.PROG = "pick.py"
 
 
 def parse(argv):
@@ -98,7 +99,9 @@ def main():
         if args.blend:
             cli.open_blend(bpy, args.blend)
         elif not bpy.data.filepath:
-            raise cli.UsageError("no scene: give --blend SCENE.blend (or the .blend to blender)")
+            given = cli.blend_given_to_blender()
+            raise cli.UsageError(f"cannot read {given}" if given else
+                                 "no scene: give --blend SCENE.blend (or the .blend to blender)")
         scene = bpy.context.scene
         view = None
         if pixels:

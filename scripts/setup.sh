@@ -22,7 +22,7 @@ quiet() {  # quiet CMD...: run CMD with its output in $logfile
     exit "$rc"
 }
 
-find_python() {  # find_python 3.13 -> path of a python3.13 interpreter, or nothing
+find_python() {  # find_python 3.13 [installed] -> path of a python3.13 interpreter, or nothing
     local v=$1 p
     for p in "$(command -v "python$v" 2>/dev/null || true)" \
              "${PYENV_ROOT:-$HOME/.pyenv}"/versions/"$v"*/bin/"python$v"; do
@@ -32,10 +32,10 @@ find_python() {  # find_python 3.13 -> path of a python3.13 interpreter, or noth
             echo "$p"; return 0
         fi
     done
-    if command -v pyenv >/dev/null 2>&1; then
+    if [ -z "${2:-}" ] && command -v pyenv >/dev/null 2>&1; then
         log "installing Python $v with pyenv"
         quiet pyenv install -s "$v"
-        find_python "$v"; return $?
+        find_python "$v" installed; return $?
     fi
     return 1
 }

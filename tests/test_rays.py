@@ -190,3 +190,57 @@ def test_screen_to_ray_projects_back(pb, fovy_deg, aspect, near, fx, fy, ortho, 
     ndc = clip[:3] / clip[3]
     assert (ndc[0] + 1) * w / 2 == pytest.approx(x_s, abs=1e-6 * w)
     assert (1 - ndc[1]) * h / 2 == pytest.approx(y_s, abs=1e-6 * h)
+
+
+def live_views():
+    """The views recorded in a live Blender UI by tests/ui/make_view_fixtures.py (scripts/test.sh
+    makes them under Xvfb and sets PICKBALL_VIEWS): the .blend and its JSON of Blender's answers."""
+    import json
+    import os
+    path = os.environ.get("PICKBALL_VIEWS")
+    if not path or not os.path.isfile(path):
+        pytest.fail("PICKBALL_VIEWS is not set to the viewport fixtures: run scripts/test.sh, or "
+                    "scripts/xvfb_blender.sh --python tests/ui/make_view_fixtures.py -- OUT.blend and "
+                    "set PICKBALL_VIEWS=OUT.blend")
+    with open(os.path.splitext(path)[0] + ".json") as f:
+        return path, json.load(f)
+
+
+def test_live_viewport_rays_match_view3d_utils(pb):
+    """Perspective, orthographic and camera views (perspective and orthographic cameras with lens
+    shift, view zoom and offset, portrait and landscape regions), as a live Blender UI drew them:
+    our ray through each region point is the one ``view3d_utils`` gave in that UI, and the one it
+    gives here on the loaded file."""
+    path, data = live_views()
+    bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)
+    screen = bpy.data.screens[data["screen"]]
+    conv, rays = pb.addon.conventions, pb.addon.rays
+    kinds = set()
+    for rec in data["views"]:
+        area = screen.areas[rec["area_index"]]
+        region = area.regions[rec["region_index"]]
+        rv3d = area.spaces.active.region_3d
+        assert (region.width, region.height) == (rec["region"]["width"], rec["region"]["height"])
+        view = pb.addon.scene.view_from_region(region, rv3d)
+        assert view.is_perspective == rec["is_perspective"], rec["name"]
+        kinds.add((rec["view_perspective"], rec["is_perspective"]))
+        w, h = region.width, region.height
+        for point in rec["points"]:
+            x, y = point["coord"]
+            origin, direction = rays.screen_ray(*conv.screen_from_region(x, y, h), view)
+            unit = direction / np.linalg.norm(direction)
+            for source, origin_b, dir_b in (
+                    ("live UI", point["origin"], point["vector"]),
+                    ("background", view3d_utils.region_2d_to_origin_3d(region, rv3d, (x, y)),
+                     view3d_utils.region_2d_to_vector_3d(region, rv3d, (x, y)))):
+                origin_b, dir_b = np.array(origin_b), np.array(dir_b)
+                np.testing.assert_allclose(unit, dir_b, atol=5e-4, err_msg=f"{rec['name']} {source} ({x}, {y})")
+                rel = origin - origin_b
+                off = rel - dir_b * (rel @ dir_b)
+                assert np.linalg.norm(off) < 1e-4 * max(1.0, np.linalg.norm(origin_b)), (rec["name"], source, x, y)
+            if not view.is_perspective:  # orthographic: every ray parallel to the view axis, exactly
+                np.testing.assert_allclose(unit, np.array(point["vector"]), atol=1e-6)
+            pers = np.array(rv3d.perspective_matrix, dtype=float)
+            clip = pers @ np.append(origin + 2.0 * direction, 1.0)
+            assert ((clip[:2] / clip[3] + 1) / 2 * [w, h]) == pytest.approx([x, y], abs=1e-2), (rec["name"], x, y)
+    assert {("PERSP", True), ("ORTHO", False), ("CAMERA", True), ("CAMERA", False)} <= kinds

@@ -1,0 +1,118 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Step 4: the bounding sphere and AABB, their ray tests, and the bounds-only modes."""
+
+import bpy
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from scenes import build_random_scene, random_rays
+
+
+def test_every_exact_hit_lies_inside_both_volumes(pb, rng):
+    """On the random scene: every exact hit point, in its object's space, is inside that
+    object's bounding sphere and box; and the sphere's tightness is reported."""
+    build_random_scene(rng)
+    items = pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get(), selectable_only=False)
+    origins, dirs = random_rays(rng, 600)
+    checked = 0
+    for o, d in zip(origins, dirs):
+        for hit in pb.addon.picking.hits_along(items, o, d)[0]:
+            item = next(i for i in items if i.object == hit.object and i.instance == hit.instance)
+            g = item.geometry
+            p = item.inverse_world[:3, :3] @ hit.location + item.inverse_world[:3, 3]
+            size = max(1.0, float(np.abs(p).max()))
+            assert np.linalg.norm(p - g.sphere_centre) <= g.sphere_radius + 1e-9 * size, hit.name
+            assert (p >= g.box_min - 1e-9 * size).all() and (p <= g.box_max + 1e-9 * size).all(), hit.name
+            checked += 1
+    assert checked > 100
+    print("\nbounding sphere tightness (r / half the diameter; r / AABB circumsphere):")
+    ratios = []
+    for item in {id(i.geometry): i for i in items}.values():
+        g = item.geometry
+        tight, vs_box = pb.addon.bounds.sphere_tightness(g.points(), g.sphere_centre, g.sphere_radius)
+        ratios.append((tight, vs_box))
+        print(f"  {item.name:24s} {tight:6.3f}  {vs_box:6.3f}")
+        assert tight >= 1 - 1e-9  # no sphere can be smaller than half the diameter
+        assert vs_box <= 1 + 1e-6  # never looser than the AABB's circumsphere
+    tight = np.array(ratios)
+    print(f"  median {np.median(tight[:, 0]):.3f}  {np.median(tight[:, 1]):.3f}")
+    assert np.median(tight[:, 1]) < 0.95  # clearly tighter than the circumsphere on these shapes
+
+
+def test_sphere_of_a_sphere_is_itself(pb, rng):
+    """A tight sphere: for points on a sphere it is that sphere (the AABB's circumsphere would be
+    √3 times larger)."""
+    v = rng.normal(size=(5000, 3))
+    v = v / np.linalg.norm(v, axis=1)[:, None] * 2.5 + [1, -2, 3]
+    c, r = pb.addon.bounds.bounding_sphere(v)
+    assert r == pytest.approx(2.5, rel=0.02)
+    np.testing.assert_allclose(c, [1, -2, 3], atol=0.05)
+    assert (np.linalg.norm(v - c, axis=1) <= r).all()
+
+
+@pytest.mark.parametrize("s, d, t", [
+    ((0, 0, 5), (0, 0, -1), 4.0),       # from outside: where it enters
+    ((0, 0, 0), (0, 0, -1), 1.0),       # starts inside: where it leaves
+    ((0, 0, 0.5), (0, 0, 2), 0.25),     # inside, unnormalised direction
+    ((0, 0, 5), (0, 0, 1), np.inf),     # pointing away: behind the start
+    ((2, 0, 5), (0, 0, -1), np.inf),    # misses: negative discriminant
+    ((1, 0, 5), (0, 0, -1), 5.0),       # tangent: discriminant 0
+])
+def test_ray_sphere_smallest_positive_t(pb, s, d, t):
+    got = pb.addon.bounds.ray_sphere(np.array(s, float), np.array(d, float), np.zeros(3), 1.0)
+    assert got == pytest.approx(t)
+    a, b, c, disc = pb.addon.bounds.ray_sphere_quadratic(np.array(s, float), np.array(d, float), np.zeros(3), 1.0)
+    assert disc == pytest.approx(b * b - 4 * a * c)
+
+
+@pytest.mark.parametrize("s, d, t", [
+    ((0, 0, 5), (0, 0, -1), 4.0),
+    ((0, 0, 0), (1, 0, 0), 1.0),        # inside: where it leaves
+    ((5, 0.5, 0.5), (-1, 0, 0), 4.0),   # parallel to two slabs, between their planes
+    ((5, 1.5, 0.5), (-1, 0, 0), np.inf),  # parallel to the y slab, outside it
+    ((5, 1.0, 0.5), (-1, 0, 0), 4.0),   # along a face plane: touches
+    ((5, 5, 5), (-1, -1, -1), 4.0),     # through the corner diagonal
+    ((0, 0, 5), (0, 0, 1), np.inf),     # pointing away
+])
+def test_ray_aabb_slabs(pb, s, d, t):
+    got = pb.addon.bounds.ray_aabb(np.array(s, float), np.array(d, float), -np.ones(3), np.ones(3))
+    assert got == pytest.approx(t)
+
+
+def test_bounds_only_modes_report_the_volume_hit(pb):
+    """``sphere`` and ``box`` modes report where the ray meets the volume, no polygon."""
+    g = pb.addon.geometry.Geometry.from_arrays(
+        [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1], [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]],
+        [[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4]])
+    m = np.diag([2.0, 1.0, 1.0, 1.0])
+    m[:3, 3] = (0, 0, -10)
+    item = pb.addon.picking.Pickable("box", "box", None, None, m, g)
+    for mode, z in (("box", -9.0), ("sphere", -10 + np.sqrt(3))):
+        hit, passed = pb.addon.picking.pick([item], (0, 0, 0), (0, 0, -1), mode)
+        assert hit.polygon is None and hit.triangle is None and hit.barycentric is None
+        np.testing.assert_allclose(hit.location, [0, 0, z], atol=1e-6)
+        assert hit.distance == pytest.approx(-z, abs=1e-6)
+        np.testing.assert_allclose(hit.normal, [0, 0, 1], atol=1e-6)
+        assert passed == ["box"]
+    hit, _ = pb.addon.picking.pick([item], (0, 0, 0), (0, 0, -1), "exact")
+    np.testing.assert_allclose(hit.location, [0, 0, -9], atol=1e-12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_property_culling_never_loses_a_hit(pb, seed):
+    """Property: the bounding volumes never cull a ray that hits a triangle."""
+    rng = np.random.default_rng(seed)
+    v = rng.normal(size=(30, 3)) * rng.uniform(0.1, 10, 3)
+    tri = rng.integers(0, 30, (20, 3))
+    g = pb.addon.geometry.Geometry.from_arrays(v, tri)
+    s = rng.normal(size=3) * 20
+    target = g.a[0] * 0.2 + g.b[0] * 0.3 + g.c[0] * 0.5
+    d = target - s
+    brute = pb.addon.triangles.nearest_triangle(s, d, g.a, g.b, g.c)
+    item = pb.addon.picking.Pickable("x", "x", None, None, np.eye(4), g)
+    hit, passed = pb.addon.picking.pick([item], s, d)
+    assert (brute is None) == (hit is None)
+    if brute is not None:
+        assert passed == ["x"] and hit.t == pytest.approx(brute[1])

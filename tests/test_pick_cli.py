@@ -1,0 +1,176 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""scripts/pick.py, run as a user runs it: under Blender as a Python module
+(``python scripts/pick.py --blend ...``) on the bpy builds, and under a blender binary
+(``blender --background SCENE.blend --python scripts/pick.py -- ...``) on the binary build."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Vector
+
+REPO = Path(__file__).resolve().parent.parent
+PICK = REPO / "scripts" / "pick.py"
+BINARY = bool(bpy.app.binary_path) and not getattr(bpy.app, "is_module", False) \
+    and Path(bpy.app.binary_path).name.startswith("blender")
+
+
+def run(args, blend=None, form=None):
+    """Run pick.py the way this build runs it; returns (returncode, stdout, stderr)."""
+    if BINARY:
+        cmd = [bpy.app.binary_path, "--background", "--factory-startup"]
+        if blend is not None:
+            cmd.append(str(blend))
+        cmd += ["--python", str(PICK), "--", *args]
+    else:
+        cmd = [sys.executable, str(PICK)] + (["--blend", str(blend)] if blend is not None else []) + args
+    env = dict(os.environ)
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    return p.returncode, p.stdout, p.stderr
+
+
+@pytest.fixture(scope="module")
+def blend(tmp_path_factory, pb):
+    """A saved scene: a camera looking at a subdivided sphere, a cube, an n-gon cylinder."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.mesh.primitive_uv_sphere_add(location=(1.5, 0, 0))
+    bpy.context.object.modifiers.new("Subdivision", "SUBSURF")
+    bpy.ops.mesh.primitive_cube_add(location=(-1.5, 0.5, 0), scale=(0.6, 1.2, 0.8))
+    bpy.ops.mesh.primitive_cylinder_add(location=(0, 0, -1.6), rotation=(0.3, 0, 0), scale=(2, 2, 0.2))
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    bpy.context.scene.collection.objects.link(cam)
+    cam.location = (0.5, -9, 3)
+    cam.rotation_euler = (1.25, 0, 0.05)
+    cam.data.shift_x = 0.05
+    bpy.context.scene.camera = cam
+    empty = bpy.data.objects.new("NotACamera", None)
+    bpy.context.scene.collection.objects.link(empty)
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 320, 180, 50
+    path = tmp_path_factory.mktemp("cli") / "scene.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    return path
+
+
+def lines(stdout):
+    return [json.loads(line) for line in stdout.splitlines()]
+
+
+def test_pixels_and_rays_agree_with_scene_ray_cast(pb, blend, tmp_path):
+    """Stdout is JSON only, one object per query in order; each answer is Blender's."""
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    scene = bpy.context.scene
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    w, h = 160, 90  # 320 × 180 at 50 %
+    rng = np.random.default_rng(7)
+    pixels = [(float(x), float(y)) for x, y in zip(rng.uniform(-10, w + 10, 40), rng.uniform(-10, h + 10, 40))]
+    pixels_file = tmp_path / "pixels.txt"
+    pixels_file.write_text("".join(f"{x} {y}\n" for x, y in pixels[20:]))
+    rays = [(0.0, -10.0, 0.0, 0.1, 1.0, 0.0), (9.0, 0.0, 0.0, -1.0, 0.0, 0.0), (0, 0, 9, 0, 0, 1)]
+    args = [a for x, y in pixels[:10] for a in ("--pixel", str(x), str(y))]
+    args += [a for r in rays for a in ("--ray", *map(str, r))]
+    args += [a for x, y in pixels[10:20] for a in ("--pixel", str(x), str(y))]
+    args += ["--pixels-file", str(pixels_file)]
+    code, out, err = run(args, blend)
+    assert code == 0, err
+    answers = lines(out)
+    queries = [("pixel", p) for p in pixels[:10]] + [("ray", r) for r in rays] + \
+              [("pixel", p) for p in pixels[10:]]
+    assert len(answers) == len(queries)
+    view = pb.addon.scene.view_from_camera(scene, scene.camera, w, h)
+    hits = 0
+    for (kind, q), answer in zip(queries, answers):
+        assert answer[kind] == pytest.approx(list(q))
+        for key in ("hit", "object", "polygon", "location", "normal", "distance", "instance",
+                    "triangle", "barycentric", "bounds_passed"):
+            assert key in answer
+        if kind == "pixel":
+            origin, direction = pb.addon.rays.screen_ray(*q, view)
+        else:
+            origin, direction = np.array(q[:3]), np.array(q[3:])
+        ok, loc, normal, index, obj, _ = scene.ray_cast(depsgraph, Vector(origin), Vector(direction))
+        assert answer["hit"] == ok, (kind, q)
+        if ok:
+            hits += 1
+            assert answer["object"] == obj.name
+            assert np.linalg.norm(np.array(answer["location"]) - np.array(loc)) < 1e-4 * 10
+            assert answer["polygon"] == index or min(answer["barycentric"]) < 1e-4
+            assert answer["distance"] == pytest.approx(np.linalg.norm(np.array(loc) - origin), abs=1e-3)
+        else:
+            assert answer["location"] is None and answer["distance"] is None
+    assert hits >= 10
+
+
+def test_modes_and_camera_options(pb, blend):
+    code, out, err = run(["--mode", "sphere", "--pixel", "80", "45", "--camera", "Camera",
+                          "--resolution", "640", "360"], blend)
+    assert code == 0, err
+    (answer,) = lines(out)
+    assert answer["hit"] and answer["polygon"] is None and answer["bounds_passed"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--pixel", "1"], "expected 2 arguments"),
+    (["--pixel", "1", "x"], "not a number"),
+    (["--pixel", "nan", "1"], "not a finite number"),
+    (["--ray", "0", "0", "0", "inf", "0", "0"], "not a finite number"),
+    (["--ray", "0", "0", "0", "0", "0", "0"], "direction"),
+    (["--bogus"], "unrecognized arguments"),
+    (["--mode", "fast", "--pixel", "1", "1"], "invalid choice"),
+    (["--resolution", "0", "10", "--pixel", "1", "1"], "must be positive"),
+    (["--camera", "Nope", "--pixel", "1", "1"], "no object named 'Nope'"),
+    (["--camera", "NotACamera", "--pixel", "1", "1"], "not a camera"),
+    (["--pixels-file", "/nonexistent/pixels.txt"], "cannot read pixels file"),
+    ([], "nothing to pick"),
+])
+def test_bad_input_is_one_line_exit_2(pb, blend, args, message):
+    code, out, err = run(args, blend)
+    assert code == 2, (code, err)
+    assert out == ""
+    assert "Traceback" not in err
+    ours = [line for line in err.splitlines() if line.startswith("pick.py: error:")]
+    assert len(ours) == 1 and message in ours[0], err
+    if not BINARY:  # Blender as a module prints nothing else; a binary prints its banner first
+        assert len(err.strip().splitlines()) == 1, err
+
+
+def test_no_camera_and_bad_files(pb, blend, tmp_path):
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    bpy.data.objects.remove(bpy.data.objects["Camera"])
+    no_cam = tmp_path / "nocam.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(no_cam))
+    truncated = tmp_path / "truncated.blend"
+    truncated.write_bytes(Path(blend).read_bytes()[:20000])
+    cases = [(no_cam, ["--pixel", "1", "1"], "has no camera")]
+    if not BINARY:
+        # (under a blender binary a .blend given to blender is read by blender itself before
+        # the script starts: it reports an unreadable file on its own and exits 1)
+        cases += [(tmp_path / "missing.blend", ["--pixel", "1", "1"], "no such .blend file"),
+                  (truncated, ["--pixel", "1", "1"], "cannot read")]
+    for path, args, message in cases:
+        code, out, err = run(args, path)
+        assert code == 2 and out == "" and "Traceback" not in err, (path, code, err)
+        assert message in err, err
+    # world rays need no camera
+    code, out, err = run(["--ray", "1.5", "-10", "0.1", "0", "1", "0"], no_cam)
+    assert code == 0, err
+    assert lines(out)[0]["hit"]
+
+
+def test_binary_form_with_blend_after_double_dash(pb, blend, tmp_path):
+    """Under either form --blend also works (with a binary: ``--python pick.py -- --blend F``),
+    and a missing file is one line, exit 2."""
+    if BINARY:
+        cmd = [bpy.app.binary_path, "--background", "--factory-startup", "--python", str(PICK), "--"]
+    else:
+        cmd = [sys.executable, str(PICK)]
+    p = subprocess.run(cmd + ["--blend", str(blend), "--pixel", "80", "45"], capture_output=True, text=True)
+    assert p.returncode == 0 and len(lines(p.stdout)) == 1, p.stderr
+    p = subprocess.run(cmd + ["--blend", str(tmp_path / "missing.blend"), "--pixel", "1", "1"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and p.stdout == "" and "no such .blend file" in p.stderr
