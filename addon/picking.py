@@ -30,6 +30,7 @@ class Pickable:
     instance_name: str | None
     matrix_world: np.ndarray
     geometry: Geometry
+    is_instance: bool = False   # a depsgraph instance (also an object's own geometry-nodes instances)
     inverse_world: np.ndarray = field(init=False)
 
     def __post_init__(self):
@@ -52,6 +53,7 @@ class Hit:
     barycentric: tuple | None     # (u, v, w): p = u a + v b + w c
     t: float                      # the ray parameter (the same in world and object space)
     bounds_passed: list = field(default_factory=list)
+    item: Any = None              # the Pickable hit (its geometry, matrices)
 
 
 def world_normal(normal_object, inverse_world):
@@ -97,7 +99,7 @@ def _hit_item(item, origin_w, direction_w, mode):
     location = m[:3, :3] @ p + m[:3, 3]
     hit = Hit(item.object, item.name, item.instance, item.instance_name, polygon, tri, location,
               world_normal(n_obj, item.inverse_world), float(np.linalg.norm(location - origin_w)),
-              bary, float(t))
+              bary, float(t), item=item)
     return True, hit
 
 

@@ -138,8 +138,10 @@ def pickables(depsgraph, view_layer=None, selectable_only=True):
         if geo is None:
             geo = shared[key] = read_geometry(ob)
         original = ob.original
-        instancer = owner if inst.is_instance else None
+        # (an object's own geometry-set instances, e.g. a curve's mesh or geometry-nodes output,
+        # have the object itself as instancer: those are not instances of another object)
+        instancer = owner if inst.is_instance and owner != original else None
         items.append(Pickable(original, original.name, instancer,
                               instancer.name if instancer else None,
-                              matrix(inst.matrix_world), geo))
+                              matrix(inst.matrix_world), geo, inst.is_instance))
     return items

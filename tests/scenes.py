@@ -65,6 +65,14 @@ def build_random_scene(rng, count=24):
         child.matrix_parent_inverse = parent.matrix_world.inverted()
     objs[5].location.z += 0.5  # moves its children too
     roles["parented"] = objs[3]
+    # a constraint: the world matrix is not the object's own transform
+    con = objs[6].constraints.new("COPY_ROTATION")
+    con.target = objs[7]
+    con.mix_mode = "ADD"
+    roles["constrained"] = objs[6]
+    # a zero scale: a non-invertible world matrix, never hit, never a crash
+    roles["zero_scale"] = add_primitive("cube", rng, "zero_scale_cube")
+    roles["zero_scale"].scale = (1.0, 0.0, 1.0)
     # curve, text and surface objects that evaluate to meshes
     curve = bpy.data.curves.new("curve", "CURVE")
     curve.dimensions = "3D"
@@ -103,6 +111,19 @@ def build_random_scene(rng, count=24):
         scene.collection.objects.link(empty)
         random_transform(empty, rng)
         roles[f"instancer{i}"] = empty
+    # vertex instancing: a child instanced on each vertex of its parent
+    verts = bpy.data.meshes.new("vert_instancer")
+    verts.from_pydata([(0, 0, 0), (1.5, 0, 0), (0, 1.5, 0.5)], [], [])
+    roles["vert_instancer"] = parent = bpy.data.objects.new("vert_instancer", verts)
+    scene.collection.objects.link(parent)
+    random_transform(parent, rng)
+    parent.instance_type = "VERTS"
+    child = add_primitive("cone", rng, "vert_instanced_cone")
+    child.location, child.rotation_euler, child.scale = (0, 0, 0), (0.2, 0.1, 0), (0.5, 0.5, 0.5)
+    child.parent = parent
+    roles["vert_instanced"] = child
+    # geometry nodes instancing: a cube on each point of a grid
+    roles["gn_instancer"] = add_geometry_nodes_instancer(rng)
     # not pickable
     roles["hidden"] = add_primitive("cube", rng, "hidden_cube")
     roles["hidden"].hide_set(True)
@@ -112,6 +133,26 @@ def build_random_scene(rng, count=24):
     roles["unselectable"].hide_select = True
     bpy.context.view_layer.update()
     return roles
+
+
+def add_geometry_nodes_instancer(rng):
+    """A grid whose Geometry Nodes modifier puts a small cube on each of its points."""
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=3, y_subdivisions=3, size=2.5)
+    obj = bpy.context.object
+    obj.name = "gn_instancer"
+    random_transform(obj, rng)
+    tree = bpy.data.node_groups.new("InstanceCubes", "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    group_in, group_out = tree.nodes.new("NodeGroupInput"), tree.nodes.new("NodeGroupOutput")
+    on_points = tree.nodes.new("GeometryNodeInstanceOnPoints")
+    cube = tree.nodes.new("GeometryNodeMeshCube")
+    cube.inputs["Size"].default_value = (0.5, 0.5, 0.5)
+    tree.links.new(group_in.outputs[0], on_points.inputs["Points"])
+    tree.links.new(cube.outputs["Mesh"], on_points.inputs["Instance"])
+    tree.links.new(on_points.outputs["Instances"], group_out.inputs[0])
+    obj.modifiers.new("Instances", "NODES").node_group = tree
+    return obj
 
 
 def random_rays(rng, n):

@@ -18,7 +18,7 @@ def test_every_exact_hit_lies_inside_both_volumes(pb, rng):
     checked = 0
     for o, d in zip(origins, dirs):
         for hit in pb.addon.picking.hits_along(items, o, d)[0]:
-            item = next(i for i in items if i.object == hit.object and i.instance == hit.instance)
+            item = hit.item
             g = item.geometry
             p = item.inverse_world[:3, :3] @ hit.location + item.inverse_world[:3, 3]
             size = max(1.0, float(np.abs(p).max()))
@@ -28,7 +28,7 @@ def test_every_exact_hit_lies_inside_both_volumes(pb, rng):
     assert checked > 100
     print("\nbounding sphere tightness (r / half the diameter; r / AABB circumsphere):")
     ratios = []
-    for item in {id(i.geometry): i for i in items}.values():
+    for item in {id(i.geometry): i for i in items if not i.geometry.empty}.values():
         g = item.geometry
         tight, vs_box = pb.addon.bounds.sphere_tightness(g.points(), g.sphere_centre, g.sphere_radius)
         ratios.append((tight, vs_box))

@@ -24,13 +24,9 @@ def blender_hit(scene, depsgraph, origin, direction):
     return (obj, np.array(loc), np.array(normal), index, mat) if ok else None
 
 
-def world_triangle_normal(items, hit):
+def world_triangle_normal(hit):
     """The unit normal of the hit triangle computed from its world-space vertices."""
-    item = next(i for i in items if i.object == hit.object and i.instance == hit.instance
-                and np.allclose(i.matrix_world[:3, :3] @ (i.inverse_world[:3, :3] @ hit.location
-                                                           + i.inverse_world[:3, 3]) + i.matrix_world[:3, 3],
-                                hit.location)
-                and hit.triangle in i.geometry.triangle)
+    item = hit.item
     g = item.geometry
     k = int(np.flatnonzero(g.triangle == hit.triangle)[0])
     m = item.matrix_world
@@ -73,11 +69,12 @@ def test_hits_agree_with_scene_ray_cast(pb, random_scene, rng):
             polygon_ties += 1
             continue
         if ours.normal @ normal < 1 - 1e-4:
-            # Blender 4.2's Scene.ray_cast returns skewed normals on non-uniformly scaled objects
-            # and instances (5.x does not): there the truth is the hit triangle's own normal,
+            # Blender 4.2's Scene.ray_cast turns the face normal into world space by the world
+            # matrix itself, not its inverse transpose, so its normals lean on non-uniformly scaled
+            # objects (5.x uses the inverse transpose, as we do): there the truth is the hit triangle's own normal,
             # built from its world-space vertices (its winding flips under a mirroring matrix, where
             # the normal keeps pointing out of the surface, as 5.x's does), and ours must be that.
-            assert ours.normal @ world_triangle_normal(items, ours) > 1 - 1e-9, (ours.name, normal)
+            assert ours.normal @ world_triangle_normal(ours) > 1 - 1e-9, (ours.name, normal)
             blender_normal_off += 1
     if bpy.app.version >= (5, 0, 0):
         assert blender_normal_off == 0
@@ -87,21 +84,24 @@ def test_hits_agree_with_scene_ray_cast(pb, random_scene, rng):
     assert hits > RAYS / 5
     assert object_ties + polygon_ties <= 0.01 * hits
     # the scene's special cases were really exercised
-    for role in ("parented", "curve", "text", "surface"):
+    assert roles["zero_scale"].name not in seen
+    for role in ("parented", "constrained", "curve", "text", "surface"):
         assert roles[role].name in seen, role
     assert {"inst_src_monkey", "inst_src_cube"} & seen
+    assert {"vert_instanced_cone", "gn_instancer"} <= seen, seen
 
 
 def test_object_space_hits_agree_with_object_ray_cast(pb, random_scene, rng):
     """Each object's hit, in its own space (step 3), against ``Object.ray_cast`` on the evaluated
     object with the same object-space ray: location (object space) and polygon."""
     roles, depsgraph = random_scene
-    items = [i for i in pb.addon.scene.pickables(depsgraph, selectable_only=False) if i.instance is None]
+    # (Object.ray_cast sees an object's own mesh, not the instances it makes)
+    items = [i for i in pb.addon.scene.pickables(depsgraph, selectable_only=False) if not i.is_instance]
     origins, dirs = random_rays(rng, 800)
     checked = 0
     for o, d in zip(origins, dirs):
         for hit in pb.addon.picking.hits_along(items, o, d)[0]:
-            item = next(i for i in items if i.object == hit.object)
+            item = hit.item
             s, dd = pb.addon.rays.object_ray(o, d, item.inverse_world)
             ob_eval = hit.object.evaluated_get(depsgraph)
             ok, loc, normal, index = ob_eval.ray_cast(Vector(s), Vector(dd))
@@ -118,17 +118,20 @@ def test_differences_by_design(pb, clean_scene):
     """What Pickball sees differs from ``Scene.ray_cast`` in one way, by design: an unselectable
     object (``hide_select``, its own or its collection's) is hit by Blender's ray cast but is not
     pickable, since picking is for selection.  Hidden (eye), disabled-in-viewports objects and
-    excluded collections: neither sees them.  One cube per case, a ray straight down at each."""
+    excluded collections: neither sees them, nor a zero scale (a cube flattened to a square: its
+    world matrix is not invertible, and the lecture's step 3 needs M_world⁻¹; skipped, no crash).
+    One cube per case, a ray straight down at each."""
     scene = clean_scene
     cases = {}
     for i, case in enumerate(("visible", "unselectable", "hidden", "disabled", "excluded",
-                              "unselectable_collection")):
+                              "unselectable_collection", "zero_scale")):
         bpy.ops.mesh.primitive_cube_add(location=(3.0 * i, 0, 0))
         cases[case] = obj = bpy.context.object
         obj.name = case
     cases["unselectable"].hide_select = True
     cases["hidden"].hide_set(True)
     cases["disabled"].hide_viewport = True
+    cases["zero_scale"].scale = (1.0, 1.0, 0.0)
     for case, prop in (("excluded", "exclude"), ("unselectable_collection", None)):
         col = bpy.data.collections.new(case)
         scene.collection.children.link(col)
@@ -142,7 +145,7 @@ def test_differences_by_design(pb, clean_scene):
     picked = pb.addon.scene.pickables(depsgraph)
     everything = pb.addon.scene.pickables(depsgraph, selectable_only=False)
     expect_blender = {"visible": True, "unselectable": True, "hidden": False, "disabled": False,
-                      "excluded": False, "unselectable_collection": True}
+                      "excluded": False, "unselectable_collection": True, "zero_scale": False}
     expect_pickball = {"visible": True}
     for case, obj in cases.items():
         origin, d = np.array([3.0 * list(cases).index(case) + 0.1, 0.2, 10.0]), np.array([0, 0, -1.0])
