@@ -150,3 +150,16 @@ def object_ray(origin_w, direction_w, inv_world):
     """
     lin, tr = inv_world[:3, :3], inv_world[:3, 3]
     return np.asarray(origin_w) @ lin.T + tr, np.asarray(direction_w) @ lin.T
+
+
+def project_to_screen(points_w, view):
+    """The pipeline run forwards, for drawing and for the arcball's centre: world points ->
+    screen (x_s, y_s), y down, by M_view, the projection and the viewport matrix.  Points behind
+    a perspective camera (w ≤ 0) come out as NaN."""
+    p = np.atleast_2d(np.asarray(points_w, dtype=float))
+    clip = np.c_[p, np.ones(len(p))] @ (view.projection @ view.view_matrix).T
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w = np.where(clip[:, 3] > 0, clip[:, 3], np.nan)
+        ndc = clip[:, :2] / w[:, None]
+    xy = np.c_[(ndc[:, 0] + 1.0) * view.width / 2.0, (1.0 - ndc[:, 1]) * view.height / 2.0]
+    return xy.reshape(np.shape(points_w)[:-1] + (2,))

@@ -1,20 +1,36 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""What the user touches: preferences now; the pick/arcball operators, tool and overlays (#3)."""
+"""What the user touches: preferences, the pick and arcball operators, the toolbar tool, the
+overlays, the Object menu entries; and the handlers that end a drag when a file loads."""
 
 import bpy
+from bpy.app.handlers import persistent
 
-from . import preferences
+from . import overlay, pick, preferences, rotate, tool
 
-_modules = (preferences,)
+_modules = (preferences, pick, rotate)
+
+
+@persistent
+def _on_load_pre(*_args):
+    """A file is loading: end any drag and remove every overlay (their data is going away)."""
+    rotate.end_running()
 
 
 def register():
     for module in _modules:
         for cls in module.classes:
             bpy.utils.register_class(cls)
+    tool.register()
+    bpy.types.VIEW3D_MT_object.append(rotate.menu)
+    bpy.app.handlers.load_pre.append(_on_load_pre)
 
 
 def unregister():
+    if _on_load_pre in bpy.app.handlers.load_pre:
+        bpy.app.handlers.load_pre.remove(_on_load_pre)
+    rotate.end_running()
+    bpy.types.VIEW3D_MT_object.remove(rotate.menu)
+    tool.unregister()
     for module in reversed(_modules):
         for cls in reversed(module.classes):
             bpy.utils.unregister_class(cls)

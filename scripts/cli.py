@@ -135,3 +135,17 @@ def blend_given_to_blender(argv=None):
     argv = sys.argv if argv is None else argv
     head = argv[:argv.index("--")] if "--" in argv else argv
     return next((a for a in head[1:] if a.endswith(".blend")), None)
+
+
+def find_camera(bpy, scene, name=None):
+    """The camera object to look through: ``name``, or the scene's camera; UsageError if none."""
+    if name:
+        camera = bpy.data.objects.get(name)
+        if camera is None:
+            raise UsageError(f"no object named {name!r}")
+        if camera.type != "CAMERA":
+            raise UsageError(f"object {name!r} is a {camera.type.lower()}, not a camera")
+        return camera
+    if scene.camera is None:
+        raise UsageError(f"scene {scene.name!r} has no camera: give --camera NAME")
+    return scene.camera

@@ -105,16 +105,7 @@ def main():
         scene = bpy.context.scene
         view = None
         if pixels:
-            if args.camera:
-                camera = bpy.data.objects.get(args.camera)
-                if camera is None:
-                    raise cli.UsageError(f"no object named {args.camera!r}")
-                if camera.type != "CAMERA":
-                    raise cli.UsageError(f"object {args.camera!r} is a {camera.type.lower()}, not a camera")
-            else:
-                camera = scene.camera
-                if camera is None:
-                    raise cli.UsageError(f"scene {scene.name!r} has no camera: give --camera NAME")
+            camera = cli.find_camera(bpy, scene, args.camera)
             w, h = args.resolution or adapter.render_size(scene)
             try:
                 view = adapter.view_from_camera(scene, camera, w, h)

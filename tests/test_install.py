@@ -23,11 +23,25 @@ def _blender_classes():
     return {cls for name, mod in list(sys.modules.items()) if name.startswith(MODULE + ".")
             for cls in vars(mod).values()
             if inspect.isclass(cls) and issubclass(cls, bpy.types.bpy_struct)
+            and not issubclass(cls, bpy.types.WorkSpaceTool)  # tools: see tool_ids()
             and cls.__module__ == name}
 
 
 def _registered(classes):
     return {cls for cls in classes if cls.is_registered}
+
+
+def tool_ids(mode="OBJECT"):
+    """The idnames of the tools in the 3D viewport's toolbar for ``mode``."""
+    from bl_ui.space_toolsystem_toolbar import VIEW3D_PT_tools_active
+
+    def walk(items):
+        for item in items:
+            if getattr(item, "idname", None):  # a ToolDef (a namedtuple: test it first)
+                yield item.idname
+            elif isinstance(item, tuple):  # a group of tools
+                yield from walk(item)
+    return set(walk(VIEW3D_PT_tools_active._tools[mode]))
 
 
 @pytest.fixture
@@ -70,6 +84,8 @@ def test_disable_enable_twice(pb, reenable):
         assert addon_utils.check(MODULE) == (False, False)
         assert not _registered(classes), "left registered after disable"
         assert not [name for name in dir(bpy.types) if name.startswith("PICKBALL_")]
+        assert "pickball.tool" not in tool_ids()
+        assert not [f for f in bpy.types.VIEW3D_MT_object._dyn_ui_initialize() if "pickball" in repr(f)]
 
         module = addon_utils.enable(MODULE, default_set=True, handle_error=_raise)
         assert module is pb
@@ -77,6 +93,7 @@ def test_disable_enable_twice(pb, reenable):
         assert _blender_classes() == classes
         assert _registered(classes) == registered
         assert bpy.context.preferences.addons[MODULE].preferences.pick_mode == "exact"
+        assert "pickball.tool" in tool_ids()
 
 
 def test_clean_scene_keeps_addon(clean_scene, pb):
@@ -84,3 +101,11 @@ def test_clean_scene_keeps_addon(clean_scene, pb):
     assert len(bpy.data.objects) == 0 and len(bpy.data.meshes) == 0
     assert MODULE in bpy.context.preferences.addons
     assert pb.operators.preferences.PICKBALL_AP_preferences.is_registered
+
+
+def test_operators_tool_and_menu_registered(pb):
+    assert bpy.ops.pickball.pick.idname() == "PICKBALL_OT_pick"
+    assert bpy.ops.pickball.arcball_rotate.idname() == "PICKBALL_OT_arcball_rotate"
+    assert "pickball.tool" in tool_ids()
+    assert pb.operators.rotate.menu in bpy.types.VIEW3D_MT_object._dyn_ui_initialize()
+    assert {"REGISTER", "UNDO", "BLOCKING"} <= pb.operators.rotate.PICKBALL_OT_arcball_rotate.bl_options

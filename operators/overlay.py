@@ -1,0 +1,201 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Viewport overlays with the ``gpu`` module: after a pick the hit point and the hit triangle;
+during a drag the arcball circle, the arc being dragged and the rotation axis.
+
+Drawing is kept apart from the operators: they set what to draw (``show_pick``, ``Drag``), this
+module owns the draw handlers and removes every one of them on ``clear`` (confirm, cancel,
+error, file load, unregister).  Shaders are made on first draw, never in background mode.
+"""
+
+import math
+
+import bpy
+import numpy as np
+
+from ..addon import arcball
+
+PICK_SECONDS = 3.0  # how long the pick markers stay
+HIT_COLOR = (1.0, 0.55, 0.1, 1.0)
+TRIANGLE_COLOR = (1.0, 0.85, 0.2, 0.45)
+BALL_COLOR = (0.85, 0.85, 0.9, 0.8)
+ARC_COLOR = (0.2, 0.8, 1.0, 1.0)
+AXIS_COLOR = (1.0, 0.3, 0.3, 1.0)
+
+_handlers = {}   # name -> (space, handle)
+_state = {"pick": None, "drag": None}
+_shader = None
+
+
+def _uniform_shader():
+    global _shader
+    if _shader is None:
+        import gpu
+        _shader = gpu.shader.from_builtin("UNIFORM_COLOR")
+    return _shader
+
+
+def _draw(kind, coords, color, width=1.0, point_size=None):
+    import gpu
+    from gpu_extras.batch import batch_for_shader
+    shader = _uniform_shader()
+    batch = batch_for_shader(shader, kind, {"pos": [tuple(map(float, c)) for c in coords]})
+    gpu.state.blend_set("ALPHA")
+    if point_size:
+        gpu.state.point_size_set(point_size)
+    gpu.state.line_width_set(width)
+    shader.uniform_float("color", color)
+    batch.draw(shader)
+    gpu.state.line_width_set(1.0)
+    gpu.state.point_size_set(1.0)
+    gpu.state.blend_set("NONE")
+
+
+def _add(name, callback, draw_type):
+    if bpy.app.background or name in _handlers:
+        return
+    handle = bpy.types.SpaceView3D.draw_handler_add(callback, (), "WINDOW", draw_type)
+    _handlers[name] = handle
+
+
+def _remove(name):
+    handle = _handlers.pop(name, None)
+    if handle is not None:
+        bpy.types.SpaceView3D.draw_handler_remove(handle, "WINDOW")
+
+
+def _redraw(context=None):
+    screen = getattr(context, "screen", None) if context else None
+    screens = [screen] if screen else [w.screen for w in getattr(bpy.context.window_manager, "windows", [])]
+    for s in screens:
+        for area in s.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+
+
+# --- pick markers ------------------------------------------------------------------------------
+
+def show_pick(context, hit):
+    """Mark the hit point and the hit triangle (world space) for a few seconds; None clears."""
+    _state["pick"] = None
+    if hit is not None and hit.triangle is not None:
+        g, m = hit.item.geometry, hit.item.matrix_world
+        k = int(np.flatnonzero(g.triangle == hit.triangle)[0])
+        tri = [m[:3, :3] @ v + m[:3, 3] for v in (g.a[k], g.b[k], g.c[k])]
+        _state["pick"] = {"point": hit.location.copy(), "triangle": tri}
+    elif hit is not None:
+        _state["pick"] = {"point": hit.location.copy(), "triangle": None}
+    if _state["pick"] is None:
+        _remove("pick")
+    else:
+        _add("pick", _draw_pick, "POST_VIEW")
+        if not bpy.app.background:
+            if bpy.app.timers.is_registered(_expire_pick):
+                bpy.app.timers.unregister(_expire_pick)
+            bpy.app.timers.register(_expire_pick, first_interval=PICK_SECONDS)
+    _redraw(context)
+
+
+def _expire_pick():
+    _state["pick"] = None
+    _remove("pick")
+    _redraw()
+
+
+def _draw_pick():
+    pick = _state["pick"]
+    if not pick:
+        return
+    import gpu
+    gpu.state.depth_test_set("NONE")
+    if pick["triangle"] is not None:
+        _draw("TRIS", pick["triangle"], TRIANGLE_COLOR)
+        _draw("LINES", _loop(pick["triangle"]), HIT_COLOR, width=2.0)
+    _draw("POINTS", [pick["point"]], HIT_COLOR, point_size=8.0)
+
+
+def _loop(points):
+    return [p for i in range(len(points)) for p in (points[i], points[(i + 1) % len(points)])]
+
+
+# --- the drag ----------------------------------------------------------------------------------
+
+def show_drag(drag, region_height):
+    """Draw ``drag`` (an ArcballDrag) until ``clear``: its ball, arc and axis."""
+    _state["drag"] = (drag, region_height)
+    _add("drag_2d", _draw_drag_2d, "POST_PIXEL")
+    _add("drag_3d", _draw_drag_3d, "POST_VIEW")
+
+
+def _region_xy(points_screen, height):
+    """Screen points (y down) -> region pixels (y up), for POST_PIXEL drawing."""
+    return [(float(x), float(height - y)) for x, y in points_screen]
+
+
+def ball_outline(drag, segments=96):
+    """The arcball's rim on the screen (y down): the whole region's ellipse for the lecture's
+    ball (the unit circle of the 2 × 2 square), the object's circle for Shoemake's."""
+    t = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)
+    if drag.ball == "lecture":
+        w, h = drag.view.width, drag.view.height
+        return np.c_[(np.cos(t) + 1) * w / 2, (1 - np.sin(t)) * h / 2]
+    return np.c_[drag.centre[0] + drag.radius * np.cos(t), drag.centre[1] - drag.radius * np.sin(t)]
+
+
+def arc_points(drag, samples=24):
+    """The arc dragged on the ball, from the first point to the last, as screen points (y down):
+    the great-circle arc between the two ball vectors, projected back orthographically."""
+    v0, v1 = drag._vector(drag.points[0]), drag._vector(drag.points[-1])
+    axis, angle = arcball.rotation_between(v0, v1)
+    if not axis.any():
+        return np.empty((0, 2))
+    vs = [arcball.rotate_vector(arcball.quaternion(axis, a), v0) for a in np.linspace(0, angle, samples)]
+    return np.array([ball_to_screen(drag, v) for v in vs])
+
+
+def ball_to_screen(drag, v):
+    if drag.ball == "lecture":
+        w, h = drag.view.width, drag.view.height
+        return np.array([(v[0] + 1) * w / 2, (1 - v[1]) * h / 2])
+    return np.array([drag.centre[0] + drag.radius * v[0], drag.centre[1] - drag.radius * v[1]])
+
+
+def _draw_drag_2d():
+    if not _state["drag"]:
+        return
+    drag, height = _state["drag"]
+    _draw("LINE_STRIP", _region_xy(np.vstack([ball_outline(drag), ball_outline(drag)[:1]]), height), BALL_COLOR)
+    arc = arc_points(drag)
+    if len(arc) > 1:
+        _draw("LINE_STRIP", _region_xy(arc, height), ARC_COLOR, width=3.0)
+    _draw("POINTS", _region_xy([drag.points[0], drag.points[-1]], height), ARC_COLOR, point_size=7.0)
+
+
+def _draw_drag_3d():
+    if not _state["drag"]:
+        return
+    drag, _ = _state["drag"]
+    axis_c, angle = arcball.axis_angle(drag.total_camera())
+    if not axis_c.any():
+        return
+    axis_w = drag.view_rotation.T @ axis_c
+    origin = np.array(drag.obj.matrix_world.translation)
+    size = max(float(np.abs(np.array(drag.obj.dimensions)).max()), 0.5)
+    import gpu
+    gpu.state.depth_test_set("NONE")
+    _draw("LINES", [origin - axis_w * size, origin + axis_w * size], AXIS_COLOR, width=2.0)
+
+
+def clear():
+    """Remove every draw handler and forget what was drawn (safe to call any number of times)."""
+    _state["pick"] = None
+    _state["drag"] = None
+    for name in list(_handlers):
+        _remove(name)
+    if bpy.app.timers.is_registered(_expire_pick):
+        bpy.app.timers.unregister(_expire_pick)
+    _redraw()
+
+
+def handlers():
+    """The names of the draw handlers in place (for the tests)."""
+    return sorted(_handlers)

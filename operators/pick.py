@@ -1,0 +1,127 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""``pickball.pick``: select the object under the mouse with the lecture's pipeline, the way
+Blender's click-select does (plain click, Shift toggles, Ctrl deselects, a click on nothing
+deselects all, clicking again at the same spot cycles to the next object behind)."""
+
+import bpy
+import numpy as np
+
+from ..addon import conventions, picking, rays, scene as adapter
+from . import overlay, preferences
+
+MODE_ITEMS = preferences.MODE_ITEMS
+CYCLE_RADIUS = 4  # pixels: a click this close to the last one cycles through what lies behind
+
+
+class PickState:
+    """Where the last pick was, for cycling (one per Blender session, as Blender's own)."""
+
+    last = None  # (region pointer, x, y)
+
+
+def view_of(context):
+    """The View of the 3D viewport region the operator runs in, or None."""
+    region, rv3d = context.region, context.region_data
+    if region is None or rv3d is None or getattr(context.area, "type", None) != "VIEW_3D":
+        return None
+    return adapter.view_from_region(region, rv3d)
+
+
+def selection_target(hit):
+    """What a click on a hit selects: the instancer for an instance (as Blender does)."""
+    return hit.instance if hit.instance is not None else hit.object
+
+
+def ray_at(view, x, y):
+    """The world ray through region point (x, y) (region coordinates: y up from the bottom)."""
+    return rays.screen_ray(*conventions.screen_from_region(x, y, view.height), view)
+
+
+def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact"):
+    """Pick at region point (x, y) and change the selection as Blender's click-select does.
+    Returns (selected object or None, its Hit or None)."""
+    view = view_of(context)
+    if view is None:
+        raise RuntimeError("picking needs a 3D viewport region")
+    depsgraph = context.evaluated_depsgraph_get()
+    items = adapter.pickables(depsgraph, context.view_layer)
+    origin, direction = ray_at(view, x, y)
+    hits, _ = picking.hits_along(items, origin, direction, mode)
+    targets, target_hits = [], []
+    for hit in hits:  # one entry per selectable object, nearest first
+        t = selection_target(hit)
+        if t not in targets:
+            targets.append(t)
+            target_hits.append(hit)
+    here = (context.region.as_pointer(), x, y)
+    last, PickState.last = PickState.last, here
+    view_layer = context.view_layer
+    active = view_layer.objects.active
+    if not targets:
+        if not (extend or deselect):
+            for obj in context.selected_objects:
+                obj.select_set(False)
+        overlay.show_pick(context, None)
+        return None, None
+    k = 0
+    cycling = (last is not None and last[0] == here[0]
+               and max(abs(last[1] - x), abs(last[2] - y)) <= CYCLE_RADIUS)
+    if cycling and active in targets and not (extend or deselect):
+        k = (targets.index(active) + 1) % len(targets)
+    obj, hit = targets[k], target_hits[k]
+    if deselect:
+        obj.select_set(False)
+    elif extend:
+        if obj.select_get() and obj == active:
+            obj.select_set(False)
+        else:
+            obj.select_set(True)
+            view_layer.objects.active = obj
+    else:
+        for other in context.selected_objects:
+            if other != obj:
+                other.select_set(False)
+        obj.select_set(True)
+        view_layer.objects.active = obj
+    overlay.show_pick(context, hit)
+    return (obj if obj.select_get() else None), hit
+
+
+class PICKBALL_OT_pick(bpy.types.Operator):
+    """Select the object under the mouse: the lecture's picking ray, bounding volumes and
+    triangles (Shift toggles, Ctrl deselects; clicking again cycles to the object behind)"""
+
+    bl_idname = "pickball.pick"
+    bl_label = "Pickball Pick"
+    bl_options = {"REGISTER", "UNDO"}
+
+    x: bpy.props.IntProperty(name="X", description="Region x, from the left")
+    y: bpy.props.IntProperty(name="Y", description="Region y, from the bottom")
+    extend: bpy.props.BoolProperty(name="Extend", description="Toggle the object in the selection")
+    deselect: bpy.props.BoolProperty(name="Deselect", description="Remove the object from the selection")
+    mode: bpy.props.EnumProperty(name="Mode", items=MODE_ITEMS, default="exact")
+
+    @classmethod
+    def poll(cls, context):
+        return context.mode == "OBJECT"
+
+    def invoke(self, context, event):
+        self.x, self.y = event.mouse_region_x, event.mouse_region_y
+        self.extend, self.deselect = event.shift, event.ctrl
+        if not self.properties.is_property_set("mode"):
+            self.mode = preferences.default(context, "pick_mode", self.mode)
+        return self.execute(context)
+
+    def execute(self, context):
+        if view_of(context) is None:
+            self.report({"ERROR"}, "Pickball Pick runs in a 3D viewport")
+            return {"CANCELLED"}
+        obj, hit = pick_at(context, self.x, self.y, extend=self.extend, deselect=self.deselect, mode=self.mode)
+        if hit is None:
+            self.report({"INFO"}, "Nothing under the mouse")
+        else:
+            self.report({"INFO"}, f"Picked {selection_target(hit).name} at {np.round(hit.location, 4).tolist()}")
+        return {"FINISHED"}
+
+
+classes = (PICKBALL_OT_pick,)

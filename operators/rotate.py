@@ -1,0 +1,195 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""``pickball.arcball_rotate``: press on an object to pick and grab it, drag to turn it with the
+lecture's arcball, release to confirm; Esc or right-click restores it exactly.
+
+The operator is thin: ``DragSession`` turns events into calls on ``addon.drag.ArcballDrag`` (the
+code path ``scripts/arcball.py`` shares) and on the overlay; it is a plain class, so the tests
+drive it with stand-in events.
+"""
+
+import bpy
+
+from ..addon import conventions, drag as dragging
+from . import overlay, pick, preferences
+
+NAVIGATION = {"MIDDLEMOUSE", "WHEELUPMOUSE", "WHEELDOWNMOUSE", "WHEELINMOUSE", "WHEELOUTMOUSE",
+              "TRACKPADPAN", "TRACKPADZOOM", "NDOF_MOTION", "NDOF_BUTTON_MENU"}
+AXES = {"X": 0, "Y": 1, "Z": 2}
+STATUS = ("Release LMB: confirm   Esc / RMB: cancel   X Y Z: world axis, twice: local axis   "
+          "Ctrl: snap 5°   Shift: precision")
+
+
+class DragSession:
+    """The modal state after a press on an object: waiting for motion, then dragging."""
+
+    def __init__(self, context, obj, hit, view, press_xy, ball, threshold, held=True):
+        self.obj = obj
+        self.view = view
+        self.press = press_xy  # region coordinates
+        self.threshold = threshold
+        # held: started by a press (the tool), confirmed on release.  Otherwise (menu, F3 search)
+        # the drag follows the mouse at once and a click or Enter confirms, as Blender's Rotate.
+        self.held = held
+        self.dragging = not held
+        self.drag = dragging.ArcballDrag(obj, view, self.screen(*press_xy), ball,
+                                         hit.item.geometry if hit is not None and hit.item else None)
+        self.context_area = context.area
+        self.workspace = context.workspace
+
+    def screen(self, x, y):
+        return conventions.screen_from_region(x, y, self.view.height)
+
+    def handle(self, context, event):
+        """One event: returns the operator's result set."""
+        self.obj.name  # noqa: B018 -- raises ReferenceError if the object is gone
+        kind, value = event.type, event.value
+        if kind in {"ESC", "RIGHTMOUSE"} and value == "PRESS":
+            self.drag.restore()
+            return {"CANCELLED"}
+        if (kind == "LEFTMOUSE" and value == ("RELEASE" if self.held else "PRESS")) or \
+                (kind in {"RET", "NUMPAD_ENTER"} and value == "PRESS"):
+            if self.dragging:
+                self.drag.keyframe_if_auto(context.scene)
+            return {"FINISHED"}
+        if kind in NAVIGATION and not self.dragging:
+            return {"PASS_THROUGH"}
+        if kind in AXES and value == "PRESS":
+            self.drag.set_constraint(AXES[kind])
+            self.update(context)
+        elif kind in {"LEFT_CTRL", "RIGHT_CTRL", "OSKEY"} and value in {"PRESS", "RELEASE"}:
+            self.drag.set_snap(value == "PRESS")
+            self.update(context)
+        elif kind in {"LEFT_SHIFT", "RIGHT_SHIFT"} and value in {"PRESS", "RELEASE"}:
+            self.drag.precision = value == "PRESS"
+            self.update(context)
+        elif kind in {"MOUSEMOVE", "INBETWEEN_MOUSEMOVE"}:
+            x, y = event.mouse_region_x, event.mouse_region_y
+            if not self.dragging:
+                if max(abs(x - self.press[0]), abs(y - self.press[1])) < self.threshold:
+                    return {"RUNNING_MODAL"}
+                self.dragging = True
+                overlay.show_drag(self.drag, self.view.height)
+            self.drag.snap = bool(event.ctrl)
+            self.drag.move(*self.screen(x, y))
+            self.update(context)
+        return {"RUNNING_MODAL"}
+
+    def update(self, context):
+        if self.dragging and self.context_area:
+            self.context_area.header_text_set(self.drag.header())
+            self.context_area.tag_redraw()
+
+    def end(self):
+        """Remove everything the session put up: header, status text, overlays."""
+        if self.context_area:
+            try:
+                self.context_area.header_text_set(None)
+            except ReferenceError:
+                pass
+        if self.workspace:
+            try:
+                self.workspace.status_text_set(None)
+            except ReferenceError:
+                pass
+        overlay.clear()
+
+
+class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
+    """Pick the object under the mouse and turn it with the lecture's arcball while dragging
+    (X/Y/Z constrain, Ctrl snaps, Shift for precision; Esc restores)"""
+
+    bl_idname = "pickball.arcball_rotate"
+    bl_label = "Pickball Arcball Rotate"
+    bl_options = {"REGISTER", "UNDO", "BLOCKING"}
+
+    ball: bpy.props.EnumProperty(name="Arcball", items=preferences.BALL_ITEMS, default="lecture")
+    mode: bpy.props.EnumProperty(name="Pick Mode", items=preferences.MODE_ITEMS, default="exact")
+
+    _session = None  # the running session, if any (file load and unregister end it)
+
+    @classmethod
+    def poll(cls, context):
+        return context.mode == "OBJECT"
+
+    def invoke(self, context, event):
+        if pick.view_of(context) is None:
+            self.report({"ERROR"}, "Pickball Arcball Rotate runs in a 3D viewport")
+            return {"CANCELLED"}
+        for name, pref in (("ball", "ball"), ("mode", "pick_mode")):
+            if not self.properties.is_property_set(name):
+                setattr(self, name, preferences.default(context, pref, getattr(self, name)))
+        x, y = event.mouse_region_x, event.mouse_region_y
+        held = event.type == "LEFTMOUSE" and event.value == "PRESS"
+        if held:  # the tool: pick what is under the mouse, then grab it
+            obj, hit = pick.pick_at(context, x, y, extend=event.shift, deselect=event.ctrl, mode=self.mode)
+            if obj is None or event.ctrl:
+                return {"FINISHED"}  # a click on nothing, or a deselect: the pick was all
+        else:  # the menu or F3 search: turn the active object
+            obj, hit = context.active_object, None
+            if obj is None or not obj.select_get():
+                self.report({"ERROR"}, "Select an object to rotate (or use the Pickball tool)")
+                return {"CANCELLED"}
+        if obj.library is not None:
+            self.report({"WARNING"}, f"'{obj.name}' is linked from a library: it cannot be rotated")
+            return {"FINISHED"} if held else {"CANCELLED"}
+        try:
+            session = DragSession(context, obj, hit if hit and pick.selection_target(hit) == obj else None,
+                                  pick.view_of(context), (x, y), self.ball,
+                                  context.preferences.inputs.drag_threshold_mouse, held)
+        except ValueError as exc:
+            self.report({"WARNING"}, str(exc))
+            return {"FINISHED"} if held else {"CANCELLED"}
+        if not held:
+            overlay.show_drag(session.drag, session.view.height)
+        self._session = session
+        PICKBALL_OT_arcball_rotate._session = session
+        context.workspace.status_text_set(STATUS)
+        context.window_manager.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        session = self._session
+        if session is None or PICKBALL_OT_arcball_rotate._session is not session:
+            return {"CANCELLED"}  # ended from outside (file load, unregister)
+        try:
+            result = session.handle(context, event)
+        except ReferenceError:
+            self.report({"WARNING"}, "The object being rotated is gone: drag cancelled")
+            result = {"CANCELLED"}
+        except Exception as exc:  # never leave the UI stuck in a half-done drag
+            try:
+                session.drag.restore()
+            except ReferenceError:
+                pass
+            self.report({"ERROR"}, f"Arcball drag failed and was cancelled: {exc}")
+            result = {"CANCELLED"}
+        if result & {"FINISHED", "CANCELLED"}:
+            self.finish()
+        return result
+
+    def finish(self):
+        if self._session is not None:
+            self._session.end()
+        if PICKBALL_OT_arcball_rotate._session is self._session:
+            PICKBALL_OT_arcball_rotate._session = None
+        self._session = None
+
+
+def end_running():
+    """End a running drag from outside (file load, unregister): clean up, restore nothing (the
+    file is going away, or the add-on is)."""
+    session = PICKBALL_OT_arcball_rotate._session
+    PICKBALL_OT_arcball_rotate._session = None
+    if session is not None:
+        session.end()
+    overlay.clear()
+
+
+def menu(self, context):
+    layout = self.layout
+    layout.separator()
+    layout.operator(pick.PICKBALL_OT_pick.bl_idname, text="Pickball Pick")
+    layout.operator(PICKBALL_OT_arcball_rotate.bl_idname, text="Pickball Arcball Rotate")
+
+
+classes = (PICKBALL_OT_arcball_rotate,)

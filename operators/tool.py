@@ -1,0 +1,39 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The Pickball tool in the 3D viewport's toolbar (Object Mode): left press picks and grabs,
+dragging turns the object with the arcball.  Its header shows the operator's options."""
+
+import bpy
+
+from . import rotate
+
+TOOL_ID = "pickball.tool"
+
+
+class PICKBALL_WT_tool(bpy.types.WorkSpaceTool):
+    bl_space_type = "VIEW_3D"
+    bl_context_mode = "OBJECT"
+    bl_idname = TOOL_ID
+    bl_label = "Pickball"
+    bl_description = ("Click to pick an object (the lecture's picking ray); drag to turn it with the "
+                      "arcball.  Shift toggles, Ctrl deselects; while dragging X/Y/Z constrain, Ctrl "
+                      "snaps, Shift for precision")
+    bl_icon = "ops.transform.rotate"
+    bl_widget = None
+    bl_keymap = (
+        (rotate.PICKBALL_OT_arcball_rotate.bl_idname, {"type": "LEFTMOUSE", "value": "PRESS"}, None),
+        (rotate.PICKBALL_OT_arcball_rotate.bl_idname, {"type": "LEFTMOUSE", "value": "PRESS", "shift": True}, None),
+        (rotate.PICKBALL_OT_arcball_rotate.bl_idname, {"type": "LEFTMOUSE", "value": "PRESS", "ctrl": True}, None),
+    )
+
+    def draw_settings(context, layout, tool):
+        props = tool.operator_properties(rotate.PICKBALL_OT_arcball_rotate.bl_idname)
+        layout.prop(props, "ball")
+        layout.prop(props, "mode")
+
+
+def register():
+    bpy.utils.register_tool(PICKBALL_WT_tool, after={"builtin.transform"}, separator=True)
+
+
+def unregister():
+    bpy.utils.unregister_tool(PICKBALL_WT_tool)

@@ -1,0 +1,102 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Turn an object with the arcball from the command line: the viewport operator's code path.
+
+    python scripts/arcball.py --blend F --object NAME [--camera NAME] [--resolution W H]
+        [--ball lecture|shoemake] --drag X0 Y0 X1 Y1 [X2 Y2 ...] [--save OUT.blend]
+    blender --background F --python scripts/arcball.py -- --object NAME ... (the same options)
+
+The drag's points are image coordinates of the camera's view at that resolution (origin
+top-left, y down, as in pick.py), so w × h is the image size.  Output on stdout, JSON only: one
+object with "object", "steps" (per pair of successive points "axis_camera", "axis_object",
+"angle" in radians), "matrix_world" (4 rows of 4) and "rotation_quaternion" (w, x, y, z of the
+world rotation).  Bad input: one line on stderr, exit status 2.
+"""
+
+import importlib.util
+import json
+from pathlib import Path
+
+_spec = importlib.util.spec_from_file_location("pickball_cli", Path(__file__).resolve().parent / "cli.py")
+cli = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(cli)
+cli.PROG = "arcball.py"
+
+
+def parse(argv):
+    p = cli.ArgumentParser(prog="arcball.py", description=__doc__.split("\n")[0])
+    p.add_argument("--blend", help="the .blend to load (with a blender binary: give it to blender)")
+    p.add_argument("--object", required=True, help="the object to turn")
+    p.add_argument("--camera", help="camera object (default: the scene camera)")
+    p.add_argument("--resolution", nargs=2, type=cli.positive_int, metavar=("W", "H"))
+    p.add_argument("--ball", choices=("lecture", "shoemake"), default="lecture")
+    p.add_argument("--drag", nargs="+", type=cli.finite_float, required=True, metavar="X Y",
+                   help="two or more points X0 Y0 X1 Y1 ...")
+    p.add_argument("--save", metavar="OUT.blend", help="save the turned scene here")
+    args = p.parse_args(argv)
+    if len(args.drag) < 4 or len(args.drag) % 2:
+        raise cli.UsageError("--drag needs pairs of numbers, at least two points: X0 Y0 X1 Y1 ...")
+    args.points = [tuple(args.drag[i:i + 2]) for i in range(0, len(args.drag), 2)]
+    return args
+
+
+def vec(v):
+    return [float(x) for x in v]
+
+
+def main():
+    out = cli.json_stdout()
+    try:
+        args = parse(cli.arguments())
+        import bpy
+        cli.load_pickball()
+        from pickball.addon import drag as dragging, scene as adapter
+        if args.blend:
+            cli.open_blend(bpy, args.blend)
+        elif not bpy.data.filepath:
+            given = cli.blend_given_to_blender()
+            raise cli.UsageError(f"cannot read {given}" if given else
+                                 "no scene: give --blend SCENE.blend (or the .blend to blender)")
+        scene = bpy.context.scene
+        camera = cli.find_camera(bpy, scene, args.camera)
+        obj = bpy.data.objects.get(args.object)
+        if obj is None:
+            raise cli.UsageError(f"no object named {args.object!r}")
+        if args.save and not Path(args.save).resolve().parent.is_dir():
+            raise cli.UsageError(f"cannot save to {args.save}: no such folder")
+        w, h = args.resolution or adapter.render_size(scene)
+        try:
+            view = adapter.view_from_camera(scene, camera, w, h)
+        except ValueError as exc:
+            raise cli.UsageError(str(exc)) from None
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        geometry = (adapter.read_geometry(obj.evaluated_get(depsgraph))
+                    if obj.type in adapter.GEOMETRY_TYPES else None)
+        try:
+            drag = dragging.ArcballDrag(obj, view, args.points[0], args.ball, geometry)
+        except ValueError as exc:
+            raise cli.UsageError(str(exc)) from None
+    except cli.UsageError as exc:
+        cli.fail(str(exc))
+
+    for x, y in args.points[1:]:
+        drag.move(x, y)
+    drag.keyframe_if_auto(scene)
+    bpy.context.view_layer.update()
+    result = {
+        "object": obj.name,
+        "ball": args.ball,
+        "resolution": [w, h],
+        "steps": [{"axis_camera": vec(a_c), "axis_object": vec(a_o), "angle": float(angle)}
+                  for a_c, a_o, angle in drag.steps],
+        "matrix_world": [vec(row) for row in obj.matrix_world],
+        "rotation_quaternion": vec(obj.matrix_world.to_quaternion()),
+    }
+    if args.save:
+        with cli.captured_output():
+            bpy.ops.wm.save_as_mainfile(filepath=str(Path(args.save).resolve()))
+    out.write(json.dumps(result) + "\n")
+    out.flush()
+
+
+if __name__ == "__main__":
+    main()
