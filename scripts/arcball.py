@@ -24,10 +24,8 @@ cli.PROG = "arcball.py"
 
 def parse(argv):
     p = cli.ArgumentParser(prog="arcball.py", description=__doc__.split("\n")[0])
-    p.add_argument("--blend", help="the .blend to load (with a blender binary: give it to blender)")
+    cli.add_scene_options(p)
     p.add_argument("--object", required=True, help="the object to turn")
-    p.add_argument("--camera", help="camera object (default: the scene camera)")
-    p.add_argument("--resolution", nargs=2, type=cli.positive_int, metavar=("W", "H"))
     p.add_argument("--ball", choices=("lecture", "shoemake"), default="lecture")
     p.add_argument("--drag", nargs="+", type=cli.finite_float, required=True, metavar="X Y",
                    help="two or more points X0 Y0 X1 Y1 ...")
@@ -50,13 +48,7 @@ def main():
         import bpy
         cli.load_pickball()
         from pickball.addon import drag as dragging, scene as adapter
-        if args.blend:
-            cli.open_blend(bpy, args.blend)
-        elif not bpy.data.filepath:
-            given = cli.blend_given_to_blender()
-            raise cli.UsageError(f"cannot read {given}" if given else
-                                 "no scene: give --blend SCENE.blend (or the .blend to blender)")
-        scene = bpy.context.scene
+        scene = cli.load_scene(bpy, args.blend)
         camera = cli.find_camera(bpy, scene, args.camera)
         obj = bpy.data.objects.get(args.object)
         if obj is None:

@@ -149,3 +149,22 @@ def find_camera(bpy, scene, name=None):
     if scene.camera is None:
         raise UsageError(f"scene {scene.name!r} has no camera: give --camera NAME")
     return scene.camera
+
+
+def add_scene_options(parser):
+    """The options every Pickball command line shares: the scene and the camera view."""
+    parser.add_argument("--blend", help="the .blend to load (with a blender binary: give it to blender)")
+    parser.add_argument("--camera", help="camera object (default: the scene camera)")
+    parser.add_argument("--resolution", nargs=2, type=positive_int, metavar=("W", "H"),
+                        help="image size (default: the render size × percentage)")
+
+
+def load_scene(bpy, blend):
+    """Load ``blend``, or, under a blender binary, take the .blend blender has read."""
+    if blend:
+        open_blend(bpy, blend)
+    elif not bpy.data.filepath:
+        given = blend_given_to_blender()
+        raise UsageError(f"cannot read {given}" if given else
+                         "no scene: give --blend SCENE.blend (or the .blend to blender)")
+    return bpy.context.scene

@@ -25,9 +25,7 @@ cli.PROG = "pick.py"
 
 def parse(argv):
     p = cli.ArgumentParser(prog="pick.py", description=__doc__.split("\n")[0])
-    p.add_argument("--blend", help="the .blend to load (with a blender binary: give it to blender)")
-    p.add_argument("--camera", help="camera object (default: the scene camera)")
-    p.add_argument("--resolution", nargs=2, type=cli.positive_int, metavar=("W", "H"))
+    cli.add_scene_options(p)
     p.add_argument("--mode", choices=("exact", "sphere", "box"), default="exact")
     p.add_argument("--pixel", nargs=2, type=cli.finite_float, action=Query, dest="queries", metavar=("X", "Y"))
     p.add_argument("--ray", nargs=6, type=cli.finite_float, action=Query, dest="queries",
@@ -96,13 +94,7 @@ def main():
         import bpy
         cli.load_pickball()
         from pickball.addon import picking, rays, scene as adapter
-        if args.blend:
-            cli.open_blend(bpy, args.blend)
-        elif not bpy.data.filepath:
-            given = cli.blend_given_to_blender()
-            raise cli.UsageError(f"cannot read {given}" if given else
-                                 "no scene: give --blend SCENE.blend (or the .blend to blender)")
-        scene = bpy.context.scene
+        scene = cli.load_scene(bpy, args.blend)
         view = None
         if pixels:
             camera = cli.find_camera(bpy, scene, args.camera)

@@ -76,6 +76,15 @@ def make_object(name="Obj", mode="XYZ", scale=(1, 1, 1), rotation=(0.3, -0.5, 1.
 DRAG = [(300, 200), (330, 215), (370, 240), (420, 250), (470, 300), (600, 420)]
 
 
+def drag_along(pb, obj, view, points=DRAG, **kw):
+    """Drag ``obj`` through ``points`` (screen, y down); returns (world before, world after)."""
+    before = world(obj)
+    drag = pb.addon.drag.ArcballDrag(obj, view, points[0], **kw)
+    for p in points[1:]:
+        drag.move(*p)
+    return before, world(obj), drag
+
+
 def world(obj):
     bpy.context.view_layer.update()
     return np.array(obj.matrix_world)
@@ -124,11 +133,7 @@ def test_drag_turns_the_object_as_the_slides_say(pb, camera_view, mode):
     """For each rotation mode: the new world rotation is the slides' rotation after the old one,
     about the object's own origin: location and scale unchanged."""
     obj = make_object(mode=mode, scale=(1.5, 0.7, 1.1))
-    before = world(obj)
-    drag = pb.addon.drag.ArcballDrag(obj, camera_view, DRAG[0])
-    for p in DRAG[1:]:
-        drag.move(*p)
-    after = world(obj)
+    before, after, drag = drag_along(pb, obj, camera_view)
     q = slide_rotation(DRAG, camera_view.view_matrix)
     expect = np.array(q.to_matrix()) @ before[:3, :3]
     np.testing.assert_allclose(after[:3, :3], expect, atol=2e-5)
@@ -145,10 +150,7 @@ def test_drag_turns_the_object_as_the_slides_say(pb, camera_view, mode):
 
 def test_no_shear_under_non_uniform_scale_and_mirror(pb, camera_view):
     obj = make_object(scale=(2.0, -0.5, 0.8))
-    drag = pb.addon.drag.ArcballDrag(obj, camera_view, DRAG[0])
-    for p in DRAG[1:]:
-        drag.move(*p)
-    m = world(obj)[:3, :3]
+    m = drag_along(pb, obj, camera_view)[1][:3, :3]
     cols = m / np.linalg.norm(m, axis=0)
     np.testing.assert_allclose(cols.T @ cols, np.eye(3), atol=1e-6)  # still rotation · scale
     np.testing.assert_allclose(np.linalg.norm(m, axis=0), [2.0, 0.5, 0.8], atol=1e-5)
@@ -170,11 +172,7 @@ def test_parented_and_constrained(pb, camera_view):
     obj.parent = parent
     con = obj.constraints.new("COPY_LOCATION")
     con.target, con.use_offset = target, True
-    before = world(obj)
-    drag = pb.addon.drag.ArcballDrag(obj, camera_view, DRAG[0])
-    for p in DRAG[1:]:
-        drag.move(*p)
-    after = world(obj)
+    before, after, _ = drag_along(pb, obj, camera_view)
     q = slide_rotation(DRAG, camera_view.view_matrix)
     np.testing.assert_allclose(after[:3, :3], np.array(q.to_matrix()) @ before[:3, :3], atol=2e-5)
     np.testing.assert_allclose(after[:3, 3], before[:3, 3], atol=1e-5)
