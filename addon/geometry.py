@@ -1,34 +1,56 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""An object's pickable geometry in its own space: triangles and their bounding volumes.
+"""An object's pickable geometry in its own space: triangles, their bounding volumes, and the
+hierarchy of cluster volumes under them.
 
 Built once per evaluated geometry from flat arrays (as ``foreach_get`` reads them) and shared by
-every instance of it; moving the object or the view changes only the ray.
+every instance of it; moving the object or the view changes only the ray.  The triangles are kept
+as float32 vertex triples in Morton order (Blender's own precision; the tests are solved in
+float64), with the mesh polygon and the loop-triangle index of each: 44 bytes a triangle, plus
+about two for the clusters.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import bounds
+from . import bounds, clusters as cluster_tree
 
 
 @dataclass(frozen=True)
 class Geometry:
-    """Triangles <a, b, c> (T, 3) each, the mesh polygon each came from, and the bounds."""
-
-    a: np.ndarray
-    b: np.ndarray
-    c: np.ndarray
-    polygon: np.ndarray      # (T,) int: the mesh face (n-gons included) of each triangle
-    triangle: np.ndarray     # (T,) int: the loop-triangle index in the mesh
+    tri_a: np.ndarray        # (T, 3) float32, Morton order
+    tri_b: np.ndarray
+    tri_c: np.ndarray
+    polygon: np.ndarray      # (T,) int32: the mesh face (n-gons included) of each triangle
+    triangle: np.ndarray     # (T,) int32: its loop-triangle index in the mesh
     sphere_centre: np.ndarray
     sphere_radius: float
     box_min: np.ndarray
     box_max: np.ndarray
+    clusters: cluster_tree.Clusters | None
 
     @property
     def empty(self):
-        return len(self.a) == 0
+        return len(self.tri_a) == 0
+
+    # float64 views of the vertices, for the callers that want them whole (tests, drawing)
+    a = property(lambda self: self.tri_a.astype(np.float64))
+    b = property(lambda self: self.tri_b.astype(np.float64))
+    c = property(lambda self: self.tri_c.astype(np.float64))
+
+    @property
+    def nbytes(self):
+        """The memory the geometry holds (its arrays)."""
+        own = sum(x.nbytes for x in (self.tri_a, self.tri_b, self.tri_c, self.polygon, self.triangle))
+        return own + (self.clusters.nbytes if self.clusters else 0)
+
+    def vertices_of(self, k):
+        """The three vertices (float64) of the triangle stored at index k."""
+        return tuple(np.asarray(x[k], dtype=np.float64) for x in (self.tri_a, self.tri_b, self.tri_c))
+
+    def index_of_triangle(self, triangle):
+        """Where the mesh's loop triangle ``triangle`` is stored."""
+        return int(np.flatnonzero(self.triangle == triangle)[0])
 
     @classmethod
     def from_arrays(cls, vertices, triangles, polygons=None):
@@ -37,24 +59,29 @@ class Geometry:
         Triangles with a non-finite vertex (NaN, inf) are dropped: they cannot be hit, and they must
         not poison the bounds.  A geometry with no triangle left is empty: never hit.
         """
-        v = np.asarray(vertices, dtype=float).reshape(-1, 3)
+        v = np.asarray(vertices, dtype=np.float32).reshape(-1, 3)
         tri = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
-        poly = (np.arange(len(tri)) if polygons is None else np.asarray(polygons, dtype=np.int64)).reshape(-1)
-        index = np.arange(len(tri))
+        poly = (np.arange(len(tri)) if polygons is None else np.asarray(polygons)).astype(np.int32).reshape(-1)
+        index = np.arange(len(tri), dtype=np.int32)
         if len(tri):
-            finite = np.isfinite(v).all(axis=1)
-            keep = finite[tri].all(axis=1)
-            tri, poly, index = tri[keep], poly[keep], index[keep]
+            keep = np.isfinite(v).all(axis=1)[tri].all(axis=1)
+            if not keep.all():
+                tri, poly, index = tri[keep], poly[keep], index[keep]
+        if not len(tri):
+            empty = np.zeros((0, 3), np.float32)
+            return cls(empty, empty, empty, poly[:0], index[:0], np.zeros(3), -1.0,
+                       np.full(3, np.inf), np.full(3, -np.inf), None)
+        used = np.zeros(len(v), dtype=bool)
+        used[tri.ravel()] = True
+        pts = v[used].astype(np.float64)
+        centre, radius = bounds.bounding_sphere(pts)
+        lo, hi = bounds.aabb(pts)
         a, b, c = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
-        if len(tri):
-            pts = v[np.unique(tri)]
-            centre, radius = bounds.bounding_sphere(pts)
-            lo, hi = bounds.aabb(pts)
-        else:
-            centre, radius = np.zeros(3), -1.0
-            lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-        return cls(a, b, c, poly, index, centre, float(radius), lo, hi)
+        order = cluster_tree.morton_order((a + b + c) / 3.0)
+        a, b, c, poly, index = a[order], b[order], c[order], poly[order], index[order]
+        tree = cluster_tree.build(a, b, c, float(np.abs(hi - lo).max()))
+        return cls(a, b, c, poly, index, centre, float(radius), lo, hi, tree)
 
     def points(self):
         """The distinct vertices the triangles use (for the tightness report and the tests)."""
-        return np.unique(np.concatenate([self.a, self.b, self.c]), axis=0)
+        return np.unique(np.concatenate([self.tri_a, self.tri_b, self.tri_c]), axis=0).astype(np.float64)

@@ -6,6 +6,8 @@ nothing of Blender: the scene adapter (``scene.py``) hands it ``Pickable`` items
 
 Per item, as the lecture orders it: the ray into the object's space (step 3), the bounding
 volumes (step 4), the triangles (step 5); then the nearest hit across objects by world distance.
+Steps 3 and 4 run for all items at once (their inverse world matrices and bounds stacked); step 5
+only for the items whose volumes the ray passes, through each geometry's cluster hierarchy.
 """
 
 from dataclasses import dataclass, field
@@ -13,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from . import bounds, rays, triangles
+from . import bounds, clusters, rays
 from .geometry import Geometry
+from .triangles import cross3, dot3
 
 #: ``exact``: bounding sphere and box cull, then triangles.  ``sphere`` / ``box``: bounds only.
 MODES = ("exact", "sphere", "box")
@@ -36,6 +39,10 @@ class Pickable:
     def __post_init__(self):
         object.__setattr__(self, "inverse_world", rays.inverse_world(self.matrix_world))
 
+    @property
+    def label(self):
+        return self.name if self.instance_name is None else f"{self.instance_name}/{self.name}"
+
 
 @dataclass
 class Hit:
@@ -56,6 +63,39 @@ class Hit:
     item: Any = None              # the Pickable hit (its geometry, matrices)
 
 
+class PickScene:
+    """Pickable items with their per-object arrays stacked once, for steps 3 and 4 over all of
+    them at a time.  Build one per scene state and pick through it as often as needed."""
+
+    def __init__(self, items):
+        self.items = [i for i in items if i.inverse_world is not None and not i.geometry.empty]
+        n = len(self.items)
+        self.inverse = np.array([i.inverse_world for i in self.items]).reshape(n, 4, 4)
+        self.centres = np.array([i.geometry.sphere_centre for i in self.items]).reshape(n, 3)
+        self.radii = np.array([i.geometry.sphere_radius for i in self.items]).reshape(n)
+        self.box_min = np.array([i.geometry.box_min for i in self.items]).reshape(n, 3)
+        self.box_max = np.array([i.geometry.box_max for i in self.items]).reshape(n, 3)
+
+    @classmethod
+    def of(cls, items):
+        return items if isinstance(items, cls) else cls(items)
+
+    def object_rays(self, origin_w, direction_w):
+        """Step 3 for every item: (s, d), each (N, 3), by the inverse world matrices."""
+        lin, tr = self.inverse[:, :3, :3], self.inverse[:, :3, 3]
+        s = dot3(lin, origin_w[None, None, :]) + tr
+        d = dot3(lin, direction_w[None, None, :])
+        return s, d
+
+    def bounds_t(self, s, d, mode):
+        """Step 4 for every item: the sphere's and the box's smallest positive t (inf: missed;
+        0 for a volume the mode does not test)."""
+        n = len(self.items)
+        t_sphere = bounds.ray_sphere(s, d, self.centres, self.radii) if mode != "box" else np.zeros(n)
+        t_box = bounds.ray_aabb(s, d, self.box_min, self.box_max) if mode != "sphere" else np.zeros(n)
+        return t_sphere, t_box
+
+
 def world_normal(normal_object, inverse_world):
     """An object-space normal into world space: by the inverse transpose of M_world, renormalised
     (so non-uniform and negative scale keep it perpendicular to the surface)."""
@@ -64,25 +104,18 @@ def world_normal(normal_object, inverse_world):
     return n / length if length > 0 else n
 
 
-def _hit_item(item, origin_w, direction_w, mode):
-    """(passed_bounds, Hit or None) for one item."""
+def _hit(item, s, d, mode, t_sphere, t_box, origin_w):
+    """The item's Hit, or None, once its bounding volumes passed."""
     geo = item.geometry
-    if item.inverse_world is None or geo.empty:
-        return False, None
-    s, d = rays.object_ray(origin_w, direction_w, item.inverse_world)
-    m = item.matrix_world
-    t_sphere = float(bounds.ray_sphere(s, d, geo.sphere_centre, geo.sphere_radius)) if mode != "box" else 0.0
-    t_box = float(bounds.ray_aabb(s, d, geo.box_min, geo.box_max)) if mode != "sphere" else 0.0
-    if not (np.isfinite(t_sphere) and np.isfinite(t_box)):
-        return False, None
     if mode == "exact":
-        found = triangles.nearest_triangle(s, d, geo.a, geo.b, geo.c)
+        found = clusters.nearest(s, d, geo)
         if found is None:
-            return True, None
+            return None
         k, t, u, v = found
         w = 1.0 - u - v
-        p = u * geo.a[k] + v * geo.b[k] + w * geo.c[k]
-        n_obj = np.cross(geo.b[k] - geo.a[k], geo.c[k] - geo.a[k])
+        a, b, c = geo.vertices_of(k)
+        p = u * a + v * b + w * c
+        n_obj = cross3(b - a, c - a)
         polygon, tri, bary = int(geo.polygon[k]), int(geo.triangle[k]), (u, v, w)
     else:
         t = t_sphere if mode == "sphere" else t_box
@@ -96,29 +129,39 @@ def _hit_item(item, origin_w, direction_w, mode):
             n_obj = np.zeros(3)
             n_obj[axis] = -1.0 if side == 0 else 1.0
         polygon = tri = bary = None
+    m = item.matrix_world
     location = m[:3, :3] @ p + m[:3, 3]
-    hit = Hit(item.object, item.name, item.instance, item.instance_name, polygon, tri, location,
-              world_normal(n_obj, item.inverse_world), float(np.linalg.norm(location - origin_w)),
-              bary, float(t), item=item)
-    return True, hit
+    return Hit(item.object, item.name, item.instance, item.instance_name, polygon, tri, location,
+               world_normal(n_obj, item.inverse_world), float(np.linalg.norm(location - origin_w)),
+               bary, float(t), item=item)
+
+
+def check_ray(origin_w, direction_w):
+    origin_w = np.asarray(origin_w, dtype=float).reshape(3)
+    direction_w = np.asarray(direction_w, dtype=float).reshape(3)
+    if not (np.isfinite(origin_w).all() and np.isfinite(direction_w).all()) or not direction_w.any():
+        raise ValueError("a ray needs a finite origin and a finite, non-zero direction")
+    return origin_w, direction_w
 
 
 def hits_along(items, origin_w, direction_w, mode="exact"):
     """Every item's nearest hit along the world ray, nearest first (the order click-cycling steps
-    through), and the names of the items whose bounding volumes the ray passed.
+    through), and the labels of the items whose bounding volumes the ray passed.
 
     Hits are compared by world distance: object-space lengths differ between objects."""
     if mode not in MODES:
         raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
-    origin_w = np.asarray(origin_w, dtype=float)
-    direction_w = np.asarray(direction_w, dtype=float)
-    if not (np.isfinite(origin_w).all() and np.isfinite(direction_w).all()) or not direction_w.any():
-        raise ValueError("a ray needs a finite origin and a finite, non-zero direction")
-    passed, found = [], []
-    for item in items:
-        ok, hit = _hit_item(item, origin_w, direction_w, mode)
-        if ok:
-            passed.append(item.name if item.instance_name is None else f"{item.instance_name}/{item.name}")
+    origin_w, direction_w = check_ray(origin_w, direction_w)
+    scene = PickScene.of(items)
+    if not scene.items:
+        return [], []
+    s, d = scene.object_rays(origin_w, direction_w)
+    t_sphere, t_box = scene.bounds_t(s, d, mode)
+    passed_idx = np.flatnonzero(np.isfinite(t_sphere) & np.isfinite(t_box))
+    passed = [scene.items[k].label for k in passed_idx]
+    found = []
+    for k in passed_idx:
+        hit = _hit(scene.items[k], s[k], d[k], mode, t_sphere[k], t_box[k], origin_w)
         if hit is not None:
             found.append(hit)
     found.sort(key=lambda h: h.distance)

@@ -77,19 +77,85 @@ def view_from_camera(scene, camera, width=None, height=None):
 
 # --- geometry ---------------------------------------------------------------------------------
 
+def _attribute(mesh, name, size, dtype, field):
+    """An attribute's data by foreach_get (a plain copy on Blender's side), or None."""
+    attr = mesh.attributes.get(name)
+    if attr is None:
+        return None
+    out = np.empty(size, dtype=dtype)
+    attr.data.foreach_get(field, out)
+    return out
+
+
 def mesh_arrays(mesh):
-    """(vertices (V, 3), loop triangles (T, 3), polygon index (T,)) of a mesh, by foreach_get."""
-    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
-    mesh.vertices.foreach_get("co", co)
+    """(vertices (V, 3) float32, loop triangles (T, 3) vertex indices, polygon index (T,)) of a
+    mesh, by foreach_get.
+
+    Meshes of triangles and quads are triangulated here as Blender triangulates them (a triangle
+    as it is; a quad along its 0–2 diagonal, or 1–3 when 0–2 folds it: the same test as Blender's
+    tessellation), from the corner-vertex attribute, which reads as one copy; meshes with n-gons
+    read Blender's own loop triangles.  ``tests/test_scale.py`` checks both against
+    ``Mesh.loop_triangles``.
+    """
+    nv, nl, nf = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
+    co = _attribute(mesh, "position", nv * 3, np.float32, "vector")
+    if co is None:
+        co = np.empty(nv * 3, dtype=np.float32)
+        mesh.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    corner_vert = _attribute(mesh, ".corner_vert", nl, np.int32, "value")
+    if corner_vert is not None and nf and nl in (3 * nf, 4 * nf):
+        size = nl // nf
+        corners = corner_vert.reshape(nf, size)
+        if size == 3:
+            return co, corners, np.arange(nf, dtype=np.int32)
+        return (co, *_quads(co, corners, np.arange(nf, dtype=np.int32), np.arange(nf, dtype=np.int32)))
+    if corner_vert is not None and nf:
+        start = np.empty(nf, dtype=np.int32)
+        mesh.polygons.foreach_get("loop_start", start)
+        total = np.diff(np.append(start, nl))
+        if total.max() <= 4:
+            return (co, *_mixed(co, corner_vert, start, total))
     tris = mesh.loop_triangles
-    if len(tris) == 0 and len(mesh.polygons):
-        mesh.calc_loop_triangles()
-        tris = mesh.loop_triangles
     tri = np.empty(len(tris) * 3, dtype=np.int32)
     tris.foreach_get("vertices", tri)
     poly = np.empty(len(tris), dtype=np.int32)
     tris.foreach_get("polygon_index", poly)
-    return co.reshape(-1, 3).astype(float), tri.reshape(-1, 3), poly
+    return co, tri.reshape(-1, 3), poly
+
+
+def _quads(co, corners, faces, first_tri):
+    """Quads (F, 4) of vertex indices -> their two triangles each, in Blender's order and split."""
+    p = co[corners]  # (F, 4, 3)
+    d12, d13, d14 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
+    flip = (np.cross(d12, d13) * np.cross(d14, d13)).sum(-1) > 0  # 0–2 folds the quad
+    t0 = np.where(flip[:, None], corners[:, [0, 1, 3]], corners[:, [0, 1, 2]])
+    t1 = np.where(flip[:, None], corners[:, [1, 2, 3]], corners[:, [0, 2, 3]])
+    tri = np.empty((2 * len(corners), 3), dtype=np.int32)
+    poly = np.empty(2 * len(corners), dtype=np.int32)
+    tri[0::2], tri[1::2] = t0, t1
+    poly[0::2] = poly[1::2] = faces
+    return tri, poly
+
+
+def _mixed(co, corner_vert, start, total):
+    """Triangles and quads mixed: each face's triangles at loop_start − 2·face, in face order."""
+    nf = len(start)
+    faces = np.arange(nf, dtype=np.int32)
+    first = start - 2 * faces
+    ntri = int(first[-1] + total[-1] - 2)
+    tri = np.empty((ntri, 3), dtype=np.int32)
+    poly = np.empty(ntri, dtype=np.int32)
+    is_tri = total == 3
+    ft = faces[is_tri]
+    tri[first[ft]] = corner_vert[start[ft, None] + np.arange(3)]
+    poly[first[ft]] = ft
+    fq = faces[~is_tri]
+    if len(fq):
+        qt, qp = _quads(co, corner_vert[start[fq, None] + np.arange(4)], fq, first[fq])
+        tri[first[fq]], tri[first[fq] + 1] = qt[0::2], qt[1::2]
+        poly[first[fq]] = poly[first[fq] + 1] = fq
+    return tri, poly
 
 
 def read_geometry(obj_eval):
@@ -104,6 +170,78 @@ def read_geometry(obj_eval):
         obj_eval.to_mesh_clear()
 
 
+class GeometryCache:
+    """Object-space geometry, kept between picks: moving an object or the view reuses it (the
+    lecture's reason for testing in object space).  An object whose geometry the depsgraph
+    re-evaluates (a mesh edit, a modifier) loses its entries; so does one that is gone (not seen
+    by the last full pass over the depsgraph); a file load clears everything."""
+
+    def __init__(self):
+        self.entries = {}   # key -> Geometry;  key = (owner session_uid, which geometry)
+        self.builds = 0     # how many geometries were read and built (for tests and benchmarks)
+
+    def get(self, key, read):
+        geo = self.entries.get(key)
+        if geo is None:
+            geo = self.entries[key] = read()
+            self.builds += 1
+        return geo
+
+    def drop_owner(self, uid):
+        for key in [k for k in self.entries if k[0] == uid]:
+            del self.entries[key]
+
+    def clear(self):
+        self.entries.clear()
+
+    @property
+    def nbytes(self):
+        return sum(g.nbytes for g in self.entries.values())
+
+    @property
+    def triangles(self):
+        return sum(len(g.tri_a) for g in self.entries.values())
+
+    def on_depsgraph_update(self, scene, depsgraph):
+        """depsgraph_update_post: forget the geometry of the objects re-evaluated (an edit of
+        object data comes with an update of every object using it)."""
+        for update in depsgraph.updates:
+            if update.is_updated_geometry and isinstance(update.id, bpy.types.Object):
+                self.drop_owner(update.id.original.session_uid)
+
+    def on_load(self, *_args):
+        self.clear()
+
+
+CACHE = GeometryCache()
+
+
+@bpy.app.handlers.persistent
+def _depsgraph_update_post(scene, depsgraph):
+    CACHE.on_depsgraph_update(scene, depsgraph)
+
+
+@bpy.app.handlers.persistent
+def _load_post(*args):
+    CACHE.on_load(*args)
+
+
+def track_updates(enable=True):
+    """Keep CACHE in step with Blender (the add-on calls this in register and unregister; the
+    first pick does it for scripts).  Idempotent."""
+    for handlers, fn in ((bpy.app.handlers.depsgraph_update_post, _depsgraph_update_post),
+                         (bpy.app.handlers.load_post, _load_post),
+                         (bpy.app.handlers.load_pre, _load_post)):
+        present = [h for h in handlers if getattr(h, "__name__", "") == fn.__name__
+                   and getattr(h, "__module__", "") == fn.__module__]
+        for h in present:
+            handlers.remove(h)
+        if enable:
+            handlers.append(fn)
+    if not enable:
+        CACHE.clear()
+
+
 def is_pickable(obj, view_layer, selectable_only=True):
     """Hidden (eye), disabled in viewports, in an excluded or hidden collection: not pickable.
     With ``selectable_only``, neither is an unselectable object (``hide_select``, its own or a
@@ -115,17 +253,32 @@ def is_pickable(obj, view_layer, selectable_only=True):
     return True
 
 
-def pickables(depsgraph, view_layer=None, selectable_only=True):
+def geometry_key(inst, ob, owner):
+    """Which geometry an instance shows, as a cache key (owner's session_uid, tag): an object's
+    own evaluated geometry (also what its collection and vertex instances show), or one of the
+    geometries an object makes as instances of its own (a curve's mesh, geometry-nodes
+    instances), told apart by their evaluated data."""
+    if inst.is_instance and owner == ob.original and ob.data is not None:
+        return (owner.session_uid, ob.data.as_pointer())
+    return (ob.original.session_uid, 0)
+
+
+def pickables(depsgraph, view_layer=None, selectable_only=True, cache=None):
     """Everything the depsgraph draws as geometry, as Pickable items: one per instance.
 
     A hit reports the original object (not the evaluated copy) and, for an instance, the original
     instancer (the collection-instance empty, the vertex or geometry-nodes instancer).  Visibility
     is the instancer's for instances (the instanced objects may live in an excluded collection).
-    Instances of one geometry share one Geometry.
+    Instances of one geometry share one Geometry; geometry comes from ``cache`` (default: the
+    module's CACHE, kept up to date by ``track_updates``), read only when it is not there.
     """
+    if cache is None:
+        cache = CACHE
+        if _depsgraph_update_post not in bpy.app.handlers.depsgraph_update_post:
+            track_updates()
     view_layer = view_layer or depsgraph.view_layer
-    shared = {}
     items = []
+    seen = set()
     for inst in depsgraph.object_instances:
         ob = inst.object
         if ob.type not in GEOMETRY_TYPES:
@@ -133,10 +286,9 @@ def pickables(depsgraph, view_layer=None, selectable_only=True):
         owner = inst.parent.original if inst.is_instance and inst.parent else ob.original
         if not is_pickable(owner, view_layer, selectable_only):
             continue
-        key = ob.data.as_pointer() if ob.type == "MESH" and ob.data else ("object", ob.original.name)
-        geo = shared.get(key)
-        if geo is None:
-            geo = shared[key] = read_geometry(ob)
+        key = geometry_key(inst, ob, owner)
+        seen.add(key)
+        geo = cache.get(key, lambda: read_geometry(ob))
         original = ob.original
         # (an object's own geometry-set instances, e.g. a curve's mesh or geometry-nodes output,
         # have the object itself as instancer: those are not instances of another object)
@@ -144,4 +296,10 @@ def pickables(depsgraph, view_layer=None, selectable_only=True):
         items.append(Pickable(original, original.name, instancer,
                               instancer.name if instancer else None,
                               matrix(inst.matrix_world), geo, inst.is_instance))
+    unseen = [k for k in cache.entries if k not in seen]
+    if unseen:  # keep what is only hidden now; free what is gone from the file
+        alive = {o.session_uid for o in bpy.data.objects}
+        for key in unseen:
+            if key[0] not in alive:
+                del cache.entries[key]
     return items

@@ -25,21 +25,35 @@ import numpy as np
 PARALLEL_EPS = 1e-12
 
 
-def cramer_determinants(s, d, a, b, c):
-    """The four determinants of the slide for one ray (s, d) against triangles <a, b, c>.
+def dot3(x, y):
+    """x · y over the last axis, written out: the same rounding whatever the arrays' shapes
+    (a BLAS product may round differently for one ray and for a million)."""
+    return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] + x[..., 2] * y[..., 2]
 
-    a, b, c are (T, 3).  Returns (det, det_t, det_u, det_v), each (T,):
+
+def cross3(x, y):
+    """x × y over the last axis, written out (see ``dot3``)."""
+    return np.stack([x[..., 1] * y[..., 2] - x[..., 2] * y[..., 1],
+                     x[..., 2] * y[..., 0] - x[..., 0] * y[..., 2],
+                     x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]], axis=-1)
+
+
+def cramer_determinants(s, d, a, b, c):
+    """The four determinants of the slide for rays (s, d) against triangles <a, b, c>.
+
+    a, b, c are (T, 3) (float32 or float64: computed in float64); s and d (3,) or (T, 3).
+    Returns (det, det_t, det_u, det_v), each (T,):
     det = |d A B|, det_t = |S A B|, det_u = |d S B|, det_v = |d A S|.
     """
+    a, b, c = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
     A = c - a
     B = c - b
     S = c - s
-    AxB = np.cross(A, B)
-    SxB = np.cross(S, B)
-    det = AxB @ d
-    det_t = (S * AxB).sum(-1)
-    det_u = SxB @ d
-    det_v = -(np.cross(S, A) @ d)  # |d A S| = d · (A × S) = −d · (S × A)
+    AxB = cross3(A, B)
+    det = dot3(AxB, d)
+    det_t = dot3(S, AxB)
+    det_u = dot3(cross3(S, B), d)
+    det_v = dot3(cross3(A, S), d)  # |d A S| = d · (A × S)
     return det, det_t, det_u, det_v
 
 
@@ -53,7 +67,9 @@ def ray_triangles(s, d, a, b, c):
     s = np.asarray(s, dtype=float)
     d = np.asarray(d, dtype=float)
     det, det_t, det_u, det_v = cramer_determinants(s, d, a, b, c)
-    scale = np.linalg.norm(d) * np.linalg.norm(c - a, axis=-1) * np.linalg.norm(c - b, axis=-1)
+    a, b, c = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
+    A, B = c - a, c - b
+    scale = np.sqrt(dot3(d, d) * dot3(A, A) * dot3(B, B))
     with np.errstate(divide="ignore", invalid="ignore"):
         solvable = np.abs(det) > PARALLEL_EPS * scale
         inv = np.where(solvable, 1.0 / np.where(solvable, det, 1.0), 0.0)
@@ -64,15 +80,20 @@ def ray_triangles(s, d, a, b, c):
     return np.where(inside, t, np.inf), u, v
 
 
-def nearest_triangle(s, d, a, b, c):
-    """The triangle hit first: (index, t, u, v), or None when the ray hits none."""
+def nearest_triangle(s, d, a, b, c, index=None):
+    """The triangle hit first: (index, t, u, v), or None when the ray hits none.  ``index`` numbers
+    the triangles (default 0, 1, ...); of triangles hit at the same t (an edge two share) the one
+    with the lowest number wins, so the answer does not depend on the order they come in."""
     if len(a) == 0:
         return None
     t, u, v = ray_triangles(s, d, a, b, c)
-    k = int(np.argmin(t))
-    if not np.isfinite(t[k]):
+    t_min = t.min()
+    if not np.isfinite(t_min):
         return None
-    return k, float(t[k]), float(u[k]), float(v[k])
+    ties = np.flatnonzero(t == t_min)
+    number = np.arange(len(t)) if index is None else np.asarray(index)
+    k = ties[np.argmin(number[ties])]
+    return int(number[k]), float(t[k]), float(u[k]), float(v[k])
 
 
 def triangle_normals(a, b, c):

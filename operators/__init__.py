@@ -5,6 +5,7 @@ overlays, the Object menu entries; and the handlers that end a drag when a file 
 import bpy
 from bpy.app.handlers import persistent
 
+from ..addon import scene as adapter
 from . import overlay, pick, preferences, rotate, tool
 
 _modules = (preferences, pick, rotate)
@@ -23,12 +24,14 @@ def register():
     tool.register()
     bpy.types.VIEW3D_MT_object.append(rotate.menu)
     bpy.app.handlers.load_pre.append(_on_load_pre)
+    adapter.track_updates(True)
 
 
 def unregister():
     if _on_load_pre in bpy.app.handlers.load_pre:
         bpy.app.handlers.load_pre.remove(_on_load_pre)
     rotate.end_running()
+    adapter.track_updates(False)
     bpy.types.VIEW3D_MT_object.remove(rotate.menu)
     tool.unregister()
     for module in reversed(_modules):

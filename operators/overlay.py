@@ -79,8 +79,7 @@ def show_pick(context, hit):
     _state["pick"] = None
     if hit is not None and hit.triangle is not None:
         g, m = hit.item.geometry, hit.item.matrix_world
-        k = int(np.flatnonzero(g.triangle == hit.triangle)[0])
-        tri = [m[:3, :3] @ v + m[:3, 3] for v in (g.a[k], g.b[k], g.c[k])]
+        tri = [m[:3, :3] @ v + m[:3, 3] for v in g.vertices_of(g.index_of_triangle(hit.triangle))]
         _state["pick"] = {"point": hit.location.copy(), "triangle": tri}
     elif hit is not None:
         _state["pick"] = {"point": hit.location.copy(), "triangle": None}

@@ -6,7 +6,8 @@
 # chroot.sh, or $BLENDER when that is set (then run directly).  Xvfb is the host's when $BLENDER is
 # set and the host has one, else the Debian root's (its socket lands in the /tmp both share).
 # Xvfb picks a free display itself (-displayfd) and is killed when this script ends, however it ends.
-# PICKBALL_XVFB_TIMEOUT (seconds, default 600) bounds Blender's run.
+# PICKBALL_XVFB_TIMEOUT (seconds, default 600) bounds Blender's run.  BLENDER_USER_RESOURCES, if set,
+# reaches Blender in the chroot too.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 
@@ -15,7 +16,8 @@ if [ -n "${BLENDER:-}" ]; then
     blender=$BLENDER
     if command -v Xvfb >/dev/null 2>&1; then xvfb=(Xvfb); else xvfb=("$here/chroot.sh" Xvfb); fi
 else
-    run=("$here/chroot.sh")
+    # chroot.sh clears the environment: pass on the user folder (tests install Pickball there).
+    run=("$here/chroot.sh" env ${BLENDER_USER_RESOURCES:+"BLENDER_USER_RESOURCES=$BLENDER_USER_RESOURCES"})
     blender=blender
     xvfb=("$here/chroot.sh" Xvfb)
 fi

@@ -28,9 +28,8 @@ def world_triangle_normal(hit):
     """The unit normal of the hit triangle computed from its world-space vertices."""
     item = hit.item
     g = item.geometry
-    k = int(np.flatnonzero(g.triangle == hit.triangle)[0])
     m = item.matrix_world
-    a, b, c = (m[:3, :3] @ x + m[:3, 3] for x in (g.a[k], g.b[k], g.c[k]))
+    a, b, c = (m[:3, :3] @ x + m[:3, 3] for x in g.vertices_of(g.index_of_triangle(hit.triangle)))
     n = np.cross(b - a, c - a) * np.sign(np.linalg.det(m[:3, :3]))
     return n / np.linalg.norm(n)
 

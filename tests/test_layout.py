@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-PURE = ["conventions", "projection", "rays", "bounds", "triangles", "geometry", "picking"]
+PURE = ["conventions", "projection", "rays", "bounds", "triangles", "clusters", "geometry", "picking",
+        "arcball", "drag"]
 ALLOWED = {"numpy", "mathutils", "math", "dataclasses", "typing", "functools", "itertools", "collections"}
 
 

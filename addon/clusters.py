@@ -1,0 +1,158 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The lecture's "multiple bounding volume test", carried a few levels down: a hierarchy of
+bounding volumes over spatially coherent clusters of an object's triangles.
+
+"Unfortunately, processing every triangle is costly.  A faster but less accurate method is to
+approximate a polygon mesh with a bounding volume ... If accurate results are required, we may
+resort to the ray-triangle intersection test or multiple bounding volume test."
+
+Built once per geometry, in object space, vectorized: the triangles are sorted by the Morton code
+of their centroids (so neighbours in the array are neighbours in space), cut into leaf clusters of
+``LEAF`` consecutive triangles with an AABB and a bounding sphere each, and those grouped ``FANOUT``
+at a time into coarser AABBs, level over level, until a few remain.  Ranges are implicit: node j
+of a level covers children j·FANOUT ... (j+1)·FANOUT − 1 of the level below, leaf i triangles
+i·LEAF ... (i+1)·LEAF − 1, so the hierarchy is nothing but boxes.
+
+A ray walks it top-down, keeping the nodes whose box its slab test passes; at the leaves the
+sphere's quadratic culls too, the surviving clusters are visited by entry distance, and the walk
+stops as soon as no cluster left can hold a closer hit than the best one found.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import triangles
+
+LEAF = 16
+FANOUT = 16
+BATCH = 8  # leaf clusters tested together (one vectorized Cramer solve)
+PAD_REL = 1e-6  # boxes and spheres padded by this much of the object's size: never cull a rim hit
+
+
+@dataclass(frozen=True)
+class Clusters:
+    """The levels of boxes, top first; the last is the leaves, which also have spheres."""
+
+    lows: tuple      # per level (N, 3) float32
+    highs: tuple
+    centres: np.ndarray  # leaves (C, 3) float32
+    radii: np.ndarray    # leaves (C,) float32
+
+    @property
+    def nbytes(self):
+        return sum(a.nbytes for a in (*self.lows, *self.highs, self.centres, self.radii))
+
+
+def morton_order(centroids):
+    """The order that sorts points along a 3D Morton (Z-order) curve: 10 bits an axis over the
+    points' bounding box, the bits of x, y, z interleaved."""
+    lo, hi = centroids.min(axis=0), centroids.max(axis=0)
+    scale = np.where(hi > lo, 1023.0 / np.where(hi > lo, hi - lo, 1.0), 0.0)
+    q = ((centroids - lo) * scale).astype(np.uint32)
+    code = np.zeros(len(q), dtype=np.uint32)
+    for axis in range(3):
+        v = q[:, axis]
+        v = (v | (v << 16)) & 0x030000FF
+        v = (v | (v << 8)) & 0x0300F00F
+        v = (v | (v << 4)) & 0x030C30C3
+        v = (v | (v << 2)) & 0x09249249
+        code |= v << (2 - axis)
+    return np.argsort(code, kind="stable")
+
+
+def _chunks(values, size, reduce):
+    """``reduce`` over consecutive chunks of ``size`` rows (the last one shorter)."""
+    n = len(values)
+    full = n // size * size
+    head = reduce(values[:full].reshape(-1, size, *values.shape[1:]), axis=1)
+    if full == n:
+        return head
+    return np.concatenate([head, reduce(values[full:], axis=0)[None]])
+
+
+def build(a, b, c, size):
+    """The hierarchy over triangles a, b, c (already in Morton order).  ``size`` is the object's
+    extent, for the padding."""
+    pad = PAD_REL * max(size, 1e-30)
+    tri_lo = np.minimum(np.minimum(a, b), c)
+    tri_hi = np.maximum(np.maximum(a, b), c)
+    lo = _chunks(tri_lo, LEAF, np.min)
+    hi = _chunks(tri_hi, LEAF, np.max)
+    centre = (lo.astype(np.float64) + hi) / 2.0
+    # each leaf's sphere: centred on its box, just reaching its farthest vertex
+    n = len(a)
+    far = np.zeros(len(lo))
+    for v in (a, b, c):
+        d2 = ((v - np.repeat(centre, LEAF, axis=0)[:n]) ** 2).sum(-1)
+        far = np.maximum(far, _chunks(d2, LEAF, np.max))
+    radii = _outward((np.sqrt(far) + pad), np.inf)
+    lows, highs = [_outward(lo - pad, -np.inf)], [_outward(hi + pad, np.inf)]
+    while len(lows[0]) > FANOUT:
+        lows.insert(0, _chunks(lows[0], FANOUT, np.min))
+        highs.insert(0, _chunks(highs[0], FANOUT, np.max))
+    return Clusters(tuple(lows), tuple(highs), centre.astype(np.float32), radii)
+
+
+def _outward(values, direction):
+    """float64 values stored as float32, rounded away from the volume's inside (toward
+    ``direction``), so the stored volume still contains what it bounds."""
+    f = values.astype(np.float32)
+    return np.where(f.astype(np.float64) * np.sign(direction) < values * np.sign(direction),
+                    np.nextafter(f, np.float32(direction)), f).astype(np.float32)
+
+
+def _slab(s, inv_d, lo, hi):
+    """The slab test of one ray against boxes: (t_enter, t_exit) per box (inv_d = 1/d, with ±inf
+    for a zero component; a start on a slab plane of a parallel axis is inside)."""
+    with np.errstate(invalid="ignore"):
+        t0 = (lo - s) * inv_d
+        t1 = (hi - s) * inv_d
+    t0 = np.where(np.isnan(t0), -np.inf, t0)
+    t1 = np.where(np.isnan(t1), np.inf, t1)
+    return np.minimum(t0, t1).max(-1), np.maximum(t0, t1).min(-1)
+
+
+def leaf_candidates(s, d, clusters):
+    """The leaf clusters the ray may hit, nearest entry first: (indices, entry t)."""
+    with np.errstate(divide="ignore"):
+        inv_d = 1.0 / d
+    nodes = np.arange(len(clusters.lows[0]))
+    last = len(clusters.lows) - 1
+    for level in range(last + 1):
+        t_in, t_out = _slab(s, inv_d, clusters.lows[level][nodes], clusters.highs[level][nodes])
+        keep = (t_in <= t_out) & (t_out > 0.0)
+        nodes, t_in = nodes[keep], t_in[keep]
+        if level < last:
+            size = len(clusters.lows[level + 1])
+            nodes = (nodes[:, None] * FANOUT + np.arange(FANOUT)).ravel()
+            nodes = nodes[nodes < size]
+    # the leaves' spheres: the quadratic's discriminant and its far root must allow a hit
+    oc = s - clusters.centres[nodes]
+    a = d @ d
+    b = 2.0 * (oc @ d)
+    cc = (oc * oc).sum(-1) - clusters.radii[nodes].astype(np.float64) ** 2
+    disc = b * b - 4.0 * a * cc
+    keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 0.0)
+    nodes, t_in = nodes[keep], np.maximum(t_in[keep], 0.0)
+    order = np.argsort(t_in, kind="stable")
+    return nodes[order], t_in[order]
+
+
+def nearest(s, d, geometry):
+    """The nearest triangle hit, as ``triangles.nearest_triangle`` would find over all of them, by
+    way of the hierarchy: (sorted index, t, u, v) or None."""
+    nodes, entry = leaf_candidates(s, d, geometry.clusters)
+    best = None
+    n = len(geometry.tri_a)
+    for start in range(0, len(nodes), BATCH):
+        if best is not None and entry[start] > best[1]:
+            break
+        batch = nodes[start:start + BATCH]
+        idx = (batch[:, None] * LEAF + np.arange(LEAF)).ravel()
+        idx = idx[idx < n]
+        found = triangles.nearest_triangle(s, d, geometry.tri_a[idx], geometry.tri_b[idx],
+                                           geometry.tri_c[idx], idx)
+        if found is not None and (best is None or (found[1], found[0]) < (best[1], best[0])):
+            best = found  # nearest first; on a tie (an edge two triangles share) the lower index
+    return best
