@@ -227,8 +227,8 @@ def _load_post(*args):
 
 
 def track_updates(enable=True):
-    """Keep CACHE in step with Blender (the add-on calls this in register and unregister; the
-    first pick does it for scripts).  Idempotent."""
+    """Keep CACHE in step with Blender: the add-on calls this in register and unregister.
+    Idempotent.  (Scripts that pick once per process need not: see ``pickables``.)"""
     for handlers, fn in ((bpy.app.handlers.depsgraph_update_post, _depsgraph_update_post),
                          (bpy.app.handlers.load_post, _load_post),
                          (bpy.app.handlers.load_pre, _load_post)):
@@ -269,13 +269,14 @@ def pickables(depsgraph, view_layer=None, selectable_only=True, cache=None):
     A hit reports the original object (not the evaluated copy) and, for an instance, the original
     instancer (the collection-instance empty, the vertex or geometry-nodes instancer).  Visibility
     is the instancer's for instances (the instanced objects may live in an excluded collection).
-    Instances of one geometry share one Geometry; geometry comes from ``cache`` (default: the
-    module's CACHE, kept up to date by ``track_updates``), read only when it is not there.
+    Instances of one geometry share one Geometry; geometry comes from ``cache``, read only when
+    it is not there.  The default is the module's CACHE while ``track_updates`` keeps it in step
+    with Blender (the add-on does, from register to unregister), else a cache for this call only:
+    a cache nobody keeps up to date would answer with stale geometry.
     """
     if cache is None:
-        cache = CACHE
-        if _depsgraph_update_post not in bpy.app.handlers.depsgraph_update_post:
-            track_updates()
+        tracked = _depsgraph_update_post in bpy.app.handlers.depsgraph_update_post
+        cache = CACHE if tracked else GeometryCache()
     view_layer = view_layer or depsgraph.view_layer
     items = []
     seen = set()

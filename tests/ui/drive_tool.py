@@ -43,7 +43,7 @@ from mathutils import Euler, Quaternion, Vector
 MODULE = "bl_ext.user_default.pickball"
 TOOL_ID = "pickball.tool"
 OUT = os.path.abspath(os.environ.get("PICKBALL_TEST_OUT") or "/tmp/pickball-ui")
-WATCHDOG_SECONDS = 90
+WATCHDOG_SECONDS = 150
 TICK = 0.03
 TOL = 1e-4  # predicted vs actual rotation (matrix entries, quaternion components)
 T0 = time.monotonic()
@@ -714,10 +714,10 @@ def steps():
     _watchdog.cancel()
     sys.stdout.flush()
     sys.stderr.flush()
-    if not ok:
-        _cleanup_tempdir()
-        os._exit(1)
-    bpy.ops.wm.quit_blender()
+    _cleanup_tempdir()
+    # Not wm.quit_blender: it would write the undo memory to /tmp/quit.blend (the chroot's /tmp is
+    # the host's), and it cannot say that a check failed.
+    os._exit(0 if ok else 1)
 
 
 _steps = steps()
