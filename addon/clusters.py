@@ -129,8 +129,8 @@ def leaf_candidates(s, d, clusters):
             nodes = nodes[nodes < size]
     # the leaves' spheres: the quadratic's discriminant and its far root must allow a hit
     oc = s - clusters.centres[nodes]
-    a = d @ d
-    b = 2.0 * (oc @ d)
+    a = triangles.dot3(d, d)
+    b = 2.0 * triangles.dot3(oc, d)
     cc = (oc * oc).sum(-1) - clusters.radii[nodes].astype(np.float64) ** 2
     disc = b * b - 4.0 * a * cc
     keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 0.0)

@@ -23,6 +23,24 @@ from .triangles import cross3, dot3
 MODES = ("exact", "sphere", "box")
 
 
+class GeometrySlot:
+    """An object's Geometry, read the first time a ray needs it.  Until then only a box known to
+    contain it (Blender's own bounding box of the evaluated object) stands for it, so a pick reads
+    no mesh whose box the ray misses.  Instances of one geometry share one slot."""
+
+    def __init__(self, geometry=None, loader=None, box=None):
+        self._geometry, self._loader, self.box = geometry, loader, box
+
+    @property
+    def loaded(self):
+        return self._geometry is not None
+
+    def get(self):
+        if self._geometry is None:
+            self._geometry, self._loader = self._loader(), None
+        return self._geometry
+
+
 @dataclass(frozen=True)
 class Pickable:
     """One thing the ray can hit: an object, or one instance of it, with its world matrix."""
@@ -32,12 +50,18 @@ class Pickable:
     instance: Any               # the instancer (collection instance, vertex/GN instancer) or None
     instance_name: str | None
     matrix_world: np.ndarray
-    geometry: Geometry
+    slot: Any                   # a GeometrySlot (or a Geometry, wrapped into one)
     is_instance: bool = False   # a depsgraph instance (also an object's own geometry-nodes instances)
     inverse_world: np.ndarray = field(init=False)
 
     def __post_init__(self):
         object.__setattr__(self, "inverse_world", rays.inverse_world(self.matrix_world))
+        if isinstance(self.slot, Geometry):
+            object.__setattr__(self, "slot", GeometrySlot(self.slot))
+
+    @property
+    def geometry(self):
+        return self.slot.get()
 
     @property
     def label(self):
@@ -63,37 +87,70 @@ class Hit:
     item: Any = None              # the Pickable hit (its geometry, matrices)
 
 
+#: A geometry not read yet stands in the object-level test by volumes that surely contain its own:
+#: Blender's box, padded, and a sphere about the box's centre this many half-diagonals wide (the
+#: tight sphere's centre lies in the box and its radius is at most about one half-diagonal).
+STAND_IN_SPHERE = 2.2
+
+
 class PickScene:
     """Pickable items with their per-object arrays stacked once, for steps 3 and 4 over all of
     them at a time.  Build one per scene state and pick through it as often as needed."""
 
     def __init__(self, items):
-        self.items = [i for i in items if i.inverse_world is not None and not i.geometry.empty]
+        self.items = [i for i in items if i.inverse_world is not None
+                      and not (i.slot.loaded and i.geometry.empty)]
         n = len(self.items)
         self.inverse = np.array([i.inverse_world for i in self.items]).reshape(n, 4, 4)
-        self.centres = np.array([i.geometry.sphere_centre for i in self.items]).reshape(n, 3)
-        self.radii = np.array([i.geometry.sphere_radius for i in self.items]).reshape(n)
-        self.box_min = np.array([i.geometry.box_min for i in self.items]).reshape(n, 3)
-        self.box_max = np.array([i.geometry.box_max for i in self.items]).reshape(n, 3)
+        self.centres, self.radii = np.zeros((n, 3)), np.zeros(n)
+        self.box_min, self.box_max = np.zeros((n, 3)), np.zeros((n, 3))
+        self.loaded = np.zeros(n, dtype=bool)
+        self.empty = np.zeros(n, dtype=bool)  # read, and nothing in it: never hit
+        for k, item in enumerate(self.items):
+            if item.slot.loaded:
+                self._fill(k)
+            else:
+                lo, hi = (np.asarray(x, dtype=float) for x in item.slot.box)
+                pad = 1e-6 * max(float(np.abs(hi - lo).max()), float(np.abs(lo).max()), float(np.abs(hi).max()), 1e-30)
+                self.box_min[k], self.box_max[k] = lo - pad, hi + pad
+                self.centres[k] = (lo + hi) / 2.0
+                self.radii[k] = STAND_IN_SPHERE * np.linalg.norm(hi - lo) / 2.0 + pad
+
+    def _fill(self, k):
+        geo = self.items[k].geometry
+        self.centres[k], self.radii[k] = geo.sphere_centre, geo.sphere_radius
+        self.box_min[k], self.box_max[k] = geo.box_min, geo.box_max
+        self.loaded[k] = True
+        self.empty[k] = geo.empty
+
+    def load(self, indices=None):
+        """Read the geometry of these items (default: all) if it is not read yet."""
+        todo = np.flatnonzero(~self.loaded) if indices is None else [k for k in indices if not self.loaded[k]]
+        for k in todo:
+            self._fill(k)
+        return len(todo)
 
     @classmethod
     def of(cls, items):
         return items if isinstance(items, cls) else cls(items)
 
     def object_rays(self, origin_w, direction_w):
-        """Step 3 for every item: (s, d), each (N, 3), by the inverse world matrices."""
+        """Step 3 for every item: (s, d), each (N, 3), by the inverse world matrices (written out
+        as ``rays.transform_points`` is, so they round alike)."""
         lin, tr = self.inverse[:, :3, :3], self.inverse[:, :3, 3]
-        s = dot3(lin, origin_w[None, None, :]) + tr
-        d = dot3(lin, direction_w[None, None, :])
+        o, v = origin_w[None, :], direction_w[None, :]
+        s = o[..., 0:1] * lin[:, :, 0] + o[..., 1:2] * lin[:, :, 1] + o[..., 2:3] * lin[:, :, 2] + tr
+        d = v[..., 0:1] * lin[:, :, 0] + v[..., 1:2] * lin[:, :, 1] + v[..., 2:3] * lin[:, :, 2]
         return s, d
 
-    def bounds_t(self, s, d, mode):
-        """Step 4 for every item: the sphere's and the box's smallest positive t (inf: missed;
-        0 for a volume the mode does not test)."""
-        n = len(self.items)
-        t_sphere = bounds.ray_sphere(s, d, self.centres, self.radii) if mode != "box" else np.zeros(n)
-        t_box = bounds.ray_aabb(s, d, self.box_min, self.box_max) if mode != "sphere" else np.zeros(n)
-        return t_sphere, t_box
+    def bounds_t(self, s, d, mode, rows=slice(None)):
+        """Step 4 for every item (or those ``rows``; s and d are theirs): the sphere's and the
+        box's smallest positive t (inf: missed; 0 for a volume the mode does not test)."""
+        n = len(self.radii[rows])
+        t_sphere = bounds.ray_sphere(s, d, self.centres[rows], self.radii[rows]) if mode != "box" else np.zeros(n)
+        t_box = bounds.ray_aabb(s, d, self.box_min[rows], self.box_max[rows]) if mode != "sphere" else np.zeros(n)
+        empty = self.empty[rows]
+        return np.where(empty, np.inf, t_sphere), np.where(empty, np.inf, t_box)
 
 
 def world_normal(normal_object, inverse_world):
@@ -114,7 +171,7 @@ def _hit(item, s, d, mode, t_sphere, t_box, origin_w):
         k, t, u, v = found
         w = 1.0 - u - v
         a, b, c = geo.vertices_of(k)
-        p = u * a + v * b + w * c
+        p = barycentric_point(a, b, c, u, v)
         n_obj = cross3(b - a, c - a)
         polygon, tri, bary = int(geo.polygon[k]), int(geo.triangle[k]), (u, v, w)
     else:
@@ -129,11 +186,22 @@ def _hit(item, s, d, mode, t_sphere, t_box, origin_w):
             n_obj = np.zeros(3)
             n_obj[axis] = -1.0 if side == 0 else 1.0
         polygon = tri = bary = None
-    m = item.matrix_world
-    location = m[:3, :3] @ p + m[:3, 3]
+    location = rays.transform_points(item.matrix_world, p)
     return Hit(item.object, item.name, item.instance, item.instance_name, polygon, tri, location,
-               world_normal(n_obj, item.inverse_world), float(np.linalg.norm(location - origin_w)),
+               world_normal(n_obj, item.inverse_world), float(distance(location, origin_w)),
                bary, float(t), item=item)
+
+
+def barycentric_point(a, b, c, u, v):
+    """p = u a + v b + w c with w = 1 − u − v (any shapes that broadcast)."""
+    u, v = np.asarray(u, dtype=float)[..., None], np.asarray(v, dtype=float)[..., None]
+    return u * a + v * b + (1.0 - u - v) * c
+
+
+def distance(p, q):
+    """|p − q| over the last axis, written out (see ``triangles.dot3``)."""
+    diff = np.asarray(p, dtype=float) - q
+    return np.sqrt(dot3(diff, diff))
 
 
 def check_ray(origin_w, direction_w):
@@ -157,7 +225,14 @@ def hits_along(items, origin_w, direction_w, mode="exact"):
         return [], []
     s, d = scene.object_rays(origin_w, direction_w)
     t_sphere, t_box = scene.bounds_t(s, d, mode)
-    passed_idx = np.flatnonzero(np.isfinite(t_sphere) & np.isfinite(t_box))
+    passed = np.isfinite(t_sphere) & np.isfinite(t_box)
+    stand_ins = np.flatnonzero(passed & ~scene.loaded)
+    if len(stand_ins):  # read what the ray may hit, and test its own volumes
+        scene.load(stand_ins)
+        ts, tb = scene.bounds_t(s[stand_ins], d[stand_ins], mode, stand_ins)
+        t_sphere[stand_ins], t_box[stand_ins] = ts, tb
+        passed[stand_ins] = np.isfinite(ts) & np.isfinite(tb)
+    passed_idx = np.flatnonzero(passed)
     passed = [scene.items[k].label for k in passed_idx]
     found = []
     for k in passed_idx:

@@ -115,8 +115,7 @@ def world_ray(start_c, direction_c, view):
     """Step 2 — camera space -> world space by M_view⁻¹ (a point takes the translation, a direction
     does not).  Returns (origin, direction) in world space, each (..., 3)."""
     inv = inverse_view(view.view_matrix)
-    rt, eye = inv[:3, :3], inv[:3, 3]
-    return np.asarray(start_c) @ rt.T + eye, np.asarray(direction_c) @ rt.T
+    return transform_points(inv, start_c), transform_vectors(inv, direction_c)
 
 
 def screen_ray(x_s, y_s, view):
@@ -148,8 +147,20 @@ def object_ray(origin_w, direction_w, inv_world):
     M_world (s + t d) = s_w + t d_w.  (Distances still differ under scale, which is why hits are
     compared by world distance.)
     """
-    lin, tr = inv_world[:3, :3], inv_world[:3, 3]
-    return np.asarray(origin_w) @ lin.T + tr, np.asarray(direction_w) @ lin.T
+    return transform_points(inv_world, origin_w), transform_vectors(inv_world, direction_w)
+
+
+def transform_vectors(m, v):
+    """M's 3 × 3 part times vectors v (..., 3), written out element by element: the same rounding
+    for one ray and for a whole image of them (a matrix product may not round alike)."""
+    v = np.asarray(v, dtype=float)
+    lin = np.asarray(m, dtype=float)[:3, :3]
+    return v[..., 0:1] * lin[:, 0] + v[..., 1:2] * lin[:, 1] + v[..., 2:3] * lin[:, 2]
+
+
+def transform_points(m, p):
+    """M times points p (..., 3): ``transform_vectors`` plus M's translation."""
+    return transform_vectors(m, p) + np.asarray(m, dtype=float)[:3, 3]
 
 
 def project_to_screen(points_w, view):

@@ -10,7 +10,7 @@ import bpy
 import numpy as np
 
 from .geometry import Geometry
-from .picking import Pickable
+from .picking import GeometrySlot, Pickable
 from .projection import CameraParams, camera_projection
 from .rays import View
 
@@ -263,6 +263,24 @@ def geometry_key(inst, ob, owner):
     return (ob.original.session_uid, 0)
 
 
+def geometry_slot(key, inst, ob, depsgraph, cache):
+    """The geometry an instance shows: from the cache, or read when a ray first needs it (its
+    stand-in until then: Blender's bounding box of the evaluated object).  What an object makes as
+    instances of its own (geometry-nodes output) lives only while the depsgraph is iterated: read
+    at once."""
+    geo = cache.entries.get(key)
+    if geo is not None:
+        return GeometrySlot(geo)
+    if key[1] != 0:
+        return GeometrySlot(cache.get(key, lambda: read_geometry(ob)))
+    original = ob.original
+    corners = np.array([list(c) for c in ob.bound_box], dtype=float)
+    if not np.isfinite(corners).all():
+        return GeometrySlot(cache.get(key, lambda: read_geometry(ob)))
+    return GeometrySlot(loader=lambda: cache.get(key, lambda: read_geometry(original.evaluated_get(depsgraph))),
+                        box=(corners.min(axis=0), corners.max(axis=0)))
+
+
 def pickables(depsgraph, view_layer=None, selectable_only=True, cache=None):
     """Everything the depsgraph draws as geometry, as Pickable items: one per instance.
 
@@ -280,6 +298,7 @@ def pickables(depsgraph, view_layer=None, selectable_only=True, cache=None):
     view_layer = view_layer or depsgraph.view_layer
     items = []
     seen = set()
+    slots = {}
     for inst in depsgraph.object_instances:
         ob = inst.object
         if ob.type not in GEOMETRY_TYPES:
@@ -289,14 +308,16 @@ def pickables(depsgraph, view_layer=None, selectable_only=True, cache=None):
             continue
         key = geometry_key(inst, ob, owner)
         seen.add(key)
-        geo = cache.get(key, lambda: read_geometry(ob))
+        slot = slots.get(key)
+        if slot is None:
+            slot = slots[key] = geometry_slot(key, inst, ob, depsgraph, cache)
         original = ob.original
         # (an object's own geometry-set instances, e.g. a curve's mesh or geometry-nodes output,
         # have the object itself as instancer: those are not instances of another object)
         instancer = owner if inst.is_instance and owner != original else None
         items.append(Pickable(original, original.name, instancer,
                               instancer.name if instancer else None,
-                              matrix(inst.matrix_world), geo, inst.is_instance))
+                              matrix(inst.matrix_world), slot, inst.is_instance))
     unseen = [k for k in cache.entries if k not in seen]
     if unseen:  # keep what is only hidden now; free what is gone from the file
         alive = {o.session_uid for o in bpy.data.objects}

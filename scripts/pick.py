@@ -13,8 +13,8 @@ Output: stdout carries only JSON, one object per query, in the order the options
 import argparse
 import importlib.util
 import json
-import math
 import sys
+import time
 from pathlib import Path
 
 _spec = importlib.util.spec_from_file_location("pickball_cli", Path(__file__).resolve().parent / "cli.py")
@@ -31,6 +31,9 @@ def parse(argv):
     p.add_argument("--ray", nargs=6, type=cli.finite_float, action=Query, dest="queries",
                    metavar=("OX", "OY", "OZ", "DX", "DY", "DZ"))
     p.add_argument("--pixels-file", action=Query, dest="queries", metavar="F")
+    p.add_argument("--pick-map", metavar="OUT.npz",
+                   help="one ray through every pixel centre of the camera image: object, polygon, depth per pixel")
+    p.add_argument("--timing", action="store_true", help="a last JSON line with times measured in this process")
     p.set_defaults(queries=[])
     return p.parse_args(argv)
 
@@ -85,16 +88,21 @@ def main():
     try:
         args = parse(cli.arguments())
         queries = args.queries
-        if not queries:
-            raise cli.UsageError("nothing to pick: give --pixel X Y, --ray OX OY OZ DX DY DZ or --pixels-file F")
+        if not queries and not args.pick_map:
+            raise cli.UsageError("nothing to pick: give --pixel X Y, --ray OX OY OZ DX DY DZ, --pixels-file F "
+                                 "or --pick-map OUT.npz")
+        if args.pick_map and not Path(args.pick_map).resolve().parent.is_dir():
+            raise cli.UsageError(f"cannot write {args.pick_map}: no such folder")
         for kind, q in queries:
             if kind == "ray" and not any(q[3:]):
                 raise cli.UsageError("a --ray direction must not be zero")
-        pixels = any(kind == "pixel" for kind, _ in queries)
+        pixels = any(kind == "pixel" for kind, _ in queries) or bool(args.pick_map)
         import bpy
         cli.load_pickball()
         from pickball.addon import picking, rays, scene as adapter
+        started = time.perf_counter()
         scene = cli.load_scene(bpy, args.blend)
+        load_s = time.perf_counter() - started
         view = None
         if pixels:
             camera = cli.find_camera(bpy, scene, args.camera)
@@ -106,16 +114,69 @@ def main():
     except cli.UsageError as exc:
         cli.fail(str(exc))
 
+    times = []
+    started = time.perf_counter()
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    items = adapter.pickables(depsgraph)
+    items = picking.PickScene(adapter.pickables(depsgraph))
+    setup = time.perf_counter() - started
     for kind, q in queries:
+        started = time.perf_counter()
         if kind == "pixel":
             origin, direction = rays.screen_ray(q[0], q[1], view)
         else:
             origin, direction = q[:3], q[3:]
         hit, passed = picking.pick(items, origin, direction, args.mode)
+        times.append(time.perf_counter() - started + (setup if not times else 0.0))
         out.write(json.dumps(hit_json(hit, passed, {kind: list(q)})) + "\n")
+    if args.pick_map:
+        times.append(write_pick_map(args.pick_map, items, view, out) + (setup if not times else 0.0))
+    if args.timing:
+        rest = sorted(times[1:])
+        out.write(json.dumps({"timing": {
+            "load_s": load_s, "first_pick_ms": times[0] * 1e3 if times else None,
+            "pick_median_ms": (rest[len(rest) // 2] if len(rest) % 2 else sum(rest[len(rest) // 2 - 1:len(rest) // 2 + 1]) / 2) * 1e3
+            if rest else None, "picks": len(times)}}) + "\n")
     out.flush()
+
+
+def write_pick_map(path, items, view, out):
+    """--pick-map: every pixel centre's pick, as arrays (row 0 is the top of the image), and a
+    progress bar on stderr.  Returns the seconds it took."""
+    import numpy as np
+    from pickball.addon import batch
+    started = time.perf_counter()
+    bar = Progress()
+    obj, poly, depth, picked = batch.pick_map(items, view, bar)
+    bar.done()
+    np.savez_compressed(
+        path, object=obj, polygon=poly, depth=depth,
+        objects=np.array([i.name for i in picked]), instances=np.array([i.instance_name or "" for i in picked]),
+        resolution=np.array([int(view.width), int(view.height)]))
+    elapsed = time.perf_counter() - started
+    out.write(json.dumps({"pick_map": str(Path(path).resolve()), "width": int(view.width),
+                                 "height": int(view.height), "hits": int((obj >= 0).sum()),
+                                 "objects": len(picked), "seconds": elapsed}) + "\n")
+    return elapsed
+
+
+class Progress:
+    """A progress bar on stderr: objects done of all, redrawn in place."""
+
+    def __init__(self):
+        self.last = -1
+
+    def __call__(self, item, items, done, total):
+        frac = (item + done / max(total, 1)) / max(items, 1)
+        pct = int(frac * 100)
+        if pct != self.last:
+            self.last = pct
+            bar = "#" * (pct // 4) + "." * (25 - pct // 4)
+            sys.stderr.write(f"\rpick map [{bar}] {pct:3d}%  object {item + 1}/{items}")
+            sys.stderr.flush()
+
+    def done(self):
+        sys.stderr.write(f"\rpick map [{'#' * 25}] 100%\n")
+        sys.stderr.flush()
 
 
 if __name__ == "__main__":

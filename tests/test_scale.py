@@ -1,0 +1,175 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Issue #4's correctness and cache behaviour (its speed is scripts/bench.py's): the fast mesh
+read against Blender's loop triangles, the cluster hierarchy against every triangle, the pick map
+against the single-ray path pixel by pixel, the geometry cache against depsgraph updates, memory."""
+
+import bpy
+import numpy as np
+import pytest
+
+from scenes import build_random_scene, random_rays
+
+
+def loop_triangles(mesh):
+    tris = mesh.loop_triangles
+    tri = np.empty(len(tris) * 3, dtype=np.int32)
+    tris.foreach_get("vertices", tri)
+    poly = np.empty(len(tris), dtype=np.int32)
+    tris.foreach_get("polygon_index", poly)
+    return tri.reshape(-1, 3), poly
+
+
+MESHES = {
+    "triangles": lambda: bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=3),
+    "quads": lambda: bpy.ops.mesh.primitive_grid_add(x_subdivisions=12, y_subdivisions=9),
+    "tris and quads": lambda: bpy.ops.mesh.primitive_uv_sphere_add(segments=14, ring_count=9),
+    "n-gons": lambda: bpy.ops.mesh.primitive_cylinder_add(vertices=9, end_fill_type="NGON"),
+    "monkey": lambda: bpy.ops.mesh.primitive_monkey_add(),
+}
+
+
+@pytest.mark.parametrize("kind", MESHES)
+@pytest.mark.parametrize("jitter", [0.0, 0.6])
+def test_fast_read_is_blenders_loop_triangles(pb, clean_scene, rng, kind, jitter):
+    """Our triangulation of triangles and quads (and the fallback for n-gons) gives Blender's
+    loop triangles exactly: same vertices, same order, same polygons; also for quads bent so
+    that Blender's tessellation flips their diagonal."""
+    MESHES[kind]()
+    obj = bpy.context.object
+    if jitter:
+        co = np.empty(len(obj.data.vertices) * 3, np.float32)
+        obj.data.vertices.foreach_get("co", co)
+        co += rng.normal(scale=jitter * 0.3, size=co.shape).astype(np.float32)
+        obj.data.vertices.foreach_set("co", co)
+        obj.data.update()
+    mesh = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    _, tri, poly = pb.addon.scene.mesh_arrays(mesh)
+    theirs_tri, theirs_poly = loop_triangles(mesh)
+    np.testing.assert_array_equal(poly, theirs_poly)
+    np.testing.assert_array_equal(tri, theirs_tri)
+
+
+def test_hierarchy_finds_what_every_triangle_finds(pb, rng):
+    """The cluster walk returns the triangle and t a test of every triangle returns."""
+    v = rng.normal(size=(3000, 3)) * [3.0, 1.0, 2.0]
+    tri = rng.integers(0, 3000, (6000, 3))
+    g = pb.addon.geometry.Geometry.from_arrays(v, tri)
+    hits = 0
+    for _ in range(400):
+        s = rng.normal(size=3) * 8
+        d = rng.normal(size=3) * [3.0, 1.0, 2.0] - s  # toward the cloud
+        brute = pb.addon.triangles.nearest_triangle(s, d, g.tri_a, g.tri_b, g.tri_c)
+        walked = pb.addon.clusters.nearest(s, d, g)
+        assert (brute is None) == (walked is None)
+        if brute is not None:
+            hits += 1
+            assert walked == brute
+    assert hits > 100
+
+
+def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng):
+    """Every pixel of a 96 × 54 pick map of the random scene: object, polygon and depth as
+    ``picking.pick`` answers that pixel's ray, exactly."""
+    build_random_scene(rng)
+    scene = bpy.context.scene
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(cam)
+    cam.location, cam.rotation_euler = (3.0, -19.0, 6.0), (1.3, 0.0, 0.15)
+    bpy.context.view_layer.update()
+    view = pb.addon.scene.view_from_camera(scene, cam, 96, 54)
+    items = pb.addon.picking.PickScene(pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get()))
+    obj, poly, depth, picked = pb.addon.batch.pick_map(items, view)
+    hits = 0
+    for row in range(54):
+        for col in range(96):
+            o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
+            hit, _ = pb.addon.picking.pick(items, o, d)
+            if hit is None:
+                assert obj[row, col] == -1 and poly[row, col] == -1 and depth[row, col] == np.inf
+                continue
+            hits += 1
+            assert picked[obj[row, col]] is hit.item, (row, col)
+            assert poly[row, col] == hit.polygon and depth[row, col] == hit.distance, (row, col)
+    assert hits > 500
+
+
+def test_cache_follows_the_depsgraph(pb, rng):
+    """Moving an object or the view reuses the object-space caches; editing a mesh or its
+    modifiers rebuilds only that object's; deleted objects and file loads free theirs."""
+    cache = pb.addon.scene.CACHE
+    assert pb.addon.scene._depsgraph_update_post in bpy.app.handlers.depsgraph_update_post  # the add-on's
+    build_random_scene(rng)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    scene_items = pb.addon.picking.PickScene(pb.addon.scene.pickables(depsgraph))
+    scene_items.load()
+    builds, entries = cache.builds, dict(cache.entries)
+    assert entries
+    # a pick, then all again: nothing read
+    pb.addon.picking.pick(pb.addon.scene.pickables(depsgraph), (0, 0, 20), (0, 0, -1))
+    assert cache.builds == builds
+    # move objects and the camera's view: the same Geometry objects
+    moved = bpy.data.objects["obj00_cube"]
+    moved.location.x += 3
+    moved.rotation_euler.z += 1
+    bpy.context.view_layer.update()
+    items = pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get())
+    assert cache.builds == builds
+    assert all(cache.entries[k] is g for k, g in entries.items())
+    # edit one mesh: that object alone loses its geometry, and is read again when needed
+    edited = bpy.data.objects["obj08_cube"]
+    edited.data.vertices[0].co.x += 0.5
+    edited.data.update()
+    bpy.context.view_layer.update()
+    gone = {k for k in entries if k not in cache.entries}
+    assert gone == {k for k in entries if k[0] == edited.session_uid}
+    scene_items = pb.addon.picking.PickScene(pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get()))
+    scene_items.load()
+    assert cache.builds == builds + len(gone)
+    # a modifier: the same
+    mod_obj = bpy.data.objects["obj01_uv_sphere"]
+    before = {k for k in cache.entries if k[0] == mod_obj.session_uid}
+    mod_obj.modifiers[0].levels = 2
+    bpy.context.view_layer.update()
+    assert not before & set(cache.entries)
+    # deleted: freed
+    uid = bpy.data.objects["obj02_ico_sphere"].session_uid
+    bpy.data.objects.remove(bpy.data.objects["obj02_ico_sphere"])
+    bpy.context.view_layer.update()
+    pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get())
+    assert not [k for k in cache.entries if k[0] == uid]
+    # a file load: everything
+    bpy.ops.wm.read_homefile(use_empty=True)
+    assert not cache.entries
+
+
+def test_memory_per_triangle(pb, clean_scene):
+    """At most 64 bytes of cache per triangle."""
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=6)
+    g = pb.addon.scene.read_geometry(bpy.context.object.evaluated_get(bpy.context.evaluated_depsgraph_get()))
+    per_triangle = g.nbytes / len(g.tri_a)
+    print(f"\ncache: {per_triangle:.1f} bytes per triangle ({len(g.tri_a)} triangles)")
+    assert per_triangle <= 64
+
+
+def test_first_pick_reads_only_what_the_ray_needs(pb, rng):
+    """The first pick reads the geometry of the objects whose (Blender) boxes the ray passes, not
+    the whole scene; its answer is the one a scene read whole gives."""
+    build_random_scene(rng)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    pb.addon.scene.CACHE.clear()
+    before = pb.addon.scene.CACHE.builds
+    items = pb.addon.scene.pickables(depsgraph)
+    lazy = pb.addon.picking.PickScene(items)
+    origins, dirs = random_rays(rng, 40)
+    whole = pb.addon.picking.PickScene(pb.addon.scene.pickables(depsgraph, cache=pb.addon.scene.GeometryCache()))
+    whole.load()
+    pb.addon.picking.pick(lazy, origins[0], dirs[0])
+    read_for_first = pb.addon.scene.CACHE.builds - before
+    assert read_for_first < len({id(i.slot) for i in items}) / 2, read_for_first
+    for o, d in zip(origins, dirs):
+        a, pa = pb.addon.picking.pick(lazy, o, d)
+        b, pb_ = pb.addon.picking.pick(whole, o, d)
+        assert pa == pb_
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert (a.name, a.polygon, a.distance) == (b.name, b.polygon, b.distance)
