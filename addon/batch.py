@@ -7,20 +7,22 @@ so an image of rays rounds as one ray does), the same bounding-volume tests and 
 solve, and the nearest hit is chosen by the same rule (smallest t, then the lowest triangle
 index; across objects the smallest world distance, then the first object).
 
-What is shared between rays is the culling, done per packet: for each object, the leaf clusters'
-boxes are projected onto the image, and the pixels inside a cluster's projected rectangle are the
-packet that cluster is tested against (a ray that meets a box passes through the box's projection,
-so no hit is lost).  Each (pixel, cluster) pair then takes the single ray's slab and sphere tests,
-and each pixel visits its clusters front to back, in rounds, until no cluster left can hold a
-closer hit.
+What is shared between rays is the culling, done per packet of rays.  Per object: its box is
+projected onto the image, and only the pixels inside that rectangle go on; their rays, in the
+object's space (step 3), take the object's sphere and box tests (step 4).  Then each triangle is
+projected, and the rays it is tested against (step 5) are the packet of pixels whose centres lie
+in its projected rectangle: a ray through a pixel centre meets a triangle only if the centre lies
+in the triangle's projection, so no hit is lost, and a triangle meets a handful of rays instead of
+all of them.  (The single ray walks the cluster hierarchy instead: ``clusters``.)
 """
 
 import numpy as np
 
 from . import bounds, clusters, rays, triangles
+from .bounds import max3, min3
 from .picking import PickScene, barycentric_point, distance
 
-PAIRS_PER_CHUNK = 2_000_000  # (pixel, cluster) pairs held at once
+PAIRS_PER_CHUNK = 1_000_000  # (pixel, triangle) pairs held at once
 
 
 def pixel_rays(view):
@@ -33,15 +35,15 @@ def pixel_rays(view):
     return origin, direction, x_s, y_s
 
 
-def _leaf_rectangles(view, item):
-    """Each leaf cluster's box projected onto the image: pixel column and row ranges
-    [x0, x1) × [y0, y1) of the pixel centres it may cover (the whole image for a box reaching
+def _rectangles(view, item, lo, hi):
+    """Boxes (C, 3) of an item projected onto the image: pixel column and row ranges
+    [x0, x1) × [y0, y1) of the pixel centres they may cover (the whole image for a box reaching
     behind a perspective camera)."""
-    leaves = item.geometry.clusters
-    lo, hi = leaves.lows[-1].astype(np.float64), leaves.highs[-1].astype(np.float64)
     corners = np.stack([np.where(np.array([i & 1, i & 2, i & 4], bool), hi, lo) for i in range(8)], axis=1)
     world = rays.transform_points(item.matrix_world, corners)  # (C, 8, 3)
-    clip = np.concatenate([world, np.ones(world.shape[:-1] + (1,))], axis=-1) @ (view.projection @ view.view_matrix).T
+    pv = view.projection @ view.view_matrix
+    clip = np.stack([rays.transform_points(pv, world)[..., k] for k in range(3)]
+                    + [triangles.dot3(world, pv[3, :3]) + pv[3, 3]], axis=-1)
     w, h = int(view.width), int(view.height)
     with np.errstate(divide="ignore", invalid="ignore"):
         ndc = clip[..., :2] / clip[..., 3:4]
@@ -61,7 +63,8 @@ def _leaf_rectangles(view, item):
 
 
 def _pairs(x0, x1, y0, y1, width, leaves):
-    """Every (pixel, leaf) with the pixel inside the leaf's rectangle, for the given leaves."""
+    """Every (pixel, element) with the pixel inside the element's rectangle, for the given
+    elements (rows of the rectangle arrays)."""
     nx, ny = x1[leaves] - x0[leaves], y1[leaves] - y0[leaves]
     count = np.maximum(nx, 0) * np.maximum(ny, 0)
     total = int(count.sum())
@@ -75,90 +78,90 @@ def _pairs(x0, x1, y0, y1, width, leaves):
 
 
 def _object_hits(view, item, origins, directions, progress=None):
-    """For one object: per pixel the nearest (t, sorted triangle index, u, v); t = inf: no hit."""
+    """For one object: the pixels it may cover and, for each, the nearest (t, sorted triangle
+    index, u, v); t = inf: no hit.  Returns (pixels, t, k, u, v), pixels as flat image indices."""
     geo = item.geometry
-    n_pix = len(origins)
-    best_t = np.full(n_pix, np.inf)
-    best_k = np.full(n_pix, -1, dtype=np.int64)
-    best_u = np.zeros(n_pix)
-    best_v = np.zeros(n_pix)
-    s_all = rays.transform_points(item.inverse_world, origins)
-    d_all = rays.transform_vectors(item.inverse_world, directions)
-    # the object's own volumes first (step 4), for every ray
+    none = (np.zeros(0, np.int64),) + (np.zeros(0),) * 4
+    # the pixels whose rays may meet the object's box: those inside its projected rectangle
+    bx0, bx1, by0, by1 = (int(v[0]) for v in _rectangles(view, item, geo.box_min[None], geo.box_max[None]))
+    if bx1 <= bx0 or by1 <= by0:
+        return none
+    width, rw = int(view.width), bx1 - bx0
+    pixels = (np.arange(by0, by1)[:, None] * width + np.arange(bx0, bx1)).ravel()
+    s_all = rays.transform_points(item.inverse_world, origins[pixels])   # step 3, for those rays
+    d_all = rays.transform_vectors(item.inverse_world, directions[pixels])
+    # the object's own volumes (step 4)
     ok = np.isfinite(bounds.ray_sphere(s_all, d_all, geo.sphere_centre, geo.sphere_radius)) & \
         np.isfinite(bounds.ray_aabb(s_all, d_all, geo.box_min, geo.box_max))
+    n = len(pixels)
+    best_t, best_k = np.full(n, np.inf), np.full(n, -1, dtype=np.int64)
+    best_u, best_v = np.zeros(n), np.zeros(n)
     if not ok.any():
-        return best_t, best_k, best_u, best_v
-    x0, x1, y0, y1 = _leaf_rectangles(view, item)
-    width = int(view.width)
-    n_leaves = len(x0)
+        return none
+    x0, x1, y0, y1 = _triangle_rectangles(view, item)
+    x0, x1 = np.clip(x0, bx0, bx1) - bx0, np.clip(x1, bx0, bx1) - bx0
+    y0, y1 = np.clip(y0, by0, by1) - by0, np.clip(y1, by0, by1) - by0
     area = np.maximum(x1 - x0, 0) * np.maximum(y1 - y0, 0)
-    leaves_all = np.flatnonzero(area > 0)
-    # chunks of leaves, so that about PAIRS_PER_CHUNK pairs at most are held at once
-    total = np.cumsum(area[leaves_all])
+    tris = np.flatnonzero(area > 0)
+    total = np.cumsum(area[tris])
     cuts = np.searchsorted(total, np.arange(PAIRS_PER_CHUNK, total[-1] if len(total) else 0, PAIRS_PER_CHUNK))
-    tree = geo.clusters
-    for chunk in np.split(leaves_all, cuts):
+    for chunk in np.split(tris, cuts):
         if not len(chunk):
             continue
-        pix, leaf = _pairs(x0, x1, y0, y1, width, chunk)
+        pix, tri = _pairs(x0, x1, y0, y1, rw, chunk)   # local pixel indices, sorted triangle indices
         keep = ok[pix]
-        pix, leaf = pix[keep], leaf[keep]
-        s, d = s_all[pix], d_all[pix]
-        with np.errstate(divide="ignore"):
-            inv_d = 1.0 / d
-        with np.errstate(invalid="ignore"):
-            t0 = (tree.lows[-1][leaf] - s) * inv_d
-            t1 = (tree.highs[-1][leaf] - s) * inv_d
-        t0 = np.where(np.isnan(t0), -np.inf, t0)
-        t1 = np.where(np.isnan(t1), np.inf, t1)
-        t_in, t_out = np.minimum(t0, t1).max(-1), np.maximum(t0, t1).min(-1)
-        keep = (t_in <= t_out) & (t_out > 0.0)
-        # the leaves' spheres, exactly as clusters.leaf_candidates tests them
-        oc = s[keep] - tree.centres[leaf[keep]]
-        dk = d[keep]
-        a = triangles.dot3(dk, dk)
-        b = 2.0 * triangles.dot3(oc, dk)
-        cc = (oc * oc).sum(-1) - tree.radii[leaf[keep]].astype(np.float64) ** 2
-        disc = b * b - 4.0 * a * cc
-        sphere = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 0.0)
-        pix, leaf, entry = pix[keep][sphere], leaf[keep][sphere], np.maximum(t_in[keep][sphere], 0.0)
-        # front to back: each pixel's clusters by entry distance (ties: lower leaf first)
-        order = np.lexsort((leaf, entry, pix))
-        pix, leaf, entry = pix[order], leaf[order], entry[order]
-        rank = np.arange(len(pix)) - np.searchsorted(pix, pix)
-        rnd = 0
-        while True:
-            sel = np.flatnonzero((rank == rnd) & (entry <= best_t[pix]))
-            if not len(sel):
-                break
-            _test_leaves(geo, pix[sel], leaf[sel], s_all, d_all, best_t, best_k, best_u, best_v)
-            rnd += 1
+        pix, tri = pix[keep], tri[keep]
+        t, u, v = triangles.ray_triangles(s_all[pix], d_all[pix], geo.tri_a[tri], geo.tri_b[tri], geo.tri_c[tri])
+        hit = np.isfinite(t)
+        pix, tri, t, u, v = pix[hit], tri[hit], t[hit], u[hit], v[hit]
+        if not len(pix):
+            continue
+        # per pixel the smallest (t, index), merged with what it had
+        order = np.lexsort((tri, t, pix))
+        pix, tri, t, u, v = pix[order], tri[order], t[order], u[order], v[order]
+        first = np.r_[True, pix[1:] != pix[:-1]]
+        pix, tri, t, u, v = pix[first], tri[first], t[first], u[first], v[first]
+        better = (t < best_t[pix]) | ((t == best_t[pix]) & (tri < best_k[pix]))
+        pp = pix[better]
+        best_t[pp], best_k[pp], best_u[pp], best_v[pp] = t[better], tri[better], u[better], v[better]
         if progress:
-            progress(len(chunk), n_leaves)
-    return best_t, best_k, best_u, best_v
+            progress(len(chunk), len(tris))
+    return pixels, best_t, best_k, best_u, best_v
 
 
-def _test_leaves(geo, pix, leaf, s_all, d_all, best_t, best_k, best_u, best_v):
-    """The Cramer solve for each (pixel, leaf): its LEAF triangles; keep each pixel's best."""
-    n = len(geo.tri_a)
-    idx = (leaf[:, None] * clusters.LEAF + np.arange(clusters.LEAF)).ravel()
-    pp = np.repeat(pix, clusters.LEAF)
-    valid = idx < n
-    idx, pp = idx[valid], pp[valid]
-    t, u, v = triangles.ray_triangles(s_all[pp], d_all[pp], geo.tri_a[idx], geo.tri_b[idx], geo.tri_c[idx])
-    hit = np.isfinite(t)
-    if not hit.any():
-        return
-    idx, pp, t, u, v = idx[hit], pp[hit], t[hit], u[hit], v[hit]
-    # per pixel the smallest (t, index), merged with what it had
-    order = np.lexsort((idx, t, pp))
-    idx, pp, t, u, v = idx[order], pp[order], t[order], u[order], v[order]
-    first = np.r_[True, pp[1:] != pp[:-1]]
-    idx, pp, t, u, v = idx[first], pp[first], t[first], u[first], v[first]
-    better = (t < best_t[pp]) | ((t == best_t[pp]) & (idx < best_k[pp]))
-    pp, idx, t, u, v = pp[better], idx[better], t[better], u[better], v[better]
-    best_t[pp], best_k[pp], best_u[pp], best_v[pp] = t, idx, u, v
+def _triangle_rectangles(view, item):
+    """Each triangle projected onto the image: the pixel columns and rows [x0, x1) × [y0, y1) whose
+    centres its projection may contain (a ray through a pixel centre meets the triangle only if
+    the centre lies in the triangle's projection).  A triangle reaching behind the start plane of
+    a perspective view gets the whole image; one wholly nearer than the near plane, none."""
+    geo = item.geometry
+    pv = view.projection @ view.view_matrix
+    w, h = int(view.width), int(view.height)
+    xs, ys, ws, depth = [], [], [], []
+    for tri in (geo.tri_a, geo.tri_b, geo.tri_c):
+        p = rays.transform_points(item.matrix_world, tri.astype(np.float64))
+        clip = [triangles.dot3(p, pv[k, :3]) + pv[k, 3] for k in (0, 1, 3)]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xs.append((clip[0] / clip[2] + 1.0) * w / 2.0)
+            ys.append((1.0 - clip[1] / clip[2]) * h / 2.0)
+        ws.append(clip[2])
+        depth.append(-(triangles.dot3(p, view.view_matrix[2, :3]) + view.view_matrix[2, 3]))
+    xs, ys, ws, depth = np.array(xs), np.array(ys), np.array(ws), np.array(depth)
+    eps = 1e-3  # pixels: far more than the projection's round-off
+    x0 = np.ceil(xs.min(axis=0) - 0.5 - eps)
+    x1 = np.floor(xs.max(axis=0) - 0.5 + eps) + 1
+    y0 = np.ceil(ys.min(axis=0) - 0.5 - eps)
+    y1 = np.floor(ys.max(axis=0) - 0.5 + eps) + 1
+    if view.is_perspective:
+        behind = (ws <= 0).any(axis=0)
+        x0, x1 = np.where(behind, 0, x0), np.where(behind, w, x1)
+        y0, y1 = np.where(behind, 0, y0), np.where(behind, h, y1)
+    near = (depth < view.near * (1 - 1e-9)).all(axis=0)  # every ray starts on the near plane, forward
+    x1 = np.where(near, x0, x1)
+    x0, x1 = np.nan_to_num(x0, nan=0), np.nan_to_num(x1, nan=w)
+    y0, y1 = np.nan_to_num(y0, nan=0), np.nan_to_num(y1, nan=h)
+    return (np.clip(x0, 0, w).astype(np.int64), np.clip(x1, 0, w).astype(np.int64),
+            np.clip(y0, 0, h).astype(np.int64), np.clip(y1, 0, h).astype(np.int64))
 
 
 def pick_map(items, view, progress=None):
@@ -175,16 +178,16 @@ def pick_map(items, view, progress=None):
     for i, item in enumerate(scene.items):
         if scene.empty[i]:
             continue
-        t, k, u, v = _object_hits(view, item, origins, directions,
-                                  (lambda done, total, i=i: progress(i, len(scene.items), done, total))
-                                  if progress else None)
-        hit = np.flatnonzero(np.isfinite(t))
-        if not len(hit):
+        pixels, t, k, u, v = _object_hits(view, item, origins, directions,
+                                          (lambda done, total, i=i: progress(i, len(scene.items), done, total))
+                                          if progress else None)
+        found = np.isfinite(t)
+        if not found.any():
             continue
+        hit, kk = pixels[found], k[found]
         geo = item.geometry
-        kk = k[hit]
         p = barycentric_point(geo.tri_a[kk].astype(np.float64), geo.tri_b[kk].astype(np.float64),
-                              geo.tri_c[kk].astype(np.float64), u[hit], v[hit])
+                              geo.tri_c[kk].astype(np.float64), u[found], v[found])
         dd = distance(rays.transform_points(item.matrix_world, p), origins[hit])
         closer = dd < dist[hit]
         sel = hit[closer]

@@ -17,9 +17,19 @@ import numpy as np
 PAD = 1e-9
 
 
+def column_min(points):
+    """The smallest value of each coordinate of (N, 3) points (one column at a time: numpy reduces
+    a contiguous column far faster than across the rows of an (N, 3) array)."""
+    return np.array([points[:, k].min() for k in range(points.shape[1])])
+
+
+def column_max(points):
+    return np.array([points[:, k].max() for k in range(points.shape[1])])
+
+
 def aabb(points):
     """The axis-aligned bounding box of (N, 3) points: (min corner, max corner), padded by PAD."""
-    lo, hi = points.min(axis=0), points.max(axis=0)
+    lo, hi = column_min(points), column_max(points)
     pad = PAD * max(float(np.abs(hi - lo).max()), float(np.abs(points).max()), 1e-300)
     return lo - pad, hi + pad
 
@@ -28,30 +38,42 @@ def bounding_sphere(points):
     """A tight bounding sphere of (N, 3) points: (centre C, radius r).
 
     Ritter's construction, vectorized: start from the sphere on the pair of points farthest apart
-    along the best of a few directions, then while a point lies outside, grow the sphere just
-    enough to take in the farthest one (the centre moves toward it).  This is within a few percent
-    of the smallest enclosing sphere, and far tighter than the AABB's circumsphere for rounded
-    shapes.  ``sphere_tightness`` tells how tight.
+    among the extreme points along 13 directions, then while a point lies outside, grow the sphere
+    just enough to take in the farthest one (the centre moves toward it).  A grown sphere contains
+    the one before, so each pass looks only at the points the last pass found outside.  This is
+    within a few percent of the smallest enclosing sphere, and far tighter than the AABB's
+    circumsphere for rounded shapes.  ``sphere_tightness`` tells how tight.
     """
     pts = np.asarray(points, dtype=float)
-    # Farthest pair among the extreme points along the axes and the four cube diagonals.
-    dirs = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [1, 1, -1], [1, -1, 1], [-1, 1, 1]], float)
-    proj = pts @ dirs.T
-    ext = np.unique(np.concatenate([proj.argmin(axis=0), proj.argmax(axis=0)]))
+    dirs = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [1, 1, -1], [1, -1, 1], [-1, 1, 1],
+                     [1, 1, 0], [1, -1, 0], [1, 0, 1], [1, 0, -1], [0, 1, 1], [0, 1, -1]], float)
+    x, y, z = (np.ascontiguousarray(pts[:, k]) for k in range(3))
+    ext = set()
+    for dx, dy, dz in dirs:  # written out: a BLAS product of (N, 3) by (3, 13) is slow here
+        proj = dx * x + dy * y + dz * z
+        ext.update((int(proj.argmin()), int(proj.argmax())))
+    ext = np.array(sorted(ext))
     cand = pts[ext]
     d2 = ((cand[:, None, :] - cand[None, :, :]) ** 2).sum(-1)
     i, j = np.unravel_index(np.argmax(d2), d2.shape)
     centre = (cand[i] + cand[j]) / 2.0
     radius = np.sqrt(d2[i, j]) / 2.0
-    for _ in range(64):  # each pass takes in the farthest outside point; a handful usually suffice
-        dist = np.sqrt(((pts - centre) ** 2).sum(-1))
-        k = int(np.argmax(dist))
-        if dist[k] <= radius:
+    outside = pts
+    for _ in range(64):  # a handful of passes usually; round-off must not keep it going
+        if not len(outside):
             break
+        rel = outside - centre
+        dist = np.sqrt(np.einsum("ij,ij->i", rel, rel))
+        beyond = dist > radius * (1.0 + 1e-12)
+        if not beyond.any():
+            break
+        outside, dist = outside[beyond], dist[beyond]
+        k = int(np.argmax(dist))
         new_radius = (radius + dist[k]) / 2.0
-        centre = centre + (pts[k] - centre) * ((new_radius - radius) / dist[k])
+        centre = centre + (outside[k] - centre) * ((new_radius - radius) / dist[k])
         radius = new_radius
-    radius = max(radius, float(np.sqrt(((pts - centre) ** 2).sum(-1)).max()))
+    rel = pts - centre
+    radius = max(radius, float(np.sqrt(np.einsum("ij,ij->i", rel, rel).max())))
     radius += PAD * max(radius, float(np.abs(centre).max()), 1e-300)
     return centre, radius
 
@@ -79,10 +101,25 @@ def ray_sphere_quadratic(s, d, centre, radius):
     s = np.asarray(s, dtype=float)
     d = np.asarray(d, dtype=float)
     oc = s - centre
-    a = (d * d).sum(-1)
-    b = 2.0 * (d * oc).sum(-1)
-    c = (oc * oc).sum(-1) - radius * radius
+    a = _dot3(d, d)
+    b = 2.0 * _dot3(d, oc)
+    c = _dot3(oc, oc) - radius * radius
     return a, b, c, b * b - 4.0 * a * c
+
+
+def _dot3(x, y):
+    """x · y over the last axis, written out (fast, and rounded alike for any shape)."""
+    return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] + x[..., 2] * y[..., 2]
+
+
+def max3(x):
+    """The largest of the three values on the last axis (numpy's reduction over an axis of three
+    is slow; this is exact, so it changes no answer)."""
+    return np.maximum(np.maximum(x[..., 0], x[..., 1]), x[..., 2])
+
+
+def min3(x):
+    return np.minimum(np.minimum(x[..., 0], x[..., 1]), x[..., 2])
 
 
 def ray_sphere(s, d, centre, radius):
@@ -125,6 +162,6 @@ def ray_aabb(s, d, lo, hi):
     intersected, [max enter, min exit]; if max enter ≤ 0 < min exit the ray starts inside and hits
     where it leaves."""
     enter, leave = ray_aabb_slabs(s, d, lo, hi)
-    t_in, t_out = enter.max(-1), leave.min(-1)
+    t_in, t_out = max3(enter), min3(leave)
     hit = (t_in <= t_out) & (t_out > 0.0)
     return np.where(hit, np.where(t_in > 0.0, t_in, t_out), np.inf)

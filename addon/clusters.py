@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import triangles
+from .bounds import max3, min3
 
 LEAF = 16
 FANOUT = 16
@@ -47,51 +48,50 @@ class Clusters:
 def morton_order(centroids):
     """The order that sorts points along a 3D Morton (Z-order) curve: 10 bits an axis over the
     points' bounding box, the bits of x, y, z interleaved."""
-    lo, hi = centroids.min(axis=0), centroids.max(axis=0)
-    scale = np.where(hi > lo, 1023.0 / np.where(hi > lo, hi - lo, 1.0), 0.0)
-    q = ((centroids - lo) * scale).astype(np.uint32)
-    code = np.zeros(len(q), dtype=np.uint32)
+    code = np.zeros(len(centroids), dtype=np.uint32)
     for axis in range(3):
-        v = q[:, axis]
+        col = np.ascontiguousarray(centroids[:, axis], dtype=np.float64)
+        lo, hi = col.min(), col.max()
+        v = ((col - lo) * (1023.0 / (hi - lo) if hi > lo else 0.0)).astype(np.uint32)
         v = (v | (v << 16)) & 0x030000FF
         v = (v | (v << 8)) & 0x0300F00F
         v = (v | (v << 4)) & 0x030C30C3
         v = (v | (v << 2)) & 0x09249249
         code |= v << (2 - axis)
-    return np.argsort(code, kind="stable")
+    return np.argsort(code)  # (not stable: ties in any order, but always the same for the same input)
 
 
-def _chunks(values, size, reduce):
-    """``reduce`` over consecutive chunks of ``size`` rows (the last one shorter)."""
-    n = len(values)
+def _chunks(columns, size, reduce):
+    """``reduce`` over consecutive chunks of ``size`` values of each row of ``columns`` (3, N)
+    (the last chunk shorter): (3, ceil(N / size))."""
+    n = columns.shape[1]
     full = n // size * size
-    head = reduce(values[:full].reshape(-1, size, *values.shape[1:]), axis=1)
+    head = reduce(columns[:, :full].reshape(columns.shape[0], -1, size), axis=2)
     if full == n:
         return head
-    return np.concatenate([head, reduce(values[full:], axis=0)[None]])
+    return np.concatenate([head, reduce(columns[:, full:], axis=1)[:, None]], axis=1)
 
 
 def build(a, b, c, size):
     """The hierarchy over triangles a, b, c (already in Morton order).  ``size`` is the object's
-    extent, for the padding."""
+    extent, for the padding.  Worked column by column ((3, N) arrays: contiguous reductions)."""
     pad = PAD_REL * max(size, 1e-30)
-    tri_lo = np.minimum(np.minimum(a, b), c)
-    tri_hi = np.maximum(np.maximum(a, b), c)
-    lo = _chunks(tri_lo, LEAF, np.min)
-    hi = _chunks(tri_hi, LEAF, np.max)
+    at, bt, ct = (np.ascontiguousarray(v.T) for v in (a, b, c))
+    lo = _chunks(np.minimum(np.minimum(at, bt), ct), LEAF, np.min)  # (3, C)
+    hi = _chunks(np.maximum(np.maximum(at, bt), ct), LEAF, np.max)
     centre = (lo.astype(np.float64) + hi) / 2.0
     # each leaf's sphere: centred on its box, just reaching its farthest vertex
-    n = len(a)
-    far = np.zeros(len(lo))
-    for v in (a, b, c):
-        d2 = ((v - np.repeat(centre, LEAF, axis=0)[:n]) ** 2).sum(-1)
-        far = np.maximum(far, _chunks(d2, LEAF, np.max))
-    radii = _outward((np.sqrt(far) + pad), np.inf)
-    lows, highs = [_outward(lo - pad, -np.inf)], [_outward(hi + pad, np.inf)]
+    far = np.zeros(lo.shape[1])
+    rep = np.repeat(centre.astype(np.float32), LEAF, axis=1)[:, :at.shape[1]]
+    for vt in (at, bt, ct):
+        d = vt - rep
+        far = np.maximum(far, _chunks((d * d).sum(axis=0)[None, :], LEAF, np.max)[0])
+    radii = _outward(np.sqrt(far) * (1 + 1e-6) + pad, np.inf)
+    lows, highs = [_outward(lo.T - pad, -np.inf)], [_outward(hi.T + pad, np.inf)]
     while len(lows[0]) > FANOUT:
-        lows.insert(0, _chunks(lows[0], FANOUT, np.min))
-        highs.insert(0, _chunks(highs[0], FANOUT, np.max))
-    return Clusters(tuple(lows), tuple(highs), centre.astype(np.float32), radii)
+        lows.insert(0, _chunks(np.ascontiguousarray(lows[0].T), FANOUT, np.min).T.copy())
+        highs.insert(0, _chunks(np.ascontiguousarray(highs[0].T), FANOUT, np.max).T.copy())
+    return Clusters(tuple(lows), tuple(highs), np.ascontiguousarray(centre.T).astype(np.float32), radii)
 
 
 def _outward(values, direction):
@@ -110,7 +110,7 @@ def _slab(s, inv_d, lo, hi):
         t1 = (hi - s) * inv_d
     t0 = np.where(np.isnan(t0), -np.inf, t0)
     t1 = np.where(np.isnan(t1), np.inf, t1)
-    return np.minimum(t0, t1).max(-1), np.maximum(t0, t1).min(-1)
+    return max3(np.minimum(t0, t1)), min3(np.maximum(t0, t1))
 
 
 def leaf_candidates(s, d, clusters):
@@ -131,7 +131,7 @@ def leaf_candidates(s, d, clusters):
     oc = s - clusters.centres[nodes]
     a = triangles.dot3(d, d)
     b = 2.0 * triangles.dot3(oc, d)
-    cc = (oc * oc).sum(-1) - clusters.radii[nodes].astype(np.float64) ** 2
+    cc = triangles.dot3(oc, oc) - clusters.radii[nodes].astype(np.float64) ** 2
     disc = b * b - 4.0 * a * cc
     keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 0.0)
     nodes, t_in = nodes[keep], np.maximum(t_in[keep], 0.0)

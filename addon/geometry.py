@@ -60,13 +60,14 @@ class Geometry:
         not poison the bounds.  A geometry with no triangle left is empty: never hit.
         """
         v = np.asarray(vertices, dtype=np.float32).reshape(-1, 3)
-        tri = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+        tri = np.asarray(triangles).reshape(-1, 3)
+        if tri.dtype.kind not in "iu":
+            tri = tri.astype(np.int64)
         poly = (np.arange(len(tri)) if polygons is None else np.asarray(polygons)).astype(np.int32).reshape(-1)
         index = np.arange(len(tri), dtype=np.int32)
-        if len(tri):
+        if len(tri) and not np.isfinite(v).all():
             keep = np.isfinite(v).all(axis=1)[tri].all(axis=1)
-            if not keep.all():
-                tri, poly, index = tri[keep], poly[keep], index[keep]
+            tri, poly, index = tri[keep], poly[keep], index[keep]
         if not len(tri):
             empty = np.zeros((0, 3), np.float32)
             return cls(empty, empty, empty, poly[:0], index[:0], np.zeros(3), -1.0,

@@ -10,6 +10,7 @@ Steps 3 and 4 run for all items at once (their inverse world matrices and bounds
 only for the items whose volumes the ray passes, through each geometry's cluster hierarchy.
 """
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -52,12 +53,16 @@ class Pickable:
     matrix_world: np.ndarray
     slot: Any                   # a GeometrySlot (or a Geometry, wrapped into one)
     is_instance: bool = False   # a depsgraph instance (also an object's own geometry-nodes instances)
-    inverse_world: np.ndarray = field(init=False)
 
     def __post_init__(self):
-        object.__setattr__(self, "inverse_world", rays.inverse_world(self.matrix_world))
         if isinstance(self.slot, Geometry):
             object.__setattr__(self, "slot", GeometrySlot(self.slot))
+
+    @functools.cached_property
+    def inverse_world(self):
+        """M_world⁻¹ (step 3), or None for a matrix that cannot be inverted (a zero scale).
+        PickScene computes it for all its items at once."""
+        return rays.inverse_world(self.matrix_world)
 
     @property
     def geometry(self):
@@ -98,6 +103,12 @@ class PickScene:
     them at a time.  Build one per scene state and pick through it as often as needed."""
 
     def __init__(self, items):
+        items = list(items)
+        pending = [i for i in items if "inverse_world" not in i.__dict__]
+        if pending:  # step 3's matrices, all at once
+            inverse, ok = rays.inverse_world_many([i.matrix_world for i in pending])
+            for item, inv, good in zip(pending, inverse, ok):
+                item.__dict__["inverse_world"] = inv if good else None
         self.items = [i for i in items if i.inverse_world is not None
                       and not (i.slot.loaded and i.geometry.empty)]
         n = len(self.items)

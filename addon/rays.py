@@ -140,6 +140,23 @@ def inverse_world(matrix_world):
     return inv
 
 
+def inverse_world_many(matrices):
+    """``inverse_world`` for a stack of world matrices (N, 4, 4) at once: (inverses, invertible)."""
+    m = np.asarray(matrices, dtype=float).reshape(-1, 4, 4)
+    lin = m[:, :3, :3]
+    with np.errstate(invalid="ignore", over="ignore"):
+        det = np.linalg.det(lin)
+        scale = np.abs(lin).max(axis=(1, 2))
+        ok = np.isfinite(m).all(axis=(1, 2)) & np.isfinite(det) & (scale > 0) & (np.abs(det) > 1e-12 * scale ** 3)
+    inv = np.zeros_like(m)
+    if ok.any():
+        inv_lin = np.linalg.inv(lin[ok])
+        inv[ok, :3, :3] = inv_lin
+        inv[ok, :3, 3] = -np.einsum("nij,nj->ni", inv_lin, m[ok, :3, 3])
+        inv[ok, 3, 3] = 1.0
+    return inv, ok
+
+
 def object_ray(origin_w, direction_w, inv_world):
     """Step 3 — world space -> one object's space by its M_world⁻¹.
 

@@ -21,7 +21,7 @@ GEOMETRY_TYPES = {"MESH", "CURVE", "FONT", "SURFACE", "META"}
 
 def matrix(m):
     """A mathutils Matrix as a float64 numpy array (rows as Blender prints them)."""
-    return np.array([list(row) for row in m], dtype=float)
+    return np.array(m, dtype=float)
 
 
 # --- views ------------------------------------------------------------------------------------
@@ -242,14 +242,22 @@ def track_updates(enable=True):
         CACHE.clear()
 
 
-def is_pickable(obj, view_layer, selectable_only=True):
+def unselectable_by_collection():
+    """The objects in a collection with selection disabled (``Collection.hide_select``)."""
+    return {o.as_pointer() for c in bpy.data.collections if c.hide_select for o in c.objects}
+
+
+def is_pickable(obj, view_layer, selectable_only=True, unselectable=None):
     """Hidden (eye), disabled in viewports, in an excluded or hidden collection: not pickable.
     With ``selectable_only``, neither is an unselectable object (``hide_select``, its own or a
-    collection's it is in)."""
+    collection's it is in: ``unselectable``, from ``unselectable_by_collection``)."""
     if not obj.visible_get(view_layer=view_layer):
         return False
-    if selectable_only and (obj.hide_select or any(c.hide_select for c in obj.users_collection)):
-        return False
+    if selectable_only:
+        if unselectable is None:
+            unselectable = unselectable_by_collection()
+        if obj.hide_select or obj.as_pointer() in unselectable:
+            return False
     return True
 
 
@@ -299,12 +307,13 @@ def pickables(depsgraph, view_layer=None, selectable_only=True, cache=None):
     items = []
     seen = set()
     slots = {}
+    unselectable = unselectable_by_collection() if selectable_only else set()
     for inst in depsgraph.object_instances:
         ob = inst.object
         if ob.type not in GEOMETRY_TYPES:
             continue
         owner = inst.parent.original if inst.is_instance and inst.parent else ob.original
-        if not is_pickable(owner, view_layer, selectable_only):
+        if not is_pickable(owner, view_layer, selectable_only, unselectable):
             continue
         key = geometry_key(inst, ob, owner)
         seen.add(key)

@@ -38,40 +38,54 @@ def cross3(x, y):
                      x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]], axis=-1)
 
 
+def _columns(x):
+    """The x, y, z columns of (..., 3) values as three float64 arrays."""
+    x = np.asarray(x)
+    return tuple(np.asarray(x[..., k], dtype=np.float64) for k in range(3))
+
+
+def _cramer(s, d, a, b, c):
+    """The determinants, coordinate by coordinate (three arrays a vector: no (…, 3) temporaries,
+    no strided access), and |A|²|B|² for the parallel test."""
+    sx, sy, sz = _columns(s)
+    dx, dy, dz = _columns(d)
+    ax, ay, az = _columns(a)
+    bx, by, bz = _columns(b)
+    cx, cy, cz = _columns(c)
+    Ax, Ay, Az = cx - ax, cy - ay, cz - az          # A = c − a
+    Bx, By, Bz = cx - bx, cy - by, cz - bz          # B = c − b
+    Sx, Sy, Sz = cx - sx, cy - sy, cz - sz          # S = c − s
+    nx, ny, nz = Ay * Bz - Az * By, Az * Bx - Ax * Bz, Ax * By - Ay * Bx      # A × B
+    det = nx * dx + ny * dy + nz * dz                                          # |d A B| = d · (A × B)
+    det_t = Sx * nx + Sy * ny + Sz * nz                                        # |S A B| = S · (A × B)
+    det_u = (Sy * Bz - Sz * By) * dx + (Sz * Bx - Sx * Bz) * dy + (Sx * By - Sy * Bx) * dz  # d · (S × B)
+    det_v = (Ay * Sz - Az * Sy) * dx + (Az * Sx - Ax * Sz) * dy + (Ax * Sy - Ay * Sx) * dz  # d · (A × S)
+    norms = (Ax * Ax + Ay * Ay + Az * Az) * (Bx * Bx + By * By + Bz * Bz) * (dx * dx + dy * dy + dz * dz)
+    return det, det_t, det_u, det_v, norms
+
+
 def cramer_determinants(s, d, a, b, c):
     """The four determinants of the slide for rays (s, d) against triangles <a, b, c>.
 
     a, b, c are (T, 3) (float32 or float64: computed in float64); s and d (3,) or (T, 3).
     Returns (det, det_t, det_u, det_v), each (T,):
-    det = |d A B|, det_t = |S A B|, det_u = |d S B|, det_v = |d A S|.
+    det = |d A B|, det_t = |S A B|, det_u = |d S B|, det_v = |d A S|
+    (each 3 × 3 determinant of columns x, y, z as the triple product x · (y × z)).
     """
-    a, b, c = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
-    A = c - a
-    B = c - b
-    S = c - s
-    AxB = cross3(A, B)
-    det = dot3(AxB, d)
-    det_t = dot3(S, AxB)
-    det_u = dot3(cross3(S, B), d)
-    det_v = dot3(cross3(A, S), d)  # |d A S| = d · (A × S)
-    return det, det_t, det_u, det_v
+    return _cramer(s, d, a, b, c)[:4]
 
 
 def ray_triangles(s, d, a, b, c):
     """Intersect one ray with every triangle: (t, u, v) per triangle, t = inf where it misses.
 
-    s, d: (3,), the ray s + t d (d need not be unit length).  a, b, c: (T, 3) vertices.
-    A hit needs a unique solution (see PARALLEL_EPS), u ≥ 0, v ≥ 0, u + v ≤ 1 and t > 0.
-    Barycentric weights of the hit point p = u a + v b + w c are (u, v, 1 − u − v).
+    s, d: (3,), the ray s + t d (d need not be unit length), or one ray per triangle.
+    a, b, c: (T, 3) vertices.  A hit needs a unique solution (see PARALLEL_EPS), u ≥ 0, v ≥ 0,
+    u + v ≤ 1 and t > 0.  Barycentric weights of the hit point p = u a + v b + w c are
+    (u, v, 1 − u − v).
     """
-    s = np.asarray(s, dtype=float)
-    d = np.asarray(d, dtype=float)
-    det, det_t, det_u, det_v = cramer_determinants(s, d, a, b, c)
-    a, b, c = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
-    A, B = c - a, c - b
-    scale = np.sqrt(dot3(d, d) * dot3(A, A) * dot3(B, B))
+    det, det_t, det_u, det_v, norms = _cramer(s, d, a, b, c)
     with np.errstate(divide="ignore", invalid="ignore"):
-        solvable = np.abs(det) > PARALLEL_EPS * scale
+        solvable = np.abs(det) > PARALLEL_EPS * np.sqrt(norms)
         inv = np.where(solvable, 1.0 / np.where(solvable, det, 1.0), 0.0)
         t = det_t * inv
         u = det_u * inv
