@@ -184,6 +184,14 @@ def _draw_drag_3d():
     _draw("LINES", [origin - axis_w * size, origin + axis_w * size], AXIS_COLOR, width=2.0)
 
 
+def end_drag():
+    """Remove the drag's overlays (ball, arc, axis); pick markers stay until they expire."""
+    _state["drag"] = None
+    _remove("drag_2d")
+    _remove("drag_3d")
+    _redraw()
+
+
 def clear():
     """Remove every draw handler and forget what was drawn (safe to call any number of times)."""
     _state["pick"] = None

@@ -17,6 +17,7 @@ class PickState:
     """Where the last pick was, for cycling (one per Blender session, as Blender's own)."""
 
     last = None  # (region pointer, x, y)
+    same_spot = False  # whether the last pick was at the spot of the one before
 
 
 def view_of(context):
@@ -37,9 +38,11 @@ def ray_at(view, x, y):
     return rays.screen_ray(*conventions.screen_from_region(x, y, view.height), view)
 
 
-def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact"):
+def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle="next"):
     """Pick at region point (x, y) and change the selection as Blender's click-select does.
-    Returns (selected object or None, its Hit or None)."""
+    At the spot of the last pick, with the active object under the mouse, ``cycle="next"`` picks
+    the object behind it (a click) and ``cycle="keep"`` keeps it (a press that may start a drag:
+    the release cycles, if there was no drag).  Returns (selected object or None, its Hit)."""
     view = view_of(context)
     if view is None:
         raise RuntimeError("picking needs a 3D viewport region")
@@ -58,16 +61,19 @@ def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact"):
     view_layer = context.view_layer
     active = view_layer.objects.active
     if not targets:
+        PickState.same_spot = False
         if not (extend or deselect):
             for obj in context.selected_objects:
                 obj.select_set(False)
         overlay.show_pick(context, None)
         return None, None
     k = 0
-    cycling = (last is not None and last[0] == here[0]
-               and max(abs(last[1] - x), abs(last[2] - y)) <= CYCLE_RADIUS)
-    if cycling and active in targets and not (extend or deselect):
-        k = (targets.index(active) + 1) % len(targets)
+    same_spot = (last is not None and last[0] == here[0]
+                 and max(abs(last[1] - x), abs(last[2] - y)) <= CYCLE_RADIUS)
+    PickState.same_spot = same_spot and active in targets and not (extend or deselect)
+    if PickState.same_spot:
+        k = targets.index(active) + (1 if cycle == "next" else 0)
+        k %= len(targets)
     obj, hit = targets[k], target_hits[k]
     if deselect:
         obj.select_set(False)

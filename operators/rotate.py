@@ -7,6 +7,8 @@ code path ``scripts/arcball.py`` shares) and on the overlay; it is a plain class
 drive it with stand-in events.
 """
 
+import traceback
+
 import bpy
 
 from ..addon import conventions, drag as dragging
@@ -22,7 +24,7 @@ STATUS = ("Release LMB: confirm   Esc / RMB: cancel   X Y Z: world axis, twice: 
 class DragSession:
     """The modal state after a press on an object: waiting for motion, then dragging."""
 
-    def __init__(self, context, obj, hit, view, press_xy, ball, threshold, held=True):
+    def __init__(self, context, obj, hit, view, press_xy, ball, threshold, held=True, cycle_mode=None):
         self.obj = obj
         self.view = view
         self.press = press_xy  # region coordinates
@@ -31,6 +33,9 @@ class DragSession:
         # the drag follows the mouse at once and a click or Enter confirms, as Blender's Rotate.
         self.held = held
         self.dragging = not held
+        # a press at the spot of the last click keeps the active object (it may be dragged); if
+        # it is released without a drag, the click cycles to the object behind (pick mode given)
+        self.cycle_mode = cycle_mode
         self.drag = dragging.ArcballDrag(obj, view, self.screen(*press_xy), ball,
                                          hit.item.geometry if hit is not None and hit.item else None)
         self.context_area = context.area
@@ -50,6 +55,8 @@ class DragSession:
                 (kind in {"RET", "NUMPAD_ENTER"} and value == "PRESS"):
             if self.dragging:
                 self.drag.keyframe_if_auto(context.scene)
+            elif self.cycle_mode:
+                pick.pick_at(context, *self.press, mode=self.cycle_mode, cycle="next")
             return {"FINISHED"}
         if kind in NAVIGATION and not self.dragging:
             return {"PASS_THROUGH"}
@@ -68,6 +75,7 @@ class DragSession:
                 if max(abs(x - self.press[0]), abs(y - self.press[1])) < self.threshold:
                     return {"RUNNING_MODAL"}
                 self.dragging = True
+                overlay.show_pick(context, None)  # the press's markers would not turn with it
                 overlay.show_drag(self.drag, self.view.height)
             self.drag.snap = bool(event.ctrl)
             self.drag.move(*self.screen(x, y))
@@ -91,7 +99,10 @@ class DragSession:
                 self.workspace.status_text_set(None)
             except ReferenceError:
                 pass
-        overlay.clear()
+        if self.dragging:
+            overlay.clear()  # the pick markers too: the object has turned away from them
+        else:  # a click: the pick markers stay for their few seconds
+            overlay.end_drag()
 
 
 class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
@@ -121,7 +132,8 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
         x, y = event.mouse_region_x, event.mouse_region_y
         held = event.type == "LEFTMOUSE" and event.value == "PRESS"
         if held:  # the tool: pick what is under the mouse, then grab it
-            obj, hit = pick.pick_at(context, x, y, extend=event.shift, deselect=event.ctrl, mode=self.mode)
+            obj, hit = pick.pick_at(context, x, y, extend=event.shift, deselect=event.ctrl, mode=self.mode,
+                                    cycle="keep")
             if obj is None or event.ctrl:
                 return {"FINISHED"}  # a click on nothing, or a deselect: the pick was all
         else:  # the menu or F3 search: turn the active object
@@ -135,7 +147,8 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
         try:
             session = DragSession(context, obj, hit if hit and pick.selection_target(hit) == obj else None,
                                   pick.view_of(context), (x, y), self.ball,
-                                  context.preferences.inputs.drag_threshold_mouse, held)
+                                  context.preferences.inputs.drag_threshold_mouse, held,
+                                  self.mode if held and pick.PickState.same_spot else None)
         except ValueError as exc:
             self.report({"WARNING"}, str(exc))
             return {"FINISHED"} if held else {"CANCELLED"}
@@ -157,6 +170,7 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
             self.report({"WARNING"}, "The object being rotated is gone: drag cancelled")
             result = {"CANCELLED"}
         except Exception as exc:  # never leave the UI stuck in a half-done drag
+            traceback.print_exc()
             try:
                 session.drag.restore()
             except ReferenceError:

@@ -24,6 +24,9 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
+# The real-UI run (test_ui.py) starts a Blender of its own: scripts/test.sh runs it once, as the
+# "ui" build, with --noconftest; inside a Blender it is not collected at all.
+collect_ignore = ["test_ui.py"]
 MODULE = "bl_ext.user_default.pickball"
 SEED = int(os.environ.get("PICKBALL_SEED", "1234"))
 _USER_VARS = ("BLENDER_USER_CONFIG", "BLENDER_USER_SCRIPTS", "BLENDER_USER_EXTENSIONS",

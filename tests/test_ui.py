@@ -37,8 +37,8 @@ _USER_VARS = ("BLENDER_USER_CONFIG", "BLENDER_USER_SCRIPTS", "BLENDER_USER_EXTEN
 # "Arcball drag failed and was cancelled".
 BAD_OUTPUT = re.compile(r"^(Traceback \(most recent call last\)|Error: )", re.MULTILINE)
 
-pytestmark = pytest.mark.skipif(os.environ.get("PICKBALL_UI") != "1",
-                                reason="the real-UI run needs PICKBALL_UI=1 (scripts/test.sh runs it once)")
+# (tests/conftest.py leaves this file out of the builds that run inside Blender: scripts/test.sh
+# runs it as a build of its own, "ui", with --noconftest)
 
 
 def _zip_path():
@@ -114,11 +114,20 @@ def test_drive_tool():
         for name, path in report["screenshots"].items():
             print(f"test_ui: screenshot {name}: {path}")
 
+    def fail(msg, tail=True):
+        pytest.fail(msg + (f"\n--- the end of Blender's output ---\n{log[-3000:]}" if tail else ""),
+                    pytrace=False)
+
     bad = [m.group(0) + log[m.end():].split("\n", 1)[0] for m in BAD_OUTPUT.finditer(log)]
-    assert not bad, f"Blender printed errors: {bad}\n--- log tail ---\n{log[-4000:]}"
-    assert report is not None, f"drive_tool.py wrote no report (exit {run.returncode})\n{log[-4000:]}"
-    failed = [f"{c['name']}: {c['detail']}" for c in report["checks"] if not c["ok"]]
-    assert not failed and report["ok"], "failed checks:\n" + "\n".join(failed)
-    assert run.returncode == 0, f"blender exited {run.returncode}\n{log[-4000:]}"
+    if bad:
+        fail(f"Blender printed errors: {bad}")
+    if report is None:
+        fail(f"drive_tool.py wrote no report (blender exit {run.returncode})")
+    failed = [f"  {c['name']}: {c['detail']}" for c in report["checks"] if not c["ok"]]
+    if failed or not report["ok"]:
+        fail(f"{len(failed)} of {len(report['checks'])} checks failed:\n" + "\n".join(failed), tail=False)
+    if run.returncode != 0:
+        fail(f"blender exited {run.returncode}")
     missing = [p for p in report["screenshots"].values() if not Path(p).is_file()]
-    assert report["screenshots"] and not missing, f"missing screenshots: {missing}"
+    if not report["screenshots"] or missing:
+        fail(f"missing screenshots: {missing or 'none taken'}", tail=False)

@@ -13,9 +13,13 @@ A generator driven by ``bpy.app.timers`` sets up a known scene (the startup cube
 scaled, and a UV sphere) in the Layout workspace's 3D viewport at a fixed perspective view, makes
 the Pickball tool active and sends ``window.event_simulate`` events through it: a click that picks
 the sphere, a drag that turns the cube (checked against the lecture's arcball formulas, computed
-here independently of the add-on), a drag cancelled with Esc (bit-for-bit restore), a drag
-constrained to world X, a drag with Ctrl snapping, and Ctrl+Z / Ctrl+Shift+Z.  Screenshots of the
-X screen (xwd) go to $PICKBALL_TEST_OUT (default /tmp/pickball-ui), with report.json:
+here independently of the add-on), three moves in one event-loop pass, a drag cancelled with Esc
+(bit-for-bit restore), a drag constrained to world X, a drag with Ctrl snapping, Ctrl+Z /
+Ctrl+Shift+Z, and a drag from the spot of the previous press with an object behind.  Screenshots
+of the X screen (xwd) are checked where the overlays must be (hit point and triangle; the ball's
+rim, the arc and its end points, the axis, at the positions the lecture's formulas give) and that
+the header and the status bar are as before once a drag ends.  They go to $PICKBALL_TEST_OUT
+(default /tmp/pickball-ui), with report.json:
 
     {"ok": bool, "blender_version", "window": [w, h], "region": {...},
      "checks": [{"name", "ok", "detail"}], "screenshots": {name: path}, "seconds"}
@@ -37,8 +41,9 @@ import traceback
 
 import addon_utils
 import bpy
+import numpy as np
 from bpy_extras import view3d_utils
-from mathutils import Euler, Quaternion, Vector
+from mathutils import Euler, Matrix, Quaternion, Vector
 
 MODULE = "bl_ext.user_default.pickball"
 TOOL_ID = "pickball.tool"
@@ -70,16 +75,26 @@ def write_report(ok):
         json.dump(doc, f, indent=1)
 
 
+def exit_now(code):
+    """Leave Blender at once with code: Python's and C's output flushed (os._exit skips both)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        import ctypes
+        ctypes.CDLL(None).fflush(None)
+    except Exception:
+        pass
+    _cleanup_tempdir()
+    os._exit(code)
+
+
 def fatal(msg):
     log(f"ERROR: {msg}")
     try:
         checks.append({"name": "fatal", "ok": False, "detail": msg})
         write_report(False)
     finally:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        _cleanup_tempdir()
-        os._exit(1)
+        exit_now(1)
 
 
 def check(name, ok, detail=""):
@@ -169,7 +184,6 @@ _images = {}
 def image(path):
     """A screenshot as an H × W × 3 uint8 array, row 0 at the top (X's order)."""
     if path not in _images:
-        import numpy as np
         r = subprocess.run(["convert", path, "-depth", "8", "rgb:-"], capture_output=True)
         w, h = STATE["win_w"], STATE["win_h"]
         if r.returncode != 0 or len(r.stdout) != w * h * 3:
@@ -191,7 +205,6 @@ def pixels_differing(a, b):
 
 def near_colour(pixels, rgb, tol):
     """How many pixels are within tol (each channel, 0..255) of rgb."""
-    import numpy as np
     return int((np.abs(pixels - np.array(rgb)) <= tol).all(axis=-1).sum())
 
 
@@ -241,7 +254,6 @@ def predict(points_region, w, h, view_matrix, constraint_world=None, snap_deg=No
 def compare_rotation(name, obj, before, q_world, extra=""):
     """obj's world rotation now vs q_world ∘ (its rotation before); location and scale kept."""
     m_before = before["matrix_world"]
-    from mathutils import Matrix
     m0 = Matrix(m_before)
     expected3 = q_world.to_matrix() @ m0.to_3x3()
     actual3 = obj.matrix_world.to_3x3()
@@ -405,7 +417,6 @@ def steps():
     def pick_marker_pixels(name, centre):
         """(pixels of the hit-point colour in the 5 × 5 block at the hit point, warm pixels of
         the triangle and its edges around it that were not there before the pick)."""
-        import numpy as np
         point = near_colour(block(name, centre), rgb255(ov.HIT_COLOR), 16)
         now, base = block(name, centre, 40), block("before-pick", centre, 40)
         warm = (now[..., 0] - now[..., 2] > 50) & (now[..., 0] >= now[..., 1]) & \
@@ -472,7 +483,7 @@ def steps():
     yield from ticks(2)
     screenshot("before-pick")
     send('LEFTMOUSE', 'PRESS')
-    yield from ticks(3)
+    yield from ticks(2)
     s = session()
     check("click: the press picks the sphere and waits for motion (modal)",
           s is not None and s.obj == sphere and not s.dragging,
@@ -482,7 +493,7 @@ def steps():
     click_w = to_window(sphere_px)
     check_pick_markers("pick-pressed", click_w)
     send('LEFTMOUSE', 'RELEASE')
-    yield from ticks(3)
+    yield from ticks(2)
     selected = sorted(o.name for o in bpy.context.view_layer.objects if o.select_get())
     active = bpy.context.view_layer.objects.active
     check("click: only the sphere is selected, and it is active",
@@ -506,9 +517,9 @@ def steps():
         keys = keys or {}
         mods = mods or {}
         move(*to_window(press_px))
-        yield from ticks(2)
+        yield from ticks(1)
         send('LEFTMOUSE', 'PRESS')
-        yield from ticks(2)
+        yield from ticks(1)
         s = session()
         if s is None:
             fatal(f"{name}: the press did not start the arcball operator")
@@ -528,7 +539,7 @@ def steps():
         STATE[f"{name}_dragging"] = bool(s and s.dragging)
         if release:
             send('LEFTMOUSE', 'RELEASE', **mods.get(len(path) - 1, {}))
-            yield from ticks(3)
+            yield from ticks(2)
         return points
 
     def expect_points(name, press_px, path, used):
@@ -558,7 +569,7 @@ def steps():
     check_drag_overlay("drag", o, None)
     q = predict([(x, h - y) for x, y in want], w, h, view_matrix)
     compare_rotation("drag", cube, before, q, f"; from the operator's own points: "
-                     f"{quat_diff(predict([(x, h - y) for x, y in used], w, h, view_matrix), q):.1e} apart")
+                     f"{quat_diff(predict([(x, h - y) for x, y in used or []], w, h, view_matrix), q):.1e} apart")
     selected = sorted(ob.name for ob in bpy.context.view_layer.objects if ob.select_get())
     check("drag: the press selected the cube (only it), the drag confirmed, overlays removed",
           selected == ["Cube"] and bpy.context.view_layer.objects.active == cube and session() is None
@@ -570,17 +581,17 @@ def steps():
     # Two moves in one pass of the event loop: are both delivered (no INBETWEEN folding)?
     before_burst = snapshot(cube)
     move(*to_window(o))
-    yield from ticks(2)
+    yield from ticks(1)
     send('LEFTMOUSE', 'PRESS')
-    yield from ticks(2)
+    yield from ticks(1)
     burst = [o + Vector((30, 10)), o + Vector((60, 30)), o + Vector((90, 20))]
     for p in burst:
         move(*to_window(p))  # all three before Blender handles any
-    yield from ticks(2)
+    yield from ticks(1)
     s = session()
     used = [tuple(map(float, p)) for p in s.drag.points] if s else None
     send('ESC', 'PRESS')
-    yield from ticks(2)
+    yield from ticks(1)
     send('ESC', 'RELEASE')
     yield from ticks(1)
     check("burst: three MOUSEMOVEs sent in one event-loop pass all reach the operator",
@@ -593,7 +604,7 @@ def steps():
     yield from drag("esc", o, path_esc, release=False)
     moved = snapshot(cube) != before
     send('ESC', 'PRESS')
-    yield from ticks(3)
+    yield from ticks(2)
     send('ESC', 'RELEASE')
     yield from ticks(1)
     after = snapshot(cube)
@@ -603,6 +614,7 @@ def steps():
           "" if after == before else f"before {before}, after {after}")
     check("esc: operator ended, overlays removed", session() is None and overlay_handlers() == [],
           f"session {session()}, handlers {overlay_handlers()}")
+    screenshot("after-esc")
 
     # 8a. Constraint: X pressed once mid-drag: a rotation about world X only.
     before = snapshot(cube)
@@ -610,7 +622,6 @@ def steps():
     used = yield from drag("constraint-x", o, path_x, keys={2: [('X', 'PRESS', {}), ('X', 'RELEASE', {})]}, shot=3)
     want = expect_points("constraint-x", o, path_x, used)
     check_drag_overlay("constraint-x", o, (1.0, 0.0, 0.0))
-    from mathutils import Matrix
     dq = world_rotation(cube) @ Matrix(before["matrix_world"]).to_quaternion().inverted()
     axis, angle = dq.to_axis_angle()
     check("constraint-x: the cube turned about world X only",
@@ -650,8 +661,8 @@ def steps():
     for label, box in boxes.items():
         base = crop(screenshots["before-pick"], box)
         mid = pixels_differing(base, crop(screenshots["drag"], box))
-        ends = {k: pixels_differing(base, crop(screenshots[k], box)) for k in ("after-drag", "after-snap")}
-        check(f"end: the {label} shows its own text again after confirm (pixels as before the drag)",
+        ends = {k: pixels_differing(base, crop(screenshots[k], box)) for k in ("after-drag", "after-esc", "after-snap")}
+        check(f"end: the {label} shows its own text again after confirm and Esc (pixels as before the drag)",
               mid > 0 and all(n == 0 for n in ends.values()),
               f"box {box}: {mid} pixels differ mid-drag, after: {ends}")
 
@@ -665,7 +676,7 @@ def steps():
         if redo:
             send('LEFT_SHIFT', 'RELEASE', ctrl=True)
         send('LEFT_CTRL', 'RELEASE')
-        yield from ticks(4)
+        yield from ticks(2)
 
     def rotation_of(snap):
         return {k: snap[k] for k in ("rotation_mode", "rotation_euler", "rotation_quaternion", "matrix_world")}
@@ -712,12 +723,9 @@ def steps():
     log(f"{sum(c['ok'] for c in checks)}/{len(checks)} checks passed in {time.monotonic() - T0:.1f}s; "
         f"report {os.path.join(OUT, 'report.json')}")
     _watchdog.cancel()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    _cleanup_tempdir()
     # Not wm.quit_blender: it would write the undo memory to /tmp/quit.blend (the chroot's /tmp is
     # the host's), and it cannot say that a check failed.
-    os._exit(0 if ok else 1)
+    exit_now(0 if ok else 1)
 
 
 _steps = steps()
