@@ -81,11 +81,16 @@ def build(a, b, c, size):
     hi = _chunks(np.maximum(np.maximum(at, bt), ct), LEAF, np.max)
     centre = (lo.astype(np.float64) + hi) / 2.0
     # each leaf's sphere: centred on its box, just reaching its farthest vertex
-    far = np.zeros(lo.shape[1])
-    rep = np.repeat(centre.astype(np.float32), LEAF, axis=1)[:, :at.shape[1]]
+    n, full = at.shape[1], at.shape[1] // LEAF
+    c32 = centre.astype(np.float32)
+    far = np.zeros(lo.shape[1], dtype=np.float32)
     for vt in (at, bt, ct):
-        d = vt - rep
-        far = np.maximum(far, _chunks((d * d).sum(axis=0)[None, :], LEAF, np.max)[0])
+        d = vt[:, :full * LEAF].reshape(3, full, LEAF) - c32[:, :full, None]
+        far[:full] = np.maximum(far[:full], (d * d).sum(axis=0).max(axis=1))
+        if full * LEAF < n:
+            d = vt[:, full * LEAF:] - c32[:, full:full + 1]
+            far[full] = max(far[full], float((d * d).sum(axis=0).max()))
+    far = far.astype(np.float64)
     radii = _outward(np.sqrt(far) * (1 + 1e-6) + pad, np.inf)
     lows, highs = [_outward(lo.T - pad, -np.inf)], [_outward(hi.T + pad, np.inf)]
     while len(lows[0]) > FANOUT:

@@ -117,12 +117,18 @@ def bench_scene(name, build, args, rng_seed, report):
     px[0] = (320.5, 180.5)  # the first ray: through the image centre, onto the big mesh
     ray_list = [rays.screen_ray(x, y, view) for x, y in px]
 
-    # Blender, first: a fresh depsgraph evaluation of the scene just built
-    depsgraph = bpy.context.evaluated_depsgraph_get()
+    # first picks, each on the scene built anew: Blender's first Scene.ray_cast (no BVH yet), and
+    # Pickball's first pick (no cache of ours; no BVH of Blender's either), median of a few
     o, d = ray_list[0]
-    t0 = time.perf_counter()
-    scene.ray_cast(depsgraph, Vector(o), Vector(d))
-    blender_first = time.perf_counter() - t0
+    blender_first, ours_first = [], []
+    for k in range(args.first):
+        if k:
+            cam = build(bpy, np.random.default_rng(rng_seed))
+        scene = bpy.context.scene
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        t0 = time.perf_counter()
+        scene.ray_cast(depsgraph, Vector(o), Vector(d))
+        blender_first.append(time.perf_counter() - t0)
     blender_warm = []
     answers = []
     for o, d in ray_list:
@@ -130,18 +136,16 @@ def bench_scene(name, build, args, rng_seed, report):
         ok, _, _, _, ob, _ = scene.ray_cast(depsgraph, Vector(o), Vector(d))
         blender_warm.append(time.perf_counter() - t0)
         answers.append(ob.name if ok else None)
-
-    # Pickball, first: the same scene built anew (no cache of ours, no BVH of Blender's)
-    rng = np.random.default_rng(rng_seed)
-    cam = build(bpy, rng)
-    scene = bpy.context.scene
-    cache = adapter.GeometryCache()
-    depsgraph = bpy.context.evaluated_depsgraph_get()
     o, d = ray_list[0]
-    t0 = time.perf_counter()
-    pscene = picking.PickScene(adapter.pickables(depsgraph, cache=cache))
-    picking.pick(pscene, o, d)
-    ours_first = time.perf_counter() - t0
+    for k in range(args.first):
+        cam = build(bpy, np.random.default_rng(rng_seed))
+        scene = bpy.context.scene
+        cache = adapter.GeometryCache()
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        t0 = time.perf_counter()
+        pscene = picking.PickScene(adapter.pickables(depsgraph, cache=cache))
+        picking.pick(pscene, o, d)
+        ours_first.append(time.perf_counter() - t0)
     built_first = cache.builds
     ours_warm, agree = [], 0
     for (o, d), theirs in zip(ray_list, answers):
@@ -177,12 +181,14 @@ def bench_scene(name, build, args, rng_seed, report):
         ours_big.append(time.perf_counter() - t0)
 
     rows = [
-        ("first pick (builds what it needs)", ours_first * 1e3, "first Scene.ray_cast (builds BVHs)", blender_first * 1e3),
+        ("first pick (builds what it needs), median", median_ms(ours_first),
+         "first Scene.ray_cast (builds BVHs), median", median_ms(blender_first)),
         ("warm pick, median", median_ms(ours_warm), "warm Scene.ray_cast, median", median_ms(blender_warm)),
         ("warm pick with the items gathered again", median_ms(per_click), "warm Scene.ray_cast, median", median_ms(blender_warm)),
         (f"warm pick on {big.name} alone", median_ms(ours_big), "BVHTree.ray_cast, median", median_ms(bvh_warm)),
     ]
-    report.append(f"\n## scene {name}: {n_objects} objects, {n_faces:,} faces, {tris:,} triangles, {args.rays} rays")
+    report.append(f"\n## scene {name}: {n_objects} objects, {n_faces:,} faces, {tris:,} triangles, {args.rays} rays, "
+                  f"first picks on {args.first} fresh builds")
     report.append(f"{'Pickball':46s} {'ms':>9s}   {'Blender':38s} {'ms':>9s}  ratio")
     for ours, ours_v, theirs, theirs_v in rows:
         report.append(f"{ours:46s} {ours_v:9.3f}   {theirs:38s} {theirs_v:9.3f}  {ours_v / theirs_v:6.1f}×")
@@ -241,6 +247,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--rays", type=int, default=300, help="rays per scene (default %(default)s)")
     parser.add_argument("--repeat", type=int, default=3, help="pick-map runs to take the median of")
+    parser.add_argument("--first", type=int, default=3, help="fresh scene builds to time first picks on")
     parser.add_argument("--quick", action="store_true", help="scene A only, no pick map")
     parser.add_argument("--out", default=tempfile.mkdtemp(prefix="pickball-bench-"))
     args = parser.parse_args()

@@ -174,3 +174,31 @@ def test_binary_form_with_blend_after_double_dash(pb, blend, tmp_path):
     p = subprocess.run(cmd + ["--blend", str(tmp_path / "missing.blend"), "--pixel", "1", "1"],
                        capture_output=True, text=True)
     assert p.returncode == 2 and p.stdout == "" and "no such .blend file" in p.stderr
+
+
+def test_pick_map_and_timing(pb, blend, tmp_path):
+    """--pick-map writes one answer per pixel centre (as --pixel gives them), the object table,
+    and a progress bar on stderr; --timing adds a last line measured in the process."""
+    out = tmp_path / "map.npz"
+    code, stdout, err = run(["--pick-map", str(out), "--resolution", "32", "18", "--timing",
+                             "--pixel", "16.5", "9.5", "--pixel", "3.5", "2.5"], blend)
+    assert code == 0, err
+    lines_ = lines(stdout)
+    assert [set(x) >= {"pixel", "hit"} for x in lines_[:2]] == [True, True]
+    summary, timing = lines_[2], lines_[3]["timing"]
+    assert summary["width"] == 32 and summary["height"] == 18
+    assert set(timing) == {"load_s", "first_pick_ms", "pick_median_ms", "picks"} and timing["picks"] == 3
+    assert timing["first_pick_ms"] > 0 and timing["pick_median_ms"] > 0 and timing["load_s"] > 0
+    assert "pick map [" in err and "100%" in err
+    m = np.load(out)
+    assert m["object"].shape == (18, 32) == m["polygon"].shape == m["depth"].shape
+    assert list(m["resolution"]) == [32, 18]
+    for (x, y), answer in zip([(16.5, 9.5), (3.5, 2.5)], lines_[:2]):
+        row, col = int(y), int(x)
+        if answer["hit"]:
+            assert m["objects"][m["object"][row, col]] == answer["object"]
+            assert m["polygon"][row, col] == answer["polygon"]
+            assert m["depth"][row, col] == answer["distance"]
+        else:
+            assert m["object"][row, col] == -1 and np.isinf(m["depth"][row, col])
+    assert (m["object"] >= 0).sum() > 20
