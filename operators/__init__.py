@@ -6,9 +6,9 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ..addon import scene as adapter
-from . import overlay, pick, preferences, rotate, tool
+from . import overlay, panel, pick, preferences, rotate, tool
 
-_modules = (preferences, pick, rotate)
+_modules = (preferences, pick, rotate, panel)
 
 
 @persistent

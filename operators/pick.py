@@ -7,7 +7,7 @@ import bpy
 import numpy as np
 
 from ..addon import conventions, picking, rays, scene as adapter
-from . import overlay, preferences
+from . import overlay, panel, preferences
 
 MODE_ITEMS = preferences.MODE_ITEMS
 CYCLE_RADIUS = 4  # pixels: a click this close to the last one cycles through what lies behind
@@ -50,6 +50,7 @@ def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle=
     items = adapter.pickables(depsgraph, context.view_layer)
     origin, direction = ray_at(view, x, y)
     hits, _ = picking.hits_along(items, origin, direction, mode)
+    panel.record_pick(view, items, *conventions.screen_from_region(x, y, view.height), mode)
     targets, target_hits = [], []
     for hit in hits:  # one entry per selectable object, nearest first
         t = selection_target(hit)

@@ -12,7 +12,7 @@ import traceback
 import bpy
 
 from ..addon import conventions, drag as dragging
-from . import overlay, pick, preferences
+from . import overlay, panel, pick, preferences
 
 NAVIGATION = {"MIDDLEMOUSE", "WHEELUPMOUSE", "WHEELDOWNMOUSE", "WHEELINMOUSE", "WHEELOUTMOUSE",
               "TRACKPADPAN", "TRACKPADZOOM", "NDOF_MOTION", "NDOF_BUTTON_MENU"}
@@ -89,6 +89,8 @@ class DragSession:
 
     def end(self):
         """Remove everything the session put up: header, status text, overlays."""
+        if self.dragging:
+            panel.record_drag(self.drag)  # the sidebar's report of the drag
         if self.context_area:
             try:
                 self.context_area.header_text_set(None)
@@ -197,6 +199,7 @@ def end_running():
     if session is not None:
         session.end()
     overlay.clear()
+    panel.clear()
 
 
 def menu(self, context):

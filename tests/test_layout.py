@@ -3,13 +3,16 @@
 imports inside the package are relative (Blender loads it as ``bl_ext.<repo>.pickball``)."""
 
 import ast
+import sys
 from pathlib import Path
 
 import pytest
 
 PURE = ["conventions", "projection", "rays", "bounds", "triangles", "clusters", "geometry", "picking",
-        "arcball", "drag"]
-ALLOWED = {"numpy", "mathutils", "math", "dataclasses", "typing", "functools", "itertools", "collections"}
+        "arcball", "drag", "lab"]
+# Blender's own modules (everything of it but mathutils): the math modules must run without them
+BLENDER = {"bpy", "bmesh", "gpu", "gpu_extras", "blf", "bgl", "bpy_extras", "bpy_types", "addon_utils", "bl_ui",
+           "bl_operators", "aud", "idprop", "imbuf", "freestyle", "bl_math"}
 
 
 def imports(path):
@@ -34,7 +37,9 @@ def test_math_modules_import_numpy_and_mathutils_only(pb, name):
         if level:  # relative: must stay inside the pure modules
             assert module.split(".")[0] in PURE + [""], (name, module)
         else:
-            assert module.split(".")[0] in ALLOWED, f"addon/{name}.py imports {module}"
+            top = module.split(".")[0]
+            assert top not in BLENDER, f"addon/{name}.py imports {module}"
+            assert top in {"numpy", "mathutils"} or top in sys.stdlib_module_names, f"addon/{name}.py imports {module}"
 
 
 def test_relative_imports_and_no_sys_path(pb):

@@ -562,8 +562,8 @@ def steps():
     path_a = [o + Vector(d) for d in ((1, 2), (2, -1), (40, 25), (95, 48), (150, 36), (185, -18), (205, -70))]
     before = snapshot(cube)
     used = yield from drag("drag", o, path_a, shot=4)
-    check("drag: overlays while dragging (arcball circle, arc, axis; pick markers)",
-          STATE["drag_handlers"] == ['drag_2d', 'drag_3d', 'pick'] and STATE["drag_dragging"],
+    check("drag: overlays while dragging (arcball circle, arc, axis; the press's pick markers hidden)",
+          STATE["drag_handlers"] == ['drag_2d', 'drag_3d'] and STATE["drag_dragging"],
           f"handlers {STATE['drag_handlers']}")
     want = expect_points("drag", o, path_a, used)
     check_drag_overlay("drag", o, None)
