@@ -1,15 +1,32 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Pickball's main job, headless: build a sample scene, pick a few pixels, print the JSON.
+"""Pickball's main command: the lecture's scene, one pick and one arcball drag, step by step.
 
-    python scripts/demo.py [--out DIR]          (Blender as a Python module; scripts/demo.sh sets it up)
+    python3 scripts/demo.py [--out DIR] [--conventions both|lecture|blender] [--no-figures]
+    blender --background --factory-startup --python scripts/demo.py -- [the same options]
 
-It builds a scene like the lecture's (a "piece" and a sphere, each with its own world transform,
-a camera and a light), saves DIR/demo.blend (default: ./pickball-demo), then runs scripts/pick.py
-on it, as a user would, for the pixels where the objects' centres land, a corner pixel that
-misses, and one world-space ray, and prints each command and its JSON answer.
+It builds the lecture's scene: the Utah teapot (Newell's Bézier patches, ``addon/teapot.py``) and
+a sphere, each with its own world transform (the sphere non-uniformly scaled), a camera, a sun and
+an area light; saves DIR/demo.blend (default ./pickball-demo).  Then, headless, through the code
+paths the viewport tool uses: ONE pick at a pixel on the teapot (where Blender's own
+``world_to_camera_view`` puts the centre of the triangle under a point of its body) and ONE
+arcball drag of the teapot from there
+(``addon.drag.ArcballDrag``, the lecture's ball).  It prints every step of the slides with the
+actual numbers (``addon.lab``: the report, in the slides' and Blender's conventions) on stdout and
+saves it as DIR/report.md, writes DIR/demo.json (the numbers a program wants) and the figures,
+DIR/figures/*.png (``scripts/figures.py``).
+
+With no Blender in the Python that runs it (``import bpy`` fails), it first runs
+``scripts/setup.sh --module`` (Blender as a Python module, bpy 4.2 LTS, in a venv under
+$PICKBALL_CACHE, default ~/.cache/pickball) and runs itself again with that venv's Python.
+Stdout carries the report only; Blender's own messages and progress go to stderr.
 """
 
 import argparse
+import contextlib
+import importlib.util
+import json
+import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -17,61 +34,347 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
-def build_scene(path):
-    import bpy
-    from bpy_extras.object_utils import world_to_camera_view
+def _load(name, path):
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+
+cli = _load("pickball_cli", HERE / "cli.py")
+cli.PROG = "demo.py"
+
+# --- the scene ---------------------------------------------------------------------------------
+
+RESOLUTION = (800, 450)          # the picking camera's image: the lecture's w × h
+TEAPOT_SEGMENTS = 10             # each Bézier patch on a 10 × 10 grid: 3,200 faces
+TEAPOT = {"location": (-0.9, 0.7, 0.0), "rotation": (0.0, 0.0, math.radians(-28.0)), "scale": (0.62,) * 3}
+SPHERE = {"location": (1.0, -2.0, 0.9), "rotation": (math.radians(25.0), math.radians(-15.0), math.radians(40.0)),
+          "scale": (0.62, 0.45, 0.78)}
+CAMERA = {"location": (1.05, -6.45, 2.67), "target": (0.45, 0.0, 0.95), "lens": 35.0, "clip": (2.0, 100.0)}
+#: The point clicked: a point of the teapot's body (patch 4, at these (u, v)), in object space.
+CLICK_PATCH, CLICK_UV = 4, (0.7, 0.15)
+#: The drag: from the clicked pixel, this far (pixels, y down) in this many moves.
+DRAG_BY, DRAG_MOVES = (300.0, -80.0), 10
+TEAPOT_COLOR = (0.86, 0.50, 0.30)   # sRGB: terracotta
+SPHERE_COLOR = (0.30, 0.52, 0.80)   # sRGB: blue
+WORLD_COLOR = (0.93, 0.93, 0.94)
+
+
+def parse(argv):
+    p = cli.ArgumentParser(prog="demo.py", description=__doc__.split("\n")[0],
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", default="pickball-demo", metavar="DIR",
+                   help="folder for demo.blend, report.md, demo.json, figures/ (default: %(default)s)")
+    p.add_argument("--conventions", choices=("both", "lecture", "blender"), default="both",
+                   help="the report's numbers in the slides' form, Blender's, or both (default)")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    return p.parse_args(argv)
+
+
+def ensure_bpy(argv):
+    """Run under Blender: in this Python if it has bpy, else set up bpy 5.3 and run there."""
+    try:
+        import bpy  # noqa: F401
+        return
+    except ImportError:
+        pass
+    cache = Path(os.environ.get("PICKBALL_CACHE")
+                 or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "pickball")
+    python = cache / "venv-4.2" / "bin" / "python"  # 4.2 LTS: its demo.blend opens in every supported Blender
+    if os.environ.get("PICKBALL_DEMO_SETUP") == "1":
+        cli.fail(f"{python} has no bpy even after scripts/setup.sh --module", status=1)
+    sys.stderr.write(f"demo.py: no Blender in this Python ({sys.executable}): setting up Blender as a "
+                     f"Python module (bpy 4.2 LTS) in {python.parent.parent} with scripts/setup.sh --module, "
+                     "then running there\n")
+    sys.stderr.flush()
+    setup = subprocess.run(["bash", str(HERE / "setup.sh"), "--module"], stdout=sys.stderr)
+    if setup.returncode:
+        cli.fail(f"scripts/setup.sh --module failed (exit {setup.returncode})", status=1)
+    os.environ["PICKBALL_DEMO_SETUP"] = "1"
+    os.environ["PICKBALL_CACHE"] = str(cache)
+    os.execv(str(python), [str(python), str(Path(__file__).resolve()), *argv])
+
+
+def srgb_to_linear(c):
+    return tuple(x / 12.92 if x <= 0.04045 else ((x + 0.055) / 1.055) ** 2.4 for x in c)
+
+
+def look_at(location, target):
+    """The rotation (Euler) that points a camera at ``target`` with world z up."""
+    from mathutils import Vector
+    return (Vector(target) - Vector(location)).to_track_quat("-Z", "Y").to_euler()
+
+
+def material(bpy, name, srgb):
+    mat = bpy.data.materials.new(name)
+    linear = (*srgb_to_linear(srgb), 1.0)
+    mat.diffuse_color = linear  # the viewport's Solid mode
+    tree = getattr(mat, "node_tree", None)
+    if tree is None and hasattr(mat, "use_nodes") and bpy.app.version < (5, 0, 0):
+        mat.use_nodes = True
+        tree = mat.node_tree
+    bsdf = tree.nodes.get("Principled BSDF") if tree is not None else None
+    if bsdf is not None:
+        bsdf.inputs["Base Color"].default_value = linear
+        bsdf.inputs["Roughness"].default_value = 0.35
+    return mat
+
+
+def teapot_mesh(bpy, teapot, segments=TEAPOT_SEGMENTS):
+    """The tessellated teapot as a Blender mesh, by foreach_set (quads, and triangles at the poles)."""
+    import numpy as np
+    tess = teapot.tessellate(segments)
+    start, _total, corners = tess.loops()
+    mesh = bpy.data.meshes.new("Teapot")
+    mesh.vertices.add(len(tess.vertices))
+    mesh.vertices.foreach_set("co", tess.vertices.astype(np.float32).ravel())
+    mesh.loops.add(len(corners))
+    mesh.loops.foreach_set("vertex_index", corners)
+    mesh.polygons.add(len(start))
+    mesh.polygons.foreach_set("loop_start", start)
+    mesh.update(calc_edges=True)
+    mesh.validate()
+    if hasattr(mesh, "shade_smooth"):
+        mesh.shade_smooth()
+    else:
+        mesh.polygons.foreach_set("use_smooth", np.ones(len(start), dtype=bool))
+    return mesh
+
+
+def build_scene(bpy, teapot):
+    """The lecture's scene in a fresh file; returns (scene, teapot object, sphere object, camera)."""
+    with quiet():
+        bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
-    bpy.ops.mesh.primitive_monkey_add(location=(-1.2, 0.3, 0.6), rotation=(0.3, 0.0, 0.5), scale=(1.0, 0.8, 1.2))
-    bpy.context.object.name = "Piece"
-    bpy.context.object.modifiers.new("Subdivision", "SUBSURF").levels = 1
-    bpy.ops.mesh.primitive_uv_sphere_add(location=(1.6, -0.4, 0.7), radius=0.8)
-    bpy.context.object.name = "Sphere"
-    bpy.ops.mesh.primitive_plane_add(size=12)
-    bpy.context.object.name = "Ground"
+    scene.name = "Lecture"
+    pot = bpy.data.objects.new("Teapot", teapot_mesh(bpy, teapot))
+    scene.collection.objects.link(pot)
+    with quiet():
+        bpy.ops.mesh.primitive_uv_sphere_add(segments=48, ring_count=24, radius=1.0)
+    ball = bpy.context.object
+    ball.name = ball.data.name = "Sphere"
+    if hasattr(ball.data, "shade_smooth"):
+        ball.data.shade_smooth()
+    for obj, spec, colour in ((pot, TEAPOT, TEAPOT_COLOR), (ball, SPHERE, SPHERE_COLOR)):
+        obj.location, obj.rotation_euler, obj.scale = spec["location"], spec["rotation"], spec["scale"]
+        obj.data.materials.append(material(bpy, obj.name, colour))
+        obj.color = (*srgb_to_linear(colour), 1.0)
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
     scene.collection.objects.link(cam)
-    cam.location = (0.4, -8.0, 3.2)
-    cam.rotation_euler = (1.2, 0.0, 0.05)
+    cam.location = CAMERA["location"]
+    cam.rotation_euler = look_at(CAMERA["location"], CAMERA["target"])
+    cam.data.lens = CAMERA["lens"]
+    cam.data.clip_start, cam.data.clip_end = CAMERA["clip"]
     scene.camera = cam
-    light = bpy.data.objects.new("Light", bpy.data.lights.new("Light", "SUN"))
-    scene.collection.objects.link(light)
-    light.rotation_euler = (0.6, 0.2, 0.4)
-    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 640, 360, 100
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    sun.data.energy = 3.0
+    sun.rotation_euler = (math.radians(40.0), math.radians(10.0), math.radians(30.0))
+    area = bpy.data.objects.new("Area", bpy.data.lights.new("Area", "AREA"))
+    area.data.energy, area.data.size = 600.0, 4.0
+    area.location = (-4.0, -5.0, 6.0)
+    area.rotation_euler = look_at(area.location, (0.3, 0.0, 0.8))
+    for light in (sun, area):
+        scene.collection.objects.link(light)
+    world = bpy.data.worlds.new("World")
+    world.color = srgb_to_linear(WORLD_COLOR)
+    scene.world = world
+    r = scene.render
+    r.resolution_x, r.resolution_y = RESOLUTION
+    r.resolution_percentage = 100
+    for screen in bpy.data.screens:  # open the file looking through the camera, sidebar shown
+        for area_ in screen.areas:
+            if area_.type == "VIEW_3D":
+                space = area_.spaces[0]
+                space.region_3d.view_perspective = "CAMERA"
+                space.show_region_ui = True
+                space.shading.color_type = "MATERIAL"
     bpy.context.view_layer.update()
-    pixels = []
-    for name in ("Piece", "Sphere"):  # where each object's origin lands in the image (Blender's own)
-        u, v, _ = world_to_camera_view(scene, cam, bpy.data.objects[name].matrix_world.translation)
-        pixels.append((round(u * 640, 2), round((1 - v) * 360, 2)))
-    pixels.append((0.5, 0.5))  # the top-left pixel's centre: sky, a miss
-    path.parent.mkdir(parents=True, exist_ok=True)
-    bpy.ops.wm.save_as_mainfile(filepath=str(path))
-    return pixels
+    return scene, pot, ball, cam
+
+
+def image_pixel(scene, camera, point):
+    """The pixel a world point lands in, by Blender's own projection (``world_to_camera_view``),
+    as that pixel's centre (x_s, y_s): origin top-left, y down."""
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+    u, v, _depth = world_to_camera_view(scene, camera, Vector(point))
+    w, h = RESOLUTION
+    return math.floor(u * w) + 0.5, math.floor((1.0 - v) * h) + 0.5
+
+
+def click_pixel(scene, camera, obj, teapot, pick_at):
+    """The pixel the demo clicks: where Blender projects the centre of the teapot's triangle
+    under a point of its body (so that the hit lies well inside its triangle and the figure
+    shows all three barycentric weights).  ``pick_at(x_s, y_s)`` is the pipeline's pick.
+    Returns ((x_s, y_s), the body point in world space)."""
+    import numpy as np
+    point = np.array(obj.matrix_world) @ np.r_[teapot.evaluate(CLICK_PATCH, *CLICK_UV), 1.0]
+    pixel = image_pixel(scene, camera, point[:3])
+    hit = pick_at(*pixel)
+    if hit is not None and hit.triangle is not None:
+        geo = hit.item.geometry
+        corners = geo.vertices_of(geo.index_of_triangle(hit.triangle))
+        centre = np.mean(corners, axis=0)
+        pixel = image_pixel(scene, camera, (np.array(obj.matrix_world) @ np.r_[centre, 1.0])[:3])
+    return pixel, tuple(float(x) for x in point[:3])
+
+
+# --- output ------------------------------------------------------------------------------------
+
+@contextlib.contextmanager
+def quiet():
+    """Blender's own messages (C code's too) into a temporary file; shown on stderr only if the
+    block fails."""
+    import tempfile
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 1)
+        os.dup2(sink.fileno(), 2)
+        failed = False
+        try:
+            yield
+        except BaseException:
+            failed = True
+            raise
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+            if failed:
+                sink.seek(0)
+                sys.stderr.write(sink.read().decode(errors="replace"))
+
+
+def say(message):
+    sys.stderr.write(f"demo: {message}\n")
+    sys.stderr.flush()
+
+
+def run(args):
+    out = cli.json_stdout()  # the real stdout: the report only; fd 1 (Blender's C code) -> stderr
+    import bpy
+    cli.load_pickball()
+    from pickball.addon import drag as dragging, lab, picking, rays, scene as adapter, teapot
+    figures = _load("pickball_figures", HERE / "figures.py")
+
+    folder = Path(args.out).resolve()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise cli.UsageError(f"cannot make {args.out}: {exc.strerror}") from None
+    blend = folder / "demo.blend"
+
+    scene, pot, ball, cam = build_scene(bpy, teapot)
+    with quiet():
+        bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    say(f"saved {blend}")
+
+    # The pick: the pixel, its ray, the pipeline, the report.
+    view = adapter.view_from_camera(scene, cam, *RESOLUTION)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    items = picking.PickScene(adapter.pickables(depsgraph))
+
+    def pick_at(x, y):
+        return picking.pick(items, *rays.screen_ray(x, y, view), "exact")[0]
+
+    (x_s, y_s), target = click_pixel(scene, cam, pot, teapot, pick_at)
+    origin, direction = rays.screen_ray(x_s, y_s, view)
+    hit = pick_at(x_s, y_s)
+    if hit is None or hit.name != pot.name:
+        raise RuntimeError(f"the demo's pick at {(x_s, y_s)} should hit the teapot, got {hit and hit.name}")
+    pick = lab.pick_report(view, items, x_s, y_s, mode="exact")
+
+    # The figures of the scene as it is (before the drag).
+    make_figures = not args.no_figures
+    if make_figures:
+        ok, why = figures.can_render(bpy)
+        if not ok:
+            say(f"no figures: {why} (--no-figures skips this check)")
+            make_figures = False
+    written = {}
+    if make_figures:
+        say("rendering the figures (Workbench) ...")
+        with quiet():
+            written.update(figures.before_drag(bpy, scene, cam, view, pick, folder / "figures"))
+
+    # The drag: from the clicked pixel, the lecture's ball, the operator's code path.
+    geometry = adapter.read_geometry(pot.evaluated_get(depsgraph))
+    drag = dragging.ArcballDrag(pot, view, (x_s, y_s), "lecture", geometry)
+    for k in range(1, DRAG_MOVES + 1):
+        drag.move(x_s + DRAG_BY[0] * k / DRAG_MOVES, y_s + DRAG_BY[1] * k / DRAG_MOVES)
+    bpy.context.view_layer.update()
+    turned = lab.drag_report(drag)
+    if make_figures:
+        with quiet():
+            written.update(figures.after_drag(bpy, scene, cam, view, pick, turned, drag, folder / "figures"))
+
+    # The report: stdout and report.md.
+    text = lab.to_markdown([pick, turned], conventions=args.conventions)
+    out.write(text)
+    out.flush()
+    files = ["demo.blend", "report.md", "demo.json"] + [str(Path(p).relative_to(folder)) for p in written.values()]
+    header = ("# Pickball demo\n\n"
+              f"`python3 scripts/demo.py --out {args.out}`: the lecture's scene (demo.blend), one pick at "
+              f"(x_s, y_s) = ({x_s}, {y_s}) on the teapot and one arcball drag of it, every step with "
+              "its numbers. Files: " + ", ".join(f"`{f}`" for f in files) + ".\n\n")
+    pictures = "".join(f"![{name}]({Path(p).relative_to(folder)})\n\n" for name, p in written.items())
+    (folder / "report.md").write_text(header + pictures + text)
+    summary = {
+        "blend": str(blend), "resolution": list(RESOLUTION), "camera": cam.name,
+        "pixel": [x_s, y_s], "target": list(target), "ray": {"origin": list(map(float, origin)),
+                                                              "direction": list(map(float, direction))},
+        "hit": pick["hit"], "bounds_passed": pick["bounds_passed"],
+        "objects": {o["label"]: {"sphere": o["sphere"]["passed"], "box": o["box"]["passed"]} for o in pick["objects"]},
+        "drag": {"points": turned["points"], "total": turned["total"],
+                 "matrix_world": [list(map(float, row)) for row in pot.matrix_world]},
+        "figures": {name: str(p) for name, p in written.items()},
+        "figure_layout": {name: figures.LAYOUT[name] for name in written if name in figures.LAYOUT},
+    }
+    (folder / "demo.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    say(f"wrote {folder / 'report.md'}, {folder / 'demo.json'}"
+        + (", " + ", ".join(str(p) for p in written.values()) if written else ""))
+    return 0
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--out", default="pickball-demo", help="folder for demo.blend (default: %(default)s)")
-    args = parser.parse_args()
-    blend = Path(args.out).resolve() / "demo.blend"
+    argv = cli.arguments()
     try:
-        import bpy  # noqa: F401
-    except ImportError:
-        sys.exit("demo.py: error: needs Blender as a Python module (bpy): run scripts/demo.sh")
-    pixels = build_scene(blend)
-    print(f"demo: saved {blend}")
-    cmd = [sys.executable, str(HERE / "pick.py"), "--blend", str(blend)]
-    for x, y in pixels:
-        cmd += ["--pixel", str(x), str(y)]
-    cmd += ["--ray", "1.6", "-5", "0.7", "0", "1", "0"]
-    print("demo: $ python scripts/pick.py --blend " + " ".join(a for a in cmd[3:]).replace(str(blend), "demo.blend", 1))
-    result = subprocess.run(cmd, capture_output=True, text=True)
-    sys.stdout.write(result.stdout)
-    if result.returncode:
-        sys.stderr.write(result.stderr)
-    return result.returncode
+        args = parse(argv)
+    except cli.UsageError as exc:
+        cli.fail(str(exc))
+    ensure_bpy(argv)
+    try:
+        code = run(args)
+    except cli.UsageError as exc:
+        cli.fail(str(exc))
+    quiet_exit()
+    return code
+
+
+def quiet_exit():
+    """What Blender prints as it shuts down ("Not freed memory blocks" from Blender as a module,
+    "Blender quit") says nothing to the user of a demo that has finished: send it nowhere.  Only
+    in the background (in Blender's UI the script's output is not the terminal's)."""
+    import bpy
+    if not bpy.app.background:
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.dup2(null, 2)
+    os.close(null)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if code:
+        sys.exit(code)

@@ -6,7 +6,9 @@
 # Idempotent: what exists is reused.  PICKBALL_CACHE moves the cache; BLENDER=/path/to/blender
 # makes the tests use your own Blender binary instead of the Debian root (then no root is made).
 #   setup.sh            everything the tests need
-#   setup.sh --module   only venv-5.3 (Blender as a Python module): what scripts/demo.sh needs
+#   setup.sh --module   only venv-4.2 (Blender as a Python module, 4.2 LTS): what scripts/demo.py
+#                       needs (the oldest supported Blender, so the demo.blend it saves opens in every
+#                       supported Blender: a file saved by 5.x does not open in 4.x)
 set -euo pipefail
 only_module=
 case "${1:-}" in
@@ -65,9 +67,9 @@ make_venv() {  # make_venv NAME PYVER REQUIREMENTS...
 
 mkdir -p "$PICKBALL_CACHE"
 # numpy pinned to what each Blender release bundles (4.2 LTS: 1.26.4; 5.3 wheel asks numpy>=2.2,<3).
-make_venv venv-5.3 3.13 bpy==5.3.0 numpy==2.3.5 pytest==8.3.5 hypothesis==6.131.0
-[ -z "$only_module" ] || exit 0
 make_venv venv-4.2 3.11 bpy==4.2.23 numpy==1.26.4 pytest==8.3.5 hypothesis==6.131.0
+[ -z "$only_module" ] || exit 0
+make_venv venv-5.3 3.13 bpy==5.3.0 numpy==2.3.5 pytest==8.3.5 hypothesis==6.131.0
 
 if [ -n "${BLENDER:-}" ]; then
     log "BLENDER=$BLENDER given: no Debian root needed"

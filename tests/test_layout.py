@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 PURE = ["conventions", "projection", "rays", "bounds", "triangles", "clusters", "geometry", "picking",
-        "arcball", "drag", "lab"]
+        "arcball", "drag", "lab", "teapot"]
 # Blender's own modules (everything of it but mathutils): the math modules must run without them
 BLENDER = {"bpy", "bmesh", "gpu", "gpu_extras", "blf", "bgl", "bpy_extras", "bpy_types", "addon_utils", "bl_ui",
            "bl_operators", "aud", "idprop", "imbuf", "freestyle", "bl_math"}

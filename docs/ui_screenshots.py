@@ -1,0 +1,121 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Screenshots of the demo scene in Blender's real UI for docs/teaching.md: the Pickball tool, a
+click on the teapot with the sidebar's Pickball tab filled, a drag.  Not a test (tests/ui/ has
+those); run by hand when the UI changes:
+
+    python3 scripts/demo.py --out /tmp/pickball-demo --no-figures
+    user=$(mktemp -d) && bash scripts/build.sh
+    scripts/chroot.sh env BLENDER_USER_RESOURCES=$user blender --command extension install-file \\
+        -r user_default -e dist/pickball-0.1.0.zip
+    BLENDER_USER_RESOURCES=$user scripts/xvfb_blender.sh /tmp/pickball-demo/demo.blend \\
+        --python docs/ui_screenshots.py -- /tmp/pickball-demo/demo.json /tmp/pickball-shots
+
+The click goes where Blender's viewport shows the demo's hit point (``location_3d_to_region_2d``),
+the drag follows the demo's drag (its direction and length scaled to the viewport's camera frame).
+Writes OUT/ui-demo-pick.png, ui-demo-drag.png, ui-demo-after.png (xwd of the whole X screen).
+"""
+
+import json
+import os
+import subprocess
+import sys
+import traceback
+
+import addon_utils
+import bpy
+from bpy_extras import view3d_utils
+from mathutils import Vector
+
+MODULE = "bl_ext.user_default.pickball"
+args = sys.argv[sys.argv.index("--") + 1:]
+DEMO = json.loads(open(args[0]).read())
+OUT = args[1]
+
+
+def shot(name):
+    os.makedirs(OUT, exist_ok=True)
+    path = os.path.join(OUT, name)
+    subprocess.run(["sh", "-c", 'xwd -root -silent | convert xwd:- "$1"', "sh", path], check=True)
+    print(f"ui_screenshots: wrote {path}", flush=True)
+
+
+def steps():
+    for _ in range(4):
+        yield
+    win = bpy.context.window_manager.windows[0]
+    mouse = [win.width // 2, win.height // 2]
+
+    def event(type, value):
+        win.event_simulate(type=type, value=value, x=mouse[0], y=mouse[1])
+
+    def move(x, y):
+        mouse[:] = [int(round(x)), int(round(y))]
+        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=mouse[0], y=mouse[1])
+
+    move(*mouse)
+    event("ESC", "PRESS")
+    event("ESC", "RELEASE")
+    yield
+    addon_utils.enable(MODULE, default_set=True)
+    area = next(a for a in win.screen.areas if a.type == "VIEW_3D")
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    sidebar = next(r for r in area.regions if r.type == "UI")
+    rv3d = area.spaces.active.region_3d
+    override = dict(window=win, screen=win.screen, area=area, region=region)
+    with bpy.context.temp_override(**override):
+        bpy.ops.wm.tool_set_by_id(name="pickball.tool")
+    for _ in range(3):
+        yield
+    sidebar.active_panel_category = "Pickball"
+    area.tag_redraw()
+    for _ in range(3):
+        yield
+    hit = view3d_utils.location_3d_to_region_2d(region, rv3d, Vector(DEMO["hit"]["location"]))
+    x, y = region.x + hit.x, region.y + hit.y
+    move(x, y)
+    yield
+    event("LEFTMOUSE", "PRESS")
+    yield
+    event("LEFTMOUSE", "RELEASE")
+    for _ in range(6):
+        yield
+    shot("ui-demo-pick.png")
+    # the drag: the demo's, in the viewport's pixels (y up here)
+    points = DEMO["drag"]["points"]
+    (x0, y0), (x1, y1) = points[0], points[-1]
+    frame = [view3d_utils.location_3d_to_region_2d(region, rv3d, bpy.context.scene.camera.matrix_world @ c)
+             for c in bpy.context.scene.camera.data.view_frame(scene=bpy.context.scene)]
+    scale = (frame[0].x - frame[3].x) / DEMO["resolution"][0]
+    move(x, y)
+    yield
+    event("LEFTMOUSE", "PRESS")
+    yield
+    n = len(points) - 1
+    for k in range(1, n + 1):
+        move(x + (x1 - x0) * scale * k / n, y - (y1 - y0) * scale * k / n)
+        yield
+        yield
+    for _ in range(3):
+        yield
+    shot("ui-demo-drag.png")
+    event("LEFTMOUSE", "RELEASE")
+    for _ in range(6):
+        yield
+    shot("ui-demo-after.png")
+
+
+_gen = steps()
+
+
+def tick():
+    try:
+        next(_gen)
+        return 0.05
+    except StopIteration:
+        os._exit(0)
+    except Exception:
+        traceback.print_exc()
+        os._exit(1)
+
+
+bpy.app.timers.register(tick, first_interval=0.5)
