@@ -18,8 +18,7 @@ all of them.  (The single ray walks the cluster hierarchy instead: ``clusters``.
 
 import numpy as np
 
-from . import bounds, clusters, rays, triangles
-from .bounds import max3, min3
+from . import bounds, rays, triangles
 from .picking import PickScene, barycentric_point, distance
 
 PAIRS_PER_CHUNK = 1_000_000  # (pixel, triangle) pairs held at once

@@ -6,7 +6,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ..addon import scene as adapter
-from . import overlay, panel, pick, preferences, rotate, tool
+from . import panel, pick, preferences, rotate, tool
 
 _modules = (preferences, pick, rotate, panel)
 

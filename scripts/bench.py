@@ -16,7 +16,6 @@ pixel.  Every figure with its ratio Pickball / Blender.  Not a test: the tests c
 
 import argparse
 import importlib.util
-import json
 import statistics
 import subprocess
 import sys
@@ -105,7 +104,6 @@ def bench_scene(name, build, args, rng_seed, report):
     import numpy as np
     from mathutils import Vector
     from pickball.addon import picking, rays, scene as adapter
-    from bpy.app import handlers
 
     rng = np.random.default_rng(rng_seed)
     cam = build(bpy, rng)

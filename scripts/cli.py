@@ -97,17 +97,22 @@ def load_pickball():
 
 
 @contextlib.contextmanager
-def captured_output():
+def captured_output(show_on_error=False):
     """Blender's own messages while loading a file (fd 1 and 2, C code included) go to a
-    temporary file, so a failure is reported in our one line and a success prints nothing."""
+    temporary file, so a failure is reported in our one line and a success prints nothing.
+    With ``show_on_error`` the messages go to stderr after all if the block raises."""
     sys.stdout.flush()
     sys.stderr.flush()
     saved = os.dup(1), os.dup(2)
     with tempfile.TemporaryFile() as sink:
         os.dup2(sink.fileno(), 1)
         os.dup2(sink.fileno(), 2)
+        failed = False
         try:
             yield
+        except BaseException:
+            failed = True
+            raise
         finally:
             sys.stdout.flush()
             sys.stderr.flush()
@@ -115,6 +120,9 @@ def captured_output():
             os.dup2(saved[1], 2)
             os.close(saved[0])
             os.close(saved[1])
+            if failed and show_on_error:
+                sink.seek(0)
+                sys.stderr.write(sink.read().decode(errors="replace"))
 
 
 def open_blend(bpy, path):

@@ -22,7 +22,6 @@ Stdout carries the report only; Blender's own messages and progress go to stderr
 """
 
 import argparse
-import contextlib
 import importlib.util
 import json
 import math
@@ -222,33 +221,10 @@ def click_pixel(scene, camera, obj, teapot, pick_at):
 
 # --- output ------------------------------------------------------------------------------------
 
-@contextlib.contextmanager
 def quiet():
     """Blender's own messages (C code's too) into a temporary file; shown on stderr only if the
     block fails."""
-    import tempfile
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = os.dup(1), os.dup(2)
-    with tempfile.TemporaryFile() as sink:
-        os.dup2(sink.fileno(), 1)
-        os.dup2(sink.fileno(), 2)
-        failed = False
-        try:
-            yield
-        except BaseException:
-            failed = True
-            raise
-        finally:
-            sys.stdout.flush()
-            sys.stderr.flush()
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            os.close(saved[0])
-            os.close(saved[1])
-            if failed:
-                sink.seek(0)
-                sys.stderr.write(sink.read().decode(errors="replace"))
+    return cli.captured_output(show_on_error=True)
 
 
 def say(message):

@@ -3,7 +3,6 @@
 live Blender UI drew: tests/ui/make_view_fixtures.py), run as an operator."""
 
 import bpy
-import numpy as np
 import pytest
 from bpy_extras import view3d_utils
 from mathutils import Vector

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from bpy_extras import view3d_utils
 from hypothesis import given, settings, strategies as st
-from mathutils import Vector
 
 CAMERAS = [
     # type, lens, ortho_scale, sensor fit, sensor w/h, shift x/y, clip, resolution, pixel aspect

@@ -113,6 +113,9 @@ def test_cache_follows_the_depsgraph(pb, rng):
     moved.rotation_euler.z += 1
     bpy.context.view_layer.update()
     items = pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get())
+    moved_item = next(i for i in items if i.object == moved)
+    np.testing.assert_allclose(moved_item.matrix_world, np.array(moved.matrix_world), atol=1e-6)  # new matrix,
+    assert moved_item.slot.loaded and moved_item.geometry is entries[(moved.session_uid, 0)]   # same geometry
     assert cache.builds == builds
     assert all(cache.entries[k] is g for k, g in entries.items())
     # edit one mesh: that object alone loses its geometry, and is read again when needed
