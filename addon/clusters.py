@@ -61,12 +61,22 @@ def morton_order(centroids):
     return np.argsort(code)  # (not stable: ties in any order, but always the same for the same input)
 
 
+def _tree_reduce(x, reduce):
+    """``reduce`` (np.min or np.max) over the last axis by halving it pairwise: elementwise
+    minimum/maximum of the two halves, which numpy does far faster than reducing a short axis."""
+    pair = np.minimum if reduce is np.min else np.maximum
+    while x.shape[-1] > 1 and x.shape[-1] % 2 == 0:
+        half = x.shape[-1] // 2
+        x = pair(x[..., :half], x[..., half:])
+    return reduce(x, axis=-1) if x.shape[-1] > 1 else x[..., 0]
+
+
 def _chunks(columns, size, reduce):
     """``reduce`` over consecutive chunks of ``size`` values of each row of ``columns`` (3, N)
     (the last chunk shorter): (3, ceil(N / size))."""
     n = columns.shape[1]
     full = n // size * size
-    head = reduce(columns[:, :full].reshape(columns.shape[0], -1, size), axis=2)
+    head = _tree_reduce(columns[:, :full].reshape(columns.shape[0], -1, size), reduce)
     if full == n:
         return head
     return np.concatenate([head, reduce(columns[:, full:], axis=1)[:, None]], axis=1)
@@ -86,10 +96,10 @@ def build(a, b, c, size):
     far = np.zeros(lo.shape[1], dtype=np.float32)
     for vt in (at, bt, ct):
         d = vt[:, :full * LEAF].reshape(3, full, LEAF) - c32[:, :full, None]
-        far[:full] = np.maximum(far[:full], (d * d).sum(axis=0).max(axis=1))
+        far[:full] = np.maximum(far[:full], _tree_reduce(d[0] * d[0] + d[1] * d[1] + d[2] * d[2], np.max))
         if full * LEAF < n:
             d = vt[:, full * LEAF:] - c32[:, full:full + 1]
-            far[full] = max(far[full], float((d * d).sum(axis=0).max()))
+            far[full] = max(far[full], float((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).max()))
     far = far.astype(np.float64)
     radii = _outward(np.sqrt(far) * (1 + 1e-6) + pad, np.inf)
     lows, highs = [_outward(lo.T - pad, -np.inf)], [_outward(hi.T + pad, np.inf)]
