@@ -380,8 +380,8 @@ def near(img, xy, colour, radius=3, tol=0.08):
 @pytest.fixture(scope="module")
 def figures(demo):
     figs = demo["json"]["figures"]
-    if not figs:
-        pytest.skip("the demo made no figures here: " + next(
+    if not figs:  # every build the tests run can render (the binary's runs under Xvfb)
+        pytest.fail("the demo made no figures here: " + next(
             (line for line in demo["stderr"].splitlines() if "no figures" in line), "?"))
     return {name: read_png(path) for name, path in figs.items()}
 
@@ -441,11 +441,11 @@ def test_arcball_figure_draws_ball_and_drag(figures, demo):
 def test_demo_sets_up_blender_from_a_plain_python(tmp_path, pb):
     """The README's main command on a Python without bpy: scripts/setup.sh --module (here with
     its venv made already: nothing to install), then the demo re-runs under that venv."""
-    if BINARY:
-        pytest.skip("needs the bpy 5.3 venv on the host")
+    if BINARY:  # (the bpy builds run it: inside the Debian root there is no host venv)
+        pytest.skip("runs on the bpy builds: it needs the host's bpy 4.2 venv")
     cache = Path(os.environ.get("PICKBALL_CACHE") or Path.home() / ".cache" / "pickball")
-    if not list((cache / "venv-4.2").glob(".stamp-*")):
-        pytest.skip(f"no bpy 5.3 venv set up in {cache} (would install it)")
+    if not list((cache / "venv-4.2").glob(".stamp-*")):  # scripts/setup.sh, run by test.sh, makes it
+        pytest.fail(f"no bpy 4.2 venv set up in {cache}: run scripts/setup.sh --module")
     plain = next((p for p in ("/usr/bin/python3", shutil.which("python3") or "")
                   if p and subprocess.run([p, "-c", "import bpy"], capture_output=True).returncode != 0), None)
     if plain is None:
