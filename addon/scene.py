@@ -158,6 +158,21 @@ def _mixed(co, corner_vert, start, total):
     return tri, poly
 
 
+def new_mesh(name, vertices, loop_start, corners):
+    """A new Blender mesh from polygons given as corner vertex indices (``corners``) and where
+    each polygon's corners start (``loop_start``), written by foreach_set; validated."""
+    mesh = bpy.data.meshes.new(name)
+    mesh.vertices.add(len(vertices))
+    mesh.vertices.foreach_set("co", np.asarray(vertices, dtype=np.float32).ravel())
+    mesh.loops.add(len(corners))
+    mesh.loops.foreach_set("vertex_index", np.asarray(corners, dtype=np.int32))
+    mesh.polygons.add(len(loop_start))
+    mesh.polygons.foreach_set("loop_start", np.asarray(loop_start, dtype=np.int32))
+    mesh.update(calc_edges=True)
+    corrected = mesh.validate()
+    return mesh, corrected
+
+
 def read_geometry(obj_eval):
     """The evaluated geometry of an evaluated object (modifiers, curves, text, surfaces) as a
     Geometry in its object space."""

@@ -123,17 +123,10 @@ def material(bpy, name, srgb):
 def teapot_mesh(bpy, teapot, segments=TEAPOT_SEGMENTS):
     """The tessellated teapot as a Blender mesh, by foreach_set (quads, and triangles at the poles)."""
     import numpy as np
+    from pickball.addon import scene as adapter
     tess = teapot.tessellate(segments)
     start, _total, corners = tess.loops()
-    mesh = bpy.data.meshes.new("Teapot")
-    mesh.vertices.add(len(tess.vertices))
-    mesh.vertices.foreach_set("co", tess.vertices.astype(np.float32).ravel())
-    mesh.loops.add(len(corners))
-    mesh.loops.foreach_set("vertex_index", corners)
-    mesh.polygons.add(len(start))
-    mesh.polygons.foreach_set("loop_start", start)
-    mesh.update(calc_edges=True)
-    mesh.validate()
+    mesh, _ = adapter.new_mesh("Teapot", tess.vertices, start, corners)
     if hasattr(mesh, "shade_smooth"):
         mesh.shade_smooth()
     else:

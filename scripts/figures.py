@@ -113,29 +113,35 @@ def over(top, bottom):
     return out
 
 
-def render_scene(bpy, scene, camera, size, path, outline=True):
-    """The scene through ``camera`` by Workbench (studio light, object colours), to ``path``."""
+def workbench_render(bpy, scene, size, path, *, light, transparent, outline, specular):
+    """Render ``scene`` with Workbench in object colours, no colour transform, to PNG ``path``."""
     r, shading = scene.render, scene.display.shading
-    saved_camera = scene.camera
-    scene.camera = camera
     r.engine = "BLENDER_WORKBENCH"
     r.resolution_x, r.resolution_y = size
     r.resolution_percentage = 100
-    r.film_transparent = False
+    r.film_transparent = transparent
     r.dither_intensity = 0.0
     r.image_settings.file_format = "PNG"
     r.image_settings.color_mode = "RGBA"
     r.filepath = str(path)
     scene.display.render_aa = "16"
-    shading.light = "STUDIO"
+    shading.light = light
     shading.color_type = "OBJECT"
     shading.show_object_outline = outline
-    shading.object_outline_color = srgb_to_linear((0.15, 0.15, 0.18))
-    shading.show_specular_highlight = True
+    if outline:
+        shading.object_outline_color = srgb_to_linear((0.15, 0.15, 0.18))
+    shading.show_specular_highlight = specular
     scene.view_settings.view_transform = "Standard"
     scene.view_settings.look = "None"
+    bpy.ops.render.render(write_still=True, scene=scene.name)
+
+
+def render_scene(bpy, scene, camera, size, path, outline=True):
+    """The scene through ``camera`` by Workbench (studio light, object colours), to ``path``."""
+    saved_camera = scene.camera
+    scene.camera = camera
     try:
-        bpy.ops.render.render(write_still=True, scene=scene.name)
+        workbench_render(bpy, scene, size, path, light="STUDIO", transparent=False, outline=outline, specular=True)
     finally:
         scene.camera = saved_camera
 
@@ -280,23 +286,8 @@ class Canvas:
         return x0, y0, x1, y1
 
     def render(self, path):
-        r, shading = self.scene.render, self.scene.display.shading
-        r.engine = "BLENDER_WORKBENCH"
-        r.resolution_x, r.resolution_y = self.w, self.h
-        r.resolution_percentage = 100
-        r.film_transparent = True
-        r.dither_intensity = 0.0
-        r.image_settings.file_format = "PNG"
-        r.image_settings.color_mode = "RGBA"
-        r.filepath = str(path)
-        self.scene.display.render_aa = "16"
-        shading.light = "FLAT"
-        shading.color_type = "OBJECT"
-        shading.show_object_outline = False
-        shading.show_specular_highlight = False
-        self.scene.view_settings.view_transform = "Standard"
-        self.scene.view_settings.look = "None"
-        self.bpy.ops.render.render(write_still=True, scene=self.scene.name)
+        workbench_render(self.bpy, self.scene, (self.w, self.h), path, light="FLAT", transparent=True,
+                         outline=False, specular=False)
 
     def free(self):
         bpy = self.bpy

@@ -4,6 +4,7 @@ main command, run as a user runs it (Blender as a Python module: ``python script
 blender binary: ``blender --background --python scripts/demo.py -- ...``, under a private Xvfb
 when there is no display, so that Workbench can render the figures)."""
 
+import importlib.util
 import json
 import math
 import os
@@ -168,15 +169,8 @@ def test_teapot_mesh_in_blender(pb, clean_scene):
     t = pb.addon.teapot
     m = t.tessellate(6)
     start, _total, corners = m.loops()
-    mesh = bpy.data.meshes.new("Teapot")
-    mesh.vertices.add(len(m.vertices))
-    mesh.vertices.foreach_set("co", m.vertices.astype(np.float32).ravel())
-    mesh.loops.add(len(corners))
-    mesh.loops.foreach_set("vertex_index", corners)
-    mesh.polygons.add(len(start))
-    mesh.polygons.foreach_set("loop_start", start)
-    mesh.update(calc_edges=True)
-    assert not mesh.validate(), "the teapot's faces needed Blender's corrections"
+    mesh, corrected = pb.addon.scene.new_mesh("Teapot", m.vertices, start, corners)  # as the demo makes it
+    assert not corrected, "the teapot's faces needed Blender's corrections"
     assert len(mesh.edges) == len(np.unique(m.edges(), axis=0))
     obj = bpy.data.objects.new("Teapot", mesh)
     clean_scene.collection.objects.link(obj)
@@ -358,15 +352,11 @@ def test_demo_drag_turns_the_teapot_about_its_axis(demo):
 
 
 def read_png(path):
-    img = bpy.data.images.load(str(path), check_existing=False)
-    try:
-        img.colorspace_settings.name = "Non-Color"
-        w, h = img.size
-        px = np.empty(w * h * 4, dtype=np.float32)
-        img.pixels.foreach_get(px)
-    finally:
-        bpy.data.images.remove(img)
-    return px.reshape(h, w, 4)[::-1, :, :3]
+    """RGB (H, W, 3), row 0 at the top, by scripts/figures.py's own reader."""
+    spec = importlib.util.spec_from_file_location("pickball_figures", REPO / "scripts" / "figures.py")
+    figures_module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(figures_module)
+    return figures_module.read_png(bpy, path)[..., :3]
 
 
 def near(img, xy, colour, radius=3, tol=0.08):
