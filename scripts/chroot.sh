@@ -11,8 +11,13 @@ mounted() { grep -qs " $1 " /proc/mounts; }
 mounted "$root/proc" || mount -t proc proc "$root/proc"
 mounted "$root/dev" || mount --rbind /dev "$root/dev"
 mkdir -p "$root/tmp" && chmod 1777 "$root/tmp"
-mkdir -p "$root$repo"
-mounted "$root$repo" || mount --bind "$repo" "$root$repo"
+# The checkout at its own path inside the root; one under /tmp is there already through the /tmp
+# mount below (binding it too would make the checkout a mount point, which could not be removed).
+case "$repo/" in
+    /tmp/*) ;;
+    *) mkdir -p "$root$repo"
+       mounted "$root$repo" || mount --bind "$repo" "$root$repo" ;;
+esac
 # The shared lecture folder and temp files the tests write live outside the repo: share /tmp too.
 mounted "$root/tmp" || mount --bind /tmp "$root/tmp"
 # Blender warns "Could not get a list of mounted file-systems" without /etc/mtab.
