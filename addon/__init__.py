@@ -1,12 +1,30 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The lecture's math, one module per step, and the adapter that reads Blender data.
+"""The lecture's math, one module a step, numpy and mathutils only (never bpy):
 
-Pure modules (numpy and mathutils only, never bpy): conventions, projection, rays (steps 1–3),
-bounds (step 4), triangles (step 5), clusters and geometry (the cached object-space geometry),
-picking (the pipeline), batch (pick maps), arcball and drag (the arcball slides), lab (the
-step-by-step report).  ``scene`` is the Blender adapter: import it
-explicitly (``from .addon import scene``); it is the one that needs bpy.
+==============  ===========================================================================
+conventions     where Blender's frame (column vectors, camera −Z) meets the slides' (row, +z)
+projection      the projection matrices: the slides' fovy/aspect form, a Blender camera's
+rays            steps 1–3: screen point -> camera-space ray -> world -> object space
+bounds          step 4: bounding sphere and AABB, the ray's quadratic and slab tests
+triangles       step 5: ray–triangle by Cramer's rule, barycentric (u, v, w)
+clusters        the "multiple bounding volume test": a hierarchy of cluster volumes
+geometry        an object's triangles in its own space, with its volumes (built once)
+picking         the pipeline over many objects: the one entry point of every pick
+batch           the same pipeline for a ray through every pixel (pick maps)
+arcball         the arcball slides (and Shoemake's ball)
+vec3            dot and cross products written out (the same rounding for one ray and many)
+==============  ===========================================================================
+
+Two packages beside them say what else there is:
+
+- ``blender/``: the boundary with Blender, the only code here that imports bpy: views, meshes
+  and the depsgraph read into numpy, the geometry cache, the arcball drag that writes an
+  object's rotation.
+- ``lecture/``: the teaching material, pure like the math: the step-by-step report of a pick
+  and a drag, its Markdown, the Utah teapot.
 """
 
-from . import conventions, projection, rays, bounds, triangles, clusters, geometry, picking, batch  # noqa: F401
-from . import arcball, drag, lab  # noqa: F401
+from . import arcball, batch, bounds, clusters, conventions, geometry, picking, projection, rays, triangles, vec3
+
+__all__ = ["arcball", "batch", "bounds", "clusters", "conventions", "geometry", "picking", "projection",
+           "rays", "triangles", "vec3"]

@@ -19,6 +19,7 @@ all of them.  (The single ray walks the cluster hierarchy instead: ``clusters``.
 import numpy as np
 
 from . import bounds, rays, triangles
+from .vec3 import dot3
 from .picking import PickScene, barycentric_point, distance
 
 PAIRS_PER_CHUNK = 1_000_000  # (pixel, triangle) pairs held at once
@@ -42,7 +43,7 @@ def _rectangles(view, item, lo, hi):
     world = rays.transform_points(item.matrix_world, corners)  # (C, 8, 3)
     pv = view.projection @ view.view_matrix
     clip = np.stack([rays.transform_points(pv, world)[..., k] for k in range(3)]
-                    + [triangles.dot3(world, pv[3, :3]) + pv[3, 3]], axis=-1)
+                    + [dot3(world, pv[3, :3]) + pv[3, 3]], axis=-1)
     w, h = int(view.width), int(view.height)
     with np.errstate(divide="ignore", invalid="ignore"):
         ndc = clip[..., :2] / clip[..., 3:4]
@@ -139,12 +140,12 @@ def _triangle_rectangles(view, item):
     xs, ys, ws, depth = [], [], [], []
     for tri in (geo.tri_a, geo.tri_b, geo.tri_c):
         p = rays.transform_points(item.matrix_world, tri.astype(np.float64))
-        clip = [triangles.dot3(p, pv[k, :3]) + pv[k, 3] for k in (0, 1, 3)]
+        clip = [dot3(p, pv[k, :3]) + pv[k, 3] for k in (0, 1, 3)]
         with np.errstate(divide="ignore", invalid="ignore"):
             xs.append((clip[0] / clip[2] + 1.0) * w / 2.0)
             ys.append((1.0 - clip[1] / clip[2]) * h / 2.0)
         ws.append(clip[2])
-        depth.append(-(triangles.dot3(p, view.view_matrix[2, :3]) + view.view_matrix[2, 3]))
+        depth.append(-(dot3(p, view.view_matrix[2, :3]) + view.view_matrix[2, 3]))
     xs, ys, ws, depth = np.array(xs), np.array(ys), np.array(ws), np.array(depth)
     eps = 1e-3  # pixels: far more than the projection's round-off
     x0 = np.ceil(xs.min(axis=0) - 0.5 - eps)

@@ -12,6 +12,8 @@ it leaves.  Tests return t (``inf`` for a miss) so the callers can compare and c
 
 import numpy as np
 
+from .vec3 import dot3, max3, min3
+
 #: Bounding volumes are padded by this fraction of their size, so a triangle hit on the very rim
 #: (a vertex that defines the sphere, a face lying in a box side) is never culled by round-off.
 PAD = 1e-9
@@ -101,25 +103,10 @@ def ray_sphere_quadratic(s, d, centre, radius):
     s = np.asarray(s, dtype=float)
     d = np.asarray(d, dtype=float)
     oc = s - centre
-    a = _dot3(d, d)
-    b = 2.0 * _dot3(d, oc)
-    c = _dot3(oc, oc) - radius * radius
+    a = dot3(d, d)
+    b = 2.0 * dot3(d, oc)
+    c = dot3(oc, oc) - radius * radius
     return a, b, c, b * b - 4.0 * a * c
-
-
-def _dot3(x, y):
-    """x · y over the last axis, written out (fast, and rounded alike for any shape)."""
-    return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] + x[..., 2] * y[..., 2]
-
-
-def max3(x):
-    """The largest of the three values on the last axis (numpy's reduction over an axis of three
-    is slow; this is exact, so it changes no answer)."""
-    return np.maximum(np.maximum(x[..., 0], x[..., 1]), x[..., 2])
-
-
-def min3(x):
-    return np.minimum(np.minimum(x[..., 0], x[..., 1]), x[..., 2])
 
 
 def ray_sphere(s, d, centre, radius):

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import triangles
-from .bounds import max3, min3
+from .vec3 import dot3, max3, min3
 
 LEAF = 16
 FANOUT = 16
@@ -144,9 +144,9 @@ def leaf_candidates(s, d, clusters):
             nodes = nodes[nodes < size]
     # the leaves' spheres: the quadratic's discriminant and its far root must allow a hit
     oc = s - clusters.centres[nodes]
-    a = triangles.dot3(d, d)
-    b = 2.0 * triangles.dot3(oc, d)
-    cc = triangles.dot3(oc, oc) - clusters.radii[nodes].astype(np.float64) ** 2
+    a = dot3(d, d)
+    b = 2.0 * dot3(oc, d)
+    cc = dot3(oc, oc) - clusters.radii[nodes].astype(np.float64) ** 2
     disc = b * b - 4.0 * a * cc
     keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 0.0)
     nodes, t_in = nodes[keep], np.maximum(t_in[keep], 0.0)

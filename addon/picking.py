@@ -18,7 +18,7 @@ import numpy as np
 
 from . import bounds, clusters, rays
 from .geometry import Geometry
-from .triangles import cross3, dot3
+from .vec3 import cross3, dot3
 
 #: ``exact``: bounding sphere and box cull, then triangles.  ``sphere`` / ``box``: bounds only.
 MODES = ("exact", "sphere", "box")
@@ -172,8 +172,8 @@ def world_normal(normal_object, inverse_world):
     return n / length if length > 0 else n
 
 
-def _hit(item, s, d, mode, t_sphere, t_box, origin_w):
-    """The item's Hit, or None, once its bounding volumes passed."""
+def item_hit(item, s, d, mode, t_sphere, t_box, origin_w):
+    """Step 5 for one item whose bounding volumes the ray passed: its nearest Hit, or None."""
     geo = item.geometry
     if mode == "exact":
         found = clusters.nearest(s, d, geo)
@@ -210,7 +210,7 @@ def barycentric_point(a, b, c, u, v):
 
 
 def distance(p, q):
-    """|p − q| over the last axis, written out (see ``triangles.dot3``)."""
+    """|p − q| over the last axis, written out (see ``vec3``)."""
     diff = np.asarray(p, dtype=float) - q
     return np.sqrt(dot3(diff, diff))
 
@@ -247,7 +247,7 @@ def hits_along(items, origin_w, direction_w, mode="exact"):
     passed = [scene.items[k].label for k in passed_idx]
     found = []
     for k in passed_idx:
-        hit = _hit(scene.items[k], s[k], d[k], mode, t_sphere[k], t_box[k], origin_w)
+        hit = item_hit(scene.items[k], s[k], d[k], mode, t_sphere[k], t_box[k], origin_w)
         if hit is not None:
             found.append(hit)
     found.sort(key=lambda h: h.distance)

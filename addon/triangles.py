@@ -19,23 +19,11 @@ ray casts the test is two-sided: the sign of |d A B| (which side the ray comes f
 
 import numpy as np
 
+
 #: |d A B| below this fraction of |d|·|A|·|B| means the ray is parallel to the triangle's plane or
 #: the triangle is degenerate (a line or a point): no unique solution, no hit.  Relative, so
 #: triangles of 1e-6 and coordinates of 1e6 are treated alike.
 PARALLEL_EPS = 1e-12
-
-
-def dot3(x, y):
-    """x · y over the last axis, written out: the same rounding whatever the arrays' shapes
-    (a BLAS product may round differently for one ray and for a million)."""
-    return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] + x[..., 2] * y[..., 2]
-
-
-def cross3(x, y):
-    """x × y over the last axis, written out (see ``dot3``)."""
-    return np.stack([x[..., 1] * y[..., 2] - x[..., 2] * y[..., 1],
-                     x[..., 2] * y[..., 0] - x[..., 0] * y[..., 2],
-                     x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]], axis=-1)
 
 
 def _columns(x):

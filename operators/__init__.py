@@ -1,11 +1,13 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""What the user touches: preferences, the pick and arcball operators, the toolbar tool, the
-overlays, the Object menu entries; and the handlers that end a drag when a file loads."""
+"""What the user touches, one module each: ``preferences``, the operators ``pick`` and ``rotate``
+(the modal arcball), the toolbar ``tool``, the ``overlay`` drawing, the sidebar ``panel`` and the
+``reports`` it shows, ``viewports`` (finding and redrawing 3D views).  Registered here in order,
+unregistered in reverse, with the handler that ends a drag when a file loads."""
 
 import bpy
 from bpy.app.handlers import persistent
 
-from ..addon import scene as adapter
+from ..addon.blender import cache
 from . import panel, pick, preferences, rotate, tool
 
 _modules = (preferences, pick, rotate, panel)
@@ -24,14 +26,14 @@ def register():
     tool.register()
     bpy.types.VIEW3D_MT_object.append(rotate.menu)
     bpy.app.handlers.load_pre.append(_on_load_pre)
-    adapter.track_updates(True)
+    cache.track_updates(True)
 
 
 def unregister():
     if _on_load_pre in bpy.app.handlers.load_pre:
         bpy.app.handlers.load_pre.remove(_on_load_pre)
     rotate.end_running()
-    adapter.track_updates(False)
+    cache.track_updates(False)
     bpy.types.VIEW3D_MT_object.remove(rotate.menu)
     tool.unregister()
     for module in reversed(_modules):

@@ -2,9 +2,10 @@
 """Viewport overlays with the ``gpu`` module: after a pick the hit point and the hit triangle;
 during a drag the arcball circle, the arc being dragged and the rotation axis.
 
-Drawing is kept apart from the operators: they set what to draw (``show_pick``, ``Drag``), this
-module owns the draw handlers and removes every one of them on ``clear`` (confirm, cancel,
-error, file load, unregister).  Shaders are made on first draw, never in background mode.
+Drawing is kept apart from the operators: they say what to draw (``show_pick`` with a Hit,
+``show_drag`` with an ``ArcballDrag``); this module owns the draw handlers (``_handlers``: a name
+-> the handle ``SpaceView3D.draw_handler_add`` returned) and removes every one of them on
+``clear`` (confirm, cancel, error, file load, unregister).  Shaders are made on first draw, never in background mode.
 """
 
 import math
@@ -13,6 +14,7 @@ import bpy
 import numpy as np
 
 from ..addon import arcball
+from . import viewports
 
 PICK_SECONDS = 3.0  # how long the pick markers stay
 HIT_COLOR = (1.0, 0.55, 0.1, 1.0)
@@ -21,7 +23,7 @@ BALL_COLOR = (0.85, 0.85, 0.9, 0.8)
 ARC_COLOR = (0.2, 0.8, 1.0, 1.0)
 AXIS_COLOR = (1.0, 0.3, 0.3, 1.0)
 
-_handlers = {}   # name -> (space, handle)
+_handlers = {}   # name -> the handle of a SpaceView3D draw handler
 _state = {"pick": None, "drag": None}
 _shader = None
 
@@ -63,15 +65,6 @@ def _remove(name):
         bpy.types.SpaceView3D.draw_handler_remove(handle, "WINDOW")
 
 
-def _redraw(context=None):
-    screen = getattr(context, "screen", None) if context else None
-    screens = [screen] if screen else [w.screen for w in getattr(bpy.context.window_manager, "windows", [])]
-    for s in screens:
-        for area in s.areas:
-            if area.type == "VIEW_3D":
-                area.tag_redraw()
-
-
 # --- pick markers ------------------------------------------------------------------------------
 
 def show_pick(context, hit):
@@ -91,13 +84,13 @@ def show_pick(context, hit):
             if bpy.app.timers.is_registered(_expire_pick):
                 bpy.app.timers.unregister(_expire_pick)
             bpy.app.timers.register(_expire_pick, first_interval=PICK_SECONDS)
-    _redraw(context)
+    viewports.tag_redraw(context)
 
 
 def _expire_pick():
     _state["pick"] = None
     _remove("pick")
-    _redraw()
+    viewports.tag_redraw()
 
 
 def _draw_pick():
@@ -143,7 +136,7 @@ def ball_outline(drag, segments=96):
 def arc_points(drag, samples=24):
     """The arc dragged on the ball, from the first point to the last, as screen points (y down):
     the great-circle arc between the two ball vectors, projected back orthographically."""
-    v0, v1 = drag._vector(drag.points[0]), drag._vector(drag.points[-1])
+    v0, v1 = drag.ball_vector(drag.points[0]), drag.ball_vector(drag.points[-1])
     axis, angle = arcball.rotation_between(v0, v1)
     if not axis.any():
         return np.empty((0, 2))
@@ -189,7 +182,7 @@ def end_drag():
     _state["drag"] = None
     _remove("drag_2d")
     _remove("drag_3d")
-    _redraw()
+    viewports.tag_redraw()
 
 
 def clear():
@@ -200,7 +193,7 @@ def clear():
         _remove(name)
     if bpy.app.timers.is_registered(_expire_pick):
         bpy.app.timers.unregister(_expire_pick)
-    _redraw()
+    viewports.tag_redraw()
 
 
 def handlers():

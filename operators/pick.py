@@ -6,8 +6,9 @@ deselects all, clicking again at the same spot cycles to the next object behind)
 import bpy
 import numpy as np
 
-from ..addon import conventions, picking, rays, scene as adapter
-from . import overlay, panel, preferences
+from ..addon import conventions, picking, rays
+from ..addon.blender import pickables, views
+from . import overlay, preferences, reports
 
 MODE_ITEMS = preferences.MODE_ITEMS
 CYCLE_RADIUS = 4  # pixels: a click this close to the last one cycles through what lies behind
@@ -25,7 +26,7 @@ def view_of(context):
     region, rv3d = context.region, context.region_data
     if region is None or rv3d is None or getattr(context.area, "type", None) != "VIEW_3D":
         return None
-    return adapter.view_from_region(region, rv3d)
+    return views.view_from_region(region, rv3d)
 
 
 def selection_target(hit):
@@ -47,10 +48,10 @@ def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle=
     if view is None:
         raise RuntimeError("picking needs a 3D viewport region")
     depsgraph = context.evaluated_depsgraph_get()
-    items = adapter.pickables(depsgraph, context.view_layer)
+    items = pickables.pickables(depsgraph, context.view_layer)
     origin, direction = ray_at(view, x, y)
     hits, _ = picking.hits_along(items, origin, direction, mode)
-    panel.record_pick(view, items, *conventions.screen_from_region(x, y, view.height), mode)
+    reports.record_pick(view, items, *conventions.screen_from_region(x, y, view.height), mode)
     targets, target_hits = [], []
     for hit in hits:  # one entry per selectable object, nearest first
         t = selection_target(hit)

@@ -1,89 +1,69 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The "Pickball" tab of the 3D viewport's sidebar: the last pick's and the last drag's numbers,
-step by step as the slides take them (``addon.lab``), in the slides' form or Blender's; and the
-operators that copy the report to the clipboard or save it as Markdown.
+"""The last pick's and the last drag's step-by-step reports (``addon.lecture.report``), kept for
+the sidebar panel (``panel``) and its Copy and Save operators.
 
-The operators fill it (``record_pick`` after each pick, ``record_drag`` when a drag ends);
-scripts can put a report of their own with ``remember_pick`` / ``remember_drag``.  ``clear``
-forgets both: a file load and unregister call it (through ``rotate.end_running``, and the panel's
-own unregister).
+The operators fill it: ``record_pick`` after each pick, ``record_drag`` when a drag ends; scripts
+can put a report of their own with ``remember_pick`` / ``remember_drag``.  ``clear`` forgets both:
+a file load and unregister call it.  Nothing here draws: the panel reads ``form`` and redraws
+when told by ``viewports.tag_redraw``.
 """
 
-import math
-import os
 import traceback
 
-import bpy
-from bpy_extras.io_utils import ExportHelper
+from ..addon.lecture import markdown, report as lecture_report
+from . import viewports
 
-from ..addon import lab
-
-PROP = "pickball_lecture_conventions"  # on the WindowManager: per session, never saved in a file
 READ_ALL_UP_TO = 32   # objects: up to this many, the report reads every geometry (tight volumes)
 MAX_OBJECTS = 64      # objects listed in a report (all that passed, then culled ones)
-MAX_PAIRS = 12        # drag pairs shown in the panel (the last ones; the Markdown has them all)
-DIGITS = 4            # significant digits in the panel (the Markdown has lab.DIGITS)
-DEFAULT_CLOSED = True  # the steps' sections start closed (the hit and the drag's total open)
-
-#: The sections' titles in the panel (short: the sidebar is narrow); the Markdown has
-#: lab.PICK_HEADINGS and lab.DRAG_HEADINGS.
-PICK_TITLES = ("1. Screen point (x_s, y_s)", "2. m11, m22 from fovy, aspect", "3. Projection, viewport",
-               "4. Camera-space ray", "5. World ray: M_view⁻¹", "6. Objects", "7. Hit triangle: Cramer",
-               "8. The chosen hit")
-DRAG_TITLES = ("1. The drag", "2. Pairs p_i, p_i+1", "3. The whole drag")
 
 _last = {"pick": None, "drag": None}
-_forms = {}  # (kind, form) -> the report in that form, made when first drawn
+_forms = {}  # (kind, form) -> the report in that form, made when first asked for
 
-CONVENTION_ITEMS = [
-    ("both", "Both", "The slides' form, then Blender's, where they differ"),
-    ("lecture", "Lecture", "The slides' form: row vectors, camera looking down +z, depth in [0, 1], y down"),
-    ("blender", "Blender", "Blender's form: column vectors, camera looking down −Z, NDC z in [−1, 1]"),
-]
-
-
-# --- the stored reports ------------------------------------------------------------------------
 
 def remember_pick(report):
-    """Show this pick report (``lab.pick_report``, Blender's form) in the panel."""
-    _last["pick"] = report
-    _forget_forms("pick")
+    """Show this pick report (``report.pick_report``, Blender's form) in the panel."""
+    _remember("pick", report)
 
 
 def remember_drag(report):
-    """Show this drag report (``lab.drag_report``, Blender's form) in the panel."""
-    _last["drag"] = report
-    _forget_forms("drag")
+    """Show this drag report (``report.drag_report``, Blender's form) in the panel."""
+    _remember("drag", report)
+
+
+def _remember(kind, report):
+    _last[kind] = report
+    for key in [k for k in _forms if k[0] == kind]:
+        del _forms[key]
+    viewports.tag_redraw()
+
+
+def _made(make):
+    """The report ``make()`` returns, or None if it fails: a report is a view of what happened,
+    never the cause of a pick or drag failing (the failure is printed)."""
+    try:
+        return make()
+    except Exception:  # noqa: BLE001 -- see the docstring
+        traceback.print_exc()
+        return None
 
 
 def record_pick(view, items, x_s, y_s, mode="exact"):
-    """After a pick: the report of the same ray (never breaks the pick: a failure is printed and
-    the panel shows no pick)."""
-    try:
-        items = list(items)
-        report = lab.pick_report(view, items, x_s, y_s, mode, read_all=len(items) <= READ_ALL_UP_TO,
-                                 max_objects=MAX_OBJECTS)
-    except Exception:  # noqa: BLE001 -- the report is a view of the pick, never its cause of failure
-        traceback.print_exc()
-        report = None
-    remember_pick(report)
+    """After a pick: the report of the same ray."""
+    items = list(items)
+    remember_pick(_made(lambda: lecture_report.pick_report(
+        view, items, x_s, y_s, mode, read_all=len(items) <= READ_ALL_UP_TO, max_objects=MAX_OBJECTS)))
 
 
 def record_drag(drag):
-    """When a drag ends: its report (never breaks the drag, as ``record_pick``)."""
-    try:
-        report = lab.drag_report(drag)
-    except Exception:  # noqa: BLE001
-        traceback.print_exc()
-        report = None
-    remember_drag(report)
+    """When a drag ends: its report."""
+    remember_drag(_made(lambda: lecture_report.drag_report(drag)))
 
 
 def clear():
     """Forget both reports (a file load, unregister).  Safe to call any number of times."""
     _last["pick"] = _last["drag"] = None
     _forms.clear()
-    _redraw()
+    viewports.tag_redraw()
 
 
 def last_pick():
@@ -102,361 +82,15 @@ def reports():
 def report_markdown(conventions="both"):
     """The stored reports as one Markdown document, or None when there is none."""
     have = reports()
-    return lab.to_markdown(have, conventions) if have else None
+    return markdown.to_markdown(have, conventions) if have else None
 
 
-def _forget_forms(kind):
-    for key in [k for k in _forms if k[0] == kind]:
-        del _forms[key]
-    _redraw()
-
-
-def _form(kind, form):
+def form(kind, name):
+    """The stored report of ``kind`` ("pick", "drag") in form ``name`` ("blender", "lecture"), or
+    None; the lecture's form is made the first time it is asked for."""
     report = _last[kind]
     if report is None:
         return None
-    if (kind, form) not in _forms:
-        _forms[kind, form] = report if form == "blender" else lab.lecture_form(report)
-    return _forms[kind, form]
-
-
-def _redraw():
-    try:
-        windows = bpy.context.window_manager.windows
-    except AttributeError:
-        return
-    for window in windows:
-        for area in window.screen.areas:
-            if area.type == "VIEW_3D":
-                area.tag_redraw()
-
-
-# --- drawing -------------------------------------------------------------------------------------
-
-def _text(x):
-    return lab.fmt(x, DIGITS)
-
-
-def _vec(x):
-    return lab.vec(x, DIGITS)
-
-
-LABEL_FACTOR = 0.26  # the labels' share of the sidebar's width
-
-
-def _pair(layout, label, value):
-    split = layout.split(factor=LABEL_FACTOR)
-    split.label(text=label)
-    split.label(text=value)
-
-
-SHORT_VECTOR = 24  # characters: a longer vector goes on a line of its own, under its label
-
-
-def _vector(layout, label, values):
-    text = _vec(values)
-    if len(text) <= SHORT_VECTOR:
-        _pair(layout, label, text)
-    else:
-        col = layout.column(align=True)
-        col.label(text=label)
-        col.row().label(text="    " + text)
-
-
-def matrix_cells(rows, digits=DIGITS):
-    """A matrix's entries as text with one number of decimals for all, ``digits`` significant
-    digits of its largest entry (so a float32 round-off of 1e-8 next to 4.17 reads 0, and the
-    columns line up)."""
-    values = [[float(x) for x in row] for row in rows]
-    top = max((abs(x) for row in values for x in row if math.isfinite(x)), default=0.0)
-    decimals = 0 if top == 0 else min(8, max(0, digits - 1 - math.floor(math.log10(top))))
-    out = []
-    for row in values:
-        cells = []
-        for x in row:
-            text = f"{x:.{decimals}f}"
-            if "." in text:
-                text = text.rstrip("0").rstrip(".")
-            cells.append("0" if text in ("-0", "0", "") else text)
-        out.append(cells)
-    return out
-
-
-def _matrix(layout, label, rows):
-    col = layout.column(align=True)
-    col.label(text=label)
-    box = col.box().column(align=True)
-    for cells in matrix_cells(rows):
-        row = box.row(align=True)
-        for text in cells:
-            row.label(text=text)
-
-
-def _section(layout, idname, title, closed=None, icon="NONE"):
-    """A collapsible section (``UILayout.panel``, Blender 4.1+): its body, or None when closed."""
-    header, body = layout.panel(idname, default_closed=DEFAULT_CLOSED if closed is None else closed)
-    header.label(text=title, icon=icon)
-    return body
-
-
-def _draw_pick(layout, r, form):
-    sc, pr, cam, vw = r["screen"], r["projection"], r["camera"], r["view"]
-    hit = r["hit"]
-    title = f"Pick: {hit['label'] if hit else 'nothing hit'}"
-    body = _section(layout, "pickball_report_pick", title, closed=False, icon="RESTRICT_SELECT_OFF")
-    if body is None:
-        return
-    if b := _section(body, "pickball_report_screen", PICK_TITLES[0]):
-        _vector(b, "(x_s, y_s)", [sc["x_s"], sc["y_s"]])
-        _pair(b, "w × h", f"{_text(sc['w'])} × {_text(sc['h'])}")
-        _vector(b, "region", [sc["x_region"], sc["y_region"]])
-    if b := _section(body, "pickball_report_m11", PICK_TITLES[1]):
-        if pr["is_perspective"]:
-            _pair(b, "fovy", f"{_text(pr['fovy'])} rad = {_text(pr['fovy_degrees'])}°")
-            _pair(b, "aspect", _text(pr["aspect"]))
-        else:
-            b.label(text="Orthographic: no fovy")
-        _pair(b, "m11", _text(pr["m11"]))
-        _pair(b, "m22", _text(pr["m22"]))
-        _pair(b, "n, f", f"{_text(pr['near'])}, {_text(pr['far'])}")
-        if any(pr["shift"]):
-            _vector(b, "shift", pr["shift"])
-    if b := _section(body, "pickball_report_matrices", PICK_TITLES[2]):
-        _matrix(b, "Projection", pr["matrix"])
-        _matrix(b, "Viewport", pr["viewport"])
-    if b := _section(body, "pickball_report_camera", PICK_TITLES[3]):
-        _vector(b, "NDC", cam["ndc"])
-        _vector(b, "start", cam["start"])
-        _vector(b, "direction", cam["direction"])
-        _vector(b, "clip", cam["forward"]["clip"])
-        _vector(b, "screen" if form == "lecture" else "region", cam["forward"]["screen"])
-    if b := _section(body, "pickball_report_view", PICK_TITLES[4]):
-        _vector(b, "EYE", vw["eye"])
-        for axis in ("u", "v", "n"):
-            _vector(b, axis, vw["axes"][axis])
-        _matrix(b, "R⁻¹ = R^T", vw["rotation_inverse"])  # (no ᵀ in Blender's UI font)
-        _matrix(b, f"M_view⁻¹ = {vw['order']}", vw["product"])
-        b.label(text="World-space ray")
-        _vector(b, "origin", r["world_ray"]["origin"])
-        _vector(b, "direction", r["world_ray"]["direction"])
-    passed = sum(o["passed"] for o in r["objects"])
-    total = len(r["objects"]) + r["objects_omitted"]
-    if b := _section(body, "pickball_report_objects", f"{PICK_TITLES[5]}: {passed} of {total} passed"):
-        for k, obj in enumerate(r["objects"]):
-            _draw_object(b, k, obj)
-        if r["objects_omitted"]:
-            b.label(text=f"{r['objects_omitted']} more culled (see the Markdown report)")
-        for skipped in r["objects_skipped"]:
-            b.label(text=f"{skipped['label']}: {skipped['reason']}", icon="INFO")
-    tri = r["triangle"]
-    if tri is not None and (b := _section(body, "pickball_report_triangle", PICK_TITLES[6])):
-        _pair(b, tri["label"], f"polygon {tri['polygon']}, triangle {tri['triangle']}")
-        for key in ("a", "b", "c"):
-            _vector(b, key, tri[key])
-        _vector(b, "A = c − a", tri["A"])
-        _vector(b, "B = c − b", tri["B"])
-        _vector(b, "S = c − s", tri["S"])
-        _pair(b, "|d A B|", _text(tri["det"]))
-        _pair(b, "|S A B|", _text(tri["det_t"]))
-        _pair(b, "|d S B|", _text(tri["det_u"]))
-        _pair(b, "|d A S|", _text(tri["det_v"]))
-        _vector(b, "(t, u, v)", [tri["t"], tri["u"], tri["v"]])
-        _pair(b, "w = 1−u−v", _text(tri["w"]))
-        b.label(text="p = ua + vb + wc")
-        _vector(b, "object", tri["point"])
-        _vector(b, "world", tri["point_world"])
-    if b := _section(body, "pickball_report_hit", PICK_TITLES[7], closed=False):
-        if hit is None:
-            b.label(text="Nothing hit")
-        else:
-            _pair(b, "object", hit["label"])
-            _pair(b, "polygon", _text(hit["polygon"]))
-            _vector(b, "location", hit["location"])
-            _vector(b, "normal", hit["normal"])
-            _pair(b, "distance", _text(hit["distance"]))
-        if len(r["hits"]) > 1:
-            b.label(text="Behind: " + ", ".join(x["label"] for x in r["hits"][1:]))
-
-
-def _draw_object(layout, k, obj):
-    icon = "CHECKMARK" if obj["passed"] else "X"
-    b = _section(layout, f"pickball_report_object_{k}", obj["label"], icon=icon)
-    if b is None:
-        return
-    _matrix(b, "M_world⁻¹", obj["inverse_world"])
-    _vector(b, "s", obj["start"])
-    _vector(b, "d", obj["direction"])
-    if not obj["volumes_read"]:
-        b.label(text="Stand-in volumes (geometry not read)", icon="INFO")
-    sp, bx = obj["sphere"], obj["box"]
-    col = b.column(align=True)
-    col.label(text="Bounding sphere: at² + bt + c = 0")
-    _vector(col, "a, b, c", [sp["a"], sp["b"], sp["c"]])
-    _pair(col, "b² − 4ac", _text(sp["discriminant"]))
-    _pair(col, "result", _verdict(sp))
-    col = b.column(align=True)
-    col.label(text="AABB slabs (enter, exit)")
-    for slab in bx["slabs"]:
-        if slab["parallel"]:
-            _pair(col, slab["axis"], "parallel, " + ("inside" if slab["inside"] else "outside"))
-        else:
-            _vector(col, slab["axis"], [slab["enter"], slab["exit"]])
-    _pair(col, "combined", "empty" if bx["empty"] else f"[{_text(bx['enter'])}, {_text(bx['exit'])}]")
-    _pair(col, "result", _verdict(bx))
-
-
-def _verdict(volume):
-    if not volume["tested"]:
-        return "not tested"
-    return f"t = {_text(volume['t'])}: {'pass' if volume['passed'] else 'fail'}"
-
-
-def _draw_drag(layout, r, form):
-    title = f"Drag: {r['object'] or '(deleted)'}, {r['total']['angle_degrees'] or 0:.1f}°"
-    body = _section(layout, "pickball_report_drag", title, closed=False, icon="ORIENTATION_GIMBAL")
-    if body is None:
-        return
-    _pair(body, "ball", r["ball"] + (f", {r['constraint']['space'].lower()} {r['constraint']['axis']}"
-                                      if r["constraint"] else ""))
-    pairs = r["pairs"]
-    first = max(0, len(pairs) - MAX_PAIRS)
-    title = f"{DRAG_TITLES[1]}: {len(pairs)}" + (f" (the last {MAX_PAIRS})" if first else "")
-    if b := _section(body, "pickball_report_pairs", title):
-        for k in range(first, len(pairs)):
-            p = pairs[k]
-            sub = _section(b, f"pickball_report_pair_{k - first}", f"p_{k + 1} → p_{k + 2}: "
-                           f"{_text(p['angle_degrees'])}°")
-            if sub is None:
-                continue
-            _vector(sub, "q_i", p["q_i"])
-            _vector(sub, "q_i+1", p["q_j"])
-            _vector(sub, "v_i" + (" (rim)" if p["rim_i"] else ""), p["v_i"])
-            _vector(sub, "v_i+1" + (" (rim)" if p["rim_j"] else ""), p["v_j"])
-            _vector(sub, "v_i × v_i+1", p["cross"])
-            _pair(sub, "θ", f"{_text(p['angle'])} rad = {_text(p['angle_degrees'])}°")
-            _vector(sub, "axis: camera", p["axis_camera"])
-            _vector(sub, "world", p["axis_world"])
-            _vector(sub, "object", p["axis_object"])
-    if b := _section(body, "pickball_report_total", DRAG_TITLES[2], closed=False):
-        t = r["total"]
-        _pair(b, "θ", f"{_text(t['angle'])} rad = {_text(t['angle_degrees'])}°")
-        _vector(b, "axis: camera", t["axis_camera"])
-        _vector(b, "world", t["axis_world"])
-        _vector(b, "object", t["axis_object"])
-
-
-class PICKBALL_PT_report(bpy.types.Panel):
-    """The last pick and drag, step by step as the slides take them"""
-
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Pickball"
-    bl_label = "Pickball Report"
-
-    @classmethod
-    def register(cls):  # (bpy.utils.register_class calls this first)
-        setattr(bpy.types.WindowManager, PROP, bpy.props.BoolProperty(
-            name="Lecture Conventions",
-            description="Show the numbers in the slides' form (row vectors, camera looking down +z, "
-                        "depth in [0, 1], y down) instead of Blender's (column vectors, camera "
-                        "looking down −Z, NDC z in [−1, 1])",
-            default=True))
-
-    @classmethod
-    def unregister(cls):  # (and bpy.utils.unregister_class this)
-        clear()
-        if hasattr(bpy.types.WindowManager, PROP):
-            delattr(bpy.types.WindowManager, PROP)
-
-    def draw(self, context):
-        layout = self.layout
-        wm = context.window_manager
-        lecture = bool(getattr(wm, PROP, True))
-        form = "lecture" if lecture else "blender"
-        layout.prop(wm, PROP)
-        layout.label(text="Row vectors, +z, depth [0, 1], y down" if lecture
-                     else "Column vectors, −Z, NDC z [−1, 1], y up")
-        row = layout.row(align=True)
-        row.enabled = bool(reports())
-        row.operator(PICKBALL_OT_report_copy.bl_idname, text="Copy", icon="COPYDOWN")
-        row.operator(PICKBALL_OT_report_save.bl_idname, text="Save…", icon="FILE_TICK")
-        if not reports():
-            layout.label(text="Pick an object with the Pickball tool", icon="INFO")
-            return
-        if (pick := _form("pick", form)) is not None:
-            _draw_pick(layout, pick, form)
-        if (drag := _form("drag", form)) is not None:
-            _draw_drag(layout, drag, form)
-
-
-NO_REPORT = "No Pickball report yet: pick an object (or drag one) first"
-
-
-class PICKBALL_OT_report_copy(bpy.types.Operator):
-    """Copy the last Pickball report (pick and drag, step by step) to the clipboard as Markdown"""
-
-    bl_idname = "pickball.report_copy"
-    bl_label = "Copy Pickball Report"
-    bl_options = {"REGISTER"}
-
-    conventions: bpy.props.EnumProperty(name="Conventions", items=CONVENTION_ITEMS, default="both")
-
-    def execute(self, context):
-        text = report_markdown(self.conventions)
-        if text is None:
-            self.report({"WARNING"}, NO_REPORT)
-            return {"CANCELLED"}
-        wm = context.window_manager
-        wm.clipboard = text
-        # In background mode Blender has no clipboard: setting it does nothing (and it reads back
-        # empty).  Say so rather than claim a copy.
-        if wm.clipboard.replace("\r\n", "\n").rstrip() != text.rstrip():
-            self.report({"WARNING"}, "The clipboard is not available (Blender in background mode?): "
-                                     "nothing copied; save the report instead")
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"Copied the Pickball report ({len(text.splitlines())} lines of Markdown)")
-        return {"FINISHED"}
-
-
-class PICKBALL_OT_report_save(bpy.types.Operator, ExportHelper):
-    """Save the last Pickball report (pick and drag, step by step) as a Markdown file"""
-
-    bl_idname = "pickball.report_save"
-    bl_label = "Save Pickball Report"
-    bl_options = {"REGISTER"}
-
-    filename_ext = ".md"
-    filter_glob: bpy.props.StringProperty(default="*.md", options={"HIDDEN"})
-    conventions: bpy.props.EnumProperty(name="Conventions", items=CONVENTION_ITEMS, default="both")
-
-    def invoke(self, context, event):
-        if not reports():
-            self.report({"WARNING"}, NO_REPORT)
-            return {"CANCELLED"}
-        if not self.filepath:
-            blend = bpy.data.filepath
-            self.filepath = (os.path.splitext(blend)[0] + "-pickball.md" if blend
-                             else os.path.join(os.getcwd(), "pickball-report.md"))
-        context.window_manager.fileselect_add(self)
-        return {"RUNNING_MODAL"}
-
-    def execute(self, context):
-        text = report_markdown(self.conventions)
-        if text is None:
-            self.report({"WARNING"}, NO_REPORT)
-            return {"CANCELLED"}
-        if not self.filepath:
-            self.report({"ERROR"}, "No file to save the report to")
-            return {"CANCELLED"}
-        path = bpy.path.abspath(self.filepath)
-        try:
-            with open(path, "w", encoding="utf-8", newline="\n") as f:
-                f.write(text)
-        except OSError as exc:
-            self.report({"ERROR"}, f"Cannot save the report to {path}: {exc.strerror or exc}")
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"Saved the Pickball report to {path}")
-        return {"FINISHED"}
-
-
-classes = (PICKBALL_PT_report, PICKBALL_OT_report_copy, PICKBALL_OT_report_save)
+    if (kind, name) not in _forms:
+        _forms[kind, name] = report if name == "blender" else lecture_report.lecture_form(report)
+    return _forms[kind, name]

@@ -11,8 +11,9 @@ import traceback
 
 import bpy
 
-from ..addon import conventions, drag as dragging
-from . import overlay, panel, pick, preferences
+from ..addon import conventions
+from ..addon.blender import drag as dragging
+from . import overlay, pick, preferences, reports
 
 NAVIGATION = {"MIDDLEMOUSE", "WHEELUPMOUSE", "WHEELDOWNMOUSE", "WHEELINMOUSE", "WHEELOUTMOUSE",
               "TRACKPADPAN", "TRACKPADZOOM", "NDOF_MOTION", "NDOF_BUTTON_MENU"}
@@ -90,7 +91,7 @@ class DragSession:
     def end(self):
         """Remove everything the session put up: header, status text, overlays."""
         if self.dragging:
-            panel.record_drag(self.drag)  # the sidebar's report of the drag
+            reports.record_drag(self.drag)  # the sidebar's report of the drag
         if self.context_area:
             try:
                 self.context_area.header_text_set(None)
@@ -199,7 +200,7 @@ def end_running():
     if session is not None:
         session.end()
     overlay.clear()
-    panel.clear()
+    reports.clear()
 
 
 def menu(self, context):

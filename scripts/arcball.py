@@ -47,7 +47,8 @@ def main():
         args = parse(cli.arguments())
         import bpy
         cli.load_pickball()
-        from pickball.addon import drag as dragging, scene as adapter
+        from pickball.addon.blender import drag as dragging, meshes, pickables, views
+
         scene = cli.load_scene(bpy, args.blend)
         camera = cli.find_camera(bpy, scene, args.camera)
         obj = bpy.data.objects.get(args.object)
@@ -55,14 +56,14 @@ def main():
             raise cli.UsageError(f"no object named {args.object!r}")
         if args.save and not Path(args.save).resolve().parent.is_dir():
             raise cli.UsageError(f"cannot save to {args.save}: no such folder")
-        w, h = args.resolution or adapter.render_size(scene)
+        w, h = args.resolution or views.render_size(scene)
         try:
-            view = adapter.view_from_camera(scene, camera, w, h)
+            view = views.view_from_camera(scene, camera, w, h)
         except ValueError as exc:
             raise cli.UsageError(str(exc)) from None
         depsgraph = bpy.context.evaluated_depsgraph_get()
-        geometry = (adapter.read_geometry(obj.evaluated_get(depsgraph))
-                    if obj.type in adapter.GEOMETRY_TYPES else None)
+        geometry = (meshes.read_geometry(obj.evaluated_get(depsgraph))
+                    if obj.type in pickables.GEOMETRY_TYPES else None)
         try:
             drag = dragging.ArcballDrag(obj, view, args.points[0], args.ball, geometry)
         except ValueError as exc:

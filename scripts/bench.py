@@ -103,14 +103,16 @@ def bench_scene(name, build, args, rng_seed, report):
     import bpy
     import numpy as np
     from mathutils import Vector
-    from pickball.addon import picking, rays, scene as adapter
+    from pickball.addon import picking, rays
+    from pickball.addon.blender import cache as geometry_cache, pickables, views
+
 
     rng = np.random.default_rng(rng_seed)
     cam = build(bpy, rng)
     scene = bpy.context.scene
     n_faces = faces(bpy)
     n_objects = len([o for o in scene.objects if o.type == "MESH"])
-    view = adapter.view_from_camera(scene, cam, 640, 360)
+    view = views.view_from_camera(scene, cam, 640, 360)
     px = rng.uniform([0, 0], [640, 360], (args.rays, 2))
     px[0] = (320.5, 180.5)  # the first ray: through the image centre, onto the big mesh
     ray_list = [rays.screen_ray(x, y, view) for x, y in px]
@@ -138,10 +140,10 @@ def bench_scene(name, build, args, rng_seed, report):
     for k in range(args.first):
         cam = build(bpy, np.random.default_rng(rng_seed))
         scene = bpy.context.scene
-        cache = adapter.GeometryCache()
+        cache = geometry_cache.GeometryCache()
         depsgraph = bpy.context.evaluated_depsgraph_get()
         t0 = time.perf_counter()
-        pscene = picking.PickScene(adapter.pickables(depsgraph, cache=cache))
+        pscene = picking.PickScene(pickables.pickables(depsgraph, cache=cache))
         picking.pick(pscene, o, d)
         ours_first.append(time.perf_counter() - t0)
     built_first = cache.builds
@@ -156,7 +158,7 @@ def bench_scene(name, build, args, rng_seed, report):
     per_click = []
     for o, d in ray_list[:50]:
         t0 = time.perf_counter()
-        picking.pick(adapter.pickables(depsgraph, cache=cache), o, d)
+        picking.pick(pickables.pickables(depsgraph, cache=cache), o, d)
         per_click.append(time.perf_counter() - t0)
     pscene.load()
     tris = cache.triangles

@@ -4,14 +4,14 @@
     python3 scripts/demo.py [--out DIR] [--conventions both|lecture|blender] [--no-figures]
     blender --background --factory-startup --python scripts/demo.py -- [the same options]
 
-It builds the lecture's scene: the Utah teapot (Newell's Bézier patches, ``addon/teapot.py``) and
+It builds the lecture's scene: the Utah teapot (Newell's Bézier patches, ``addon/lecture/teapot.py``) and
 a sphere, each with its own world transform (the sphere non-uniformly scaled), a camera, a sun and
 an area light; saves DIR/demo.blend (default ./pickball-demo).  Then, headless, through the code
 paths the viewport tool uses: ONE pick at a pixel on the teapot (where Blender's own
 ``world_to_camera_view`` puts the centre of the triangle under a point of its body) and ONE
 arcball drag of the teapot from there
-(``addon.drag.ArcballDrag``, the lecture's ball).  It prints every step of the slides with the
-actual numbers (``addon.lab``: the report, in the slides' and Blender's conventions) on stdout and
+(``addon.blender.drag.ArcballDrag``, the lecture's ball).  It prints every step of the slides with the
+actual numbers (``addon.lecture``: the report, in the slides' and Blender's conventions) on stdout and
 saves it as DIR/report.md, writes DIR/demo.json (the numbers a program wants) and the figures,
 DIR/figures/*.png (``scripts/figures.py``).
 
@@ -72,7 +72,7 @@ def parse(argv):
 
 
 def ensure_bpy(argv):
-    """Run under Blender: in this Python if it has bpy, else set up bpy 5.3 and run there."""
+    """Run under Blender: in this Python if it has bpy, else set up bpy 4.2 LTS and run there."""
     try:
         import bpy  # noqa: F401
         return
@@ -123,10 +123,10 @@ def material(bpy, name, srgb):
 def teapot_mesh(bpy, teapot, segments=TEAPOT_SEGMENTS):
     """The tessellated teapot as a Blender mesh, by foreach_set (quads, and triangles at the poles)."""
     import numpy as np
-    from pickball.addon import scene as adapter
+    from pickball.addon.blender import meshes
     tess = teapot.tessellate(segments)
     start, _total, corners = tess.loops()
-    mesh, _ = adapter.new_mesh("Teapot", tess.vertices, start, corners)
+    mesh, _ = meshes.new_mesh("Teapot", tess.vertices, start, corners)
     if hasattr(mesh, "shade_smooth"):
         mesh.shade_smooth()
     else:
@@ -229,7 +229,10 @@ def run(args):
     out = cli.json_stdout()  # the real stdout: the report only; fd 1 (Blender's C code) -> stderr
     import bpy
     cli.load_pickball()
-    from pickball.addon import drag as dragging, lab, picking, rays, scene as adapter, teapot
+    from pickball.addon import picking, rays
+    from pickball.addon.blender import drag as dragging, meshes, pickables, views
+    from pickball.addon.lecture import markdown, report as lecture_report, teapot
+
     figures = _load("pickball_figures", HERE / "figures.py")
 
     folder = Path(args.out).resolve()
@@ -245,9 +248,9 @@ def run(args):
     say(f"saved {blend}")
 
     # The pick: the pixel, its ray, the pipeline, the report.
-    view = adapter.view_from_camera(scene, cam, *RESOLUTION)
+    view = views.view_from_camera(scene, cam, *RESOLUTION)
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    items = picking.PickScene(adapter.pickables(depsgraph))
+    items = picking.PickScene(pickables.pickables(depsgraph))
 
     def pick_at(x, y):
         return picking.pick(items, *rays.screen_ray(x, y, view), "exact")[0]
@@ -257,7 +260,7 @@ def run(args):
     hit = pick_at(x_s, y_s)
     if hit is None or hit.name != pot.name:
         raise RuntimeError(f"the demo's pick at {(x_s, y_s)} should hit the teapot, got {hit and hit.name}")
-    pick = lab.pick_report(view, items, x_s, y_s, mode="exact")
+    pick = lecture_report.pick_report(view, items, x_s, y_s, mode="exact")
 
     # The figures of the scene as it is (before the drag).
     make_figures = not args.no_figures
@@ -273,18 +276,18 @@ def run(args):
             written.update(figures.before_drag(bpy, scene, cam, view, pick, folder / "figures"))
 
     # The drag: from the clicked pixel, the lecture's ball, the operator's code path.
-    geometry = adapter.read_geometry(pot.evaluated_get(depsgraph))
+    geometry = meshes.read_geometry(pot.evaluated_get(depsgraph))
     drag = dragging.ArcballDrag(pot, view, (x_s, y_s), "lecture", geometry)
     for k in range(1, DRAG_MOVES + 1):
         drag.move(x_s + DRAG_BY[0] * k / DRAG_MOVES, y_s + DRAG_BY[1] * k / DRAG_MOVES)
     bpy.context.view_layer.update()
-    turned = lab.drag_report(drag)
+    turned = lecture_report.drag_report(drag)
     if make_figures:
         with quiet():
             written.update(figures.after_drag(bpy, scene, cam, view, pick, turned, drag, folder / "figures"))
 
     # The report: stdout and report.md.
-    text = lab.to_markdown([pick, turned], conventions=args.conventions)
+    text = markdown.to_markdown([pick, turned], conventions=args.conventions)
     out.write(text)
     out.flush()
     files = ["demo.blend", "report.md", "demo.json"] + [str(Path(p).relative_to(folder)) for p in written.values()]

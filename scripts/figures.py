@@ -459,7 +459,9 @@ def click_figure(bpy, view, pick, background, out):
 def pick_figure(bpy, scene, view, pick, tmp, out):
     """The scene from the side: camera, near plane, ray, bounding volumes, hit; the triangle inset."""
     from mathutils import Vector
-    from pickball.addon import rays, scene as adapter
+    from pickball.addon import rays
+    from pickball.addon.blender import views
+
 
     eye = np.asarray(pick["view"]["eye"], dtype=float)
     hit = pick["hit"]
@@ -480,7 +482,7 @@ def pick_figure(bpy, scene, view, pick, tmp, out):
     try:
         background = Path(tmp) / "side.png"
         render_scene(bpy, scene, side, SIZE, background)
-        fig = adapter.view_from_camera(scene, side, *SIZE)
+        fig = views.view_from_camera(scene, side, *SIZE)
         fig_eye = np.array(side.matrix_world.translation)
         LAYOUT["pick"] = {"size": list(SIZE), "projection": np.asarray(fig.projection).tolist(),
                           "view_matrix": np.asarray(fig.view_matrix).tolist()}

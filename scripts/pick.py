@@ -99,16 +99,18 @@ def main():
         pixels = any(kind == "pixel" for kind, _ in queries) or bool(args.pick_map)
         import bpy
         cli.load_pickball()
-        from pickball.addon import picking, rays, scene as adapter
+        from pickball.addon import picking, rays
+        from pickball.addon.blender import pickables, views
+
         started = time.perf_counter()
         scene = cli.load_scene(bpy, args.blend)
         load_s = time.perf_counter() - started
         view = None
         if pixels:
             camera = cli.find_camera(bpy, scene, args.camera)
-            w, h = args.resolution or adapter.render_size(scene)
+            w, h = args.resolution or views.render_size(scene)
             try:
-                view = adapter.view_from_camera(scene, camera, w, h)
+                view = views.view_from_camera(scene, camera, w, h)
             except ValueError as exc:
                 raise cli.UsageError(str(exc)) from None
     except cli.UsageError as exc:
@@ -117,7 +119,7 @@ def main():
     times = []
     started = time.perf_counter()
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    items = picking.PickScene(adapter.pickables(depsgraph))
+    items = picking.PickScene(pickables.pickables(depsgraph))
     setup = time.perf_counter() - started
     for kind, q in queries:
         started = time.perf_counter()

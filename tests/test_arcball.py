@@ -58,7 +58,7 @@ def camera_view(pb, clean_scene):
     clean_scene.render.resolution_x, clean_scene.render.resolution_y = W, H
     clean_scene.render.resolution_percentage = 100
     bpy.context.view_layer.update()
-    return pb.addon.scene.view_from_camera(clean_scene, cam, W, H)
+    return pb.addon.blender.views.view_from_camera(clean_scene, cam, W, H)
 
 
 def make_object(name="Obj", mode="XYZ", scale=(1, 1, 1), rotation=(0.3, -0.5, 1.1)):
@@ -79,7 +79,7 @@ DRAG = [(300, 200), (330, 215), (370, 240), (420, 250), (470, 300), (600, 420)]
 def drag_along(pb, obj, view, points=DRAG, **kw):
     """Drag ``obj`` through ``points`` (screen, y down); returns (world before, world after)."""
     before = world(obj)
-    drag = pb.addon.drag.ArcballDrag(obj, view, points[0], **kw)
+    drag = pb.addon.blender.drag.ArcballDrag(obj, view, points[0], **kw)
     for p in points[1:]:
         drag.move(*p)
     return before, world(obj), drag
@@ -183,7 +183,7 @@ def test_cancel_restores_bit_for_bit(pb, camera_view):
         obj = make_object(name=f"c_{mode}", mode=mode)
         saved = (tuple(obj.rotation_euler), tuple(obj.rotation_quaternion), tuple(obj.rotation_axis_angle))
         matrix = [tuple(r) for r in obj.matrix_world]
-        drag = pb.addon.drag.ArcballDrag(obj, camera_view, DRAG[0])
+        drag = pb.addon.blender.drag.ArcballDrag(obj, camera_view, DRAG[0])
         for p in DRAG[1:]:
             drag.move(*p)
         assert [tuple(r) for r in world_matrix_rows(obj)] != matrix
@@ -201,7 +201,7 @@ def test_lock_rotation(pb, camera_view):
     obj = make_object()
     obj.lock_rotation = (True, False, True)
     start = tuple(obj.rotation_euler)
-    drag = pb.addon.drag.ArcballDrag(obj, camera_view, DRAG[0])
+    drag = pb.addon.blender.drag.ArcballDrag(obj, camera_view, DRAG[0])
     for p in DRAG[1:]:
         drag.move(*p)
     assert obj.rotation_euler[0] == start[0] and obj.rotation_euler[2] == start[2]
@@ -211,7 +211,7 @@ def test_lock_rotation(pb, camera_view):
 def test_euler_continuity_over_a_long_drag(pb, camera_view):
     """Many turns in one drag: the Euler angles stay continuous (no jumps of 2π between steps)."""
     obj = make_object()
-    drag = pb.addon.drag.ArcballDrag(obj, camera_view, (100, 240))
+    drag = pb.addon.blender.drag.ArcballDrag(obj, camera_view, (100, 240))
     last = np.array(obj.rotation_euler)
     for k in range(200):
         drag.move(100 + 440 * (0.5 - 0.5 * math.cos(k / 10)), 240 + 100 * math.sin(k / 7))
@@ -225,7 +225,7 @@ def test_constraint_axis(pb, camera_view, space):
     """X pressed (once: world X, twice: the object's X): the object turns about that axis only."""
     obj = make_object(rotation=(0.5, 0.9, -0.4))
     before = world(obj)
-    drag = pb.addon.drag.ArcballDrag(obj, camera_view, DRAG[0])
+    drag = pb.addon.blender.drag.ArcballDrag(obj, camera_view, DRAG[0])
     drag.set_constraint(0)
     if space == "LOCAL":
         drag.set_constraint(0)
@@ -246,7 +246,7 @@ def test_constraint_axis(pb, camera_view, space):
 
 def test_snap_and_precision(pb, camera_view):
     obj = make_object()
-    drag = pb.addon.drag.ArcballDrag(obj, camera_view, DRAG[0])
+    drag = pb.addon.blender.drag.ArcballDrag(obj, camera_view, DRAG[0])
     for p in DRAG[1:]:
         drag.move(*p)
     drag.set_snap(True)
@@ -254,7 +254,7 @@ def test_snap_and_precision(pb, camera_view):
     assert math.degrees(angle) / 5 == pytest.approx(round(math.degrees(angle) / 5), abs=1e-9)
     # precision: a tenth of the mouse motion
     obj2 = make_object(name="p")
-    fine = pb.addon.drag.ArcballDrag(obj2, camera_view, (300, 200))
+    fine = pb.addon.blender.drag.ArcballDrag(obj2, camera_view, (300, 200))
     fine.precision = True
     fine.move(400, 300)
     np.testing.assert_allclose(fine.points[-1], [310, 210])
@@ -264,8 +264,8 @@ def test_shoemake_ball_on_the_object(pb, camera_view):
     """Shoemake's ball is centred on the object's projected origin; the rotation depends only on
     the drag's start and end."""
     obj = make_object()
-    geo = pb.addon.scene.read_geometry(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()))
-    drag = pb.addon.drag.ArcballDrag(obj, camera_view, DRAG[0], "shoemake", geo)
+    geo = pb.addon.blender.meshes.read_geometry(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()))
+    drag = pb.addon.blender.drag.ArcballDrag(obj, camera_view, DRAG[0], "shoemake", geo)
     from bpy_extras.object_utils import world_to_camera_view
     u, v, _ = world_to_camera_view(bpy.context.scene, bpy.context.scene.camera, obj.matrix_world.translation)
     np.testing.assert_allclose(drag.centre, [u * W, (1 - v) * H], atol=1e-3)
@@ -275,7 +275,7 @@ def test_shoemake_ball_on_the_object(pb, camera_view):
     end = world(obj)
     drag.restore()
     bpy.context.view_layer.update()  # (a new drag reads the evaluated world matrix)
-    other = pb.addon.drag.ArcballDrag(obj, camera_view, DRAG[0], "shoemake", geo)
+    other = pb.addon.blender.drag.ArcballDrag(obj, camera_view, DRAG[0], "shoemake", geo)
     other.move(10, 470)
     other.move(*DRAG[-1])
     np.testing.assert_allclose(world(obj), end, atol=1e-6)

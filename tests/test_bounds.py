@@ -13,7 +13,7 @@ def test_every_exact_hit_lies_inside_both_volumes(pb, rng):
     """On the random scene: every exact hit point, in its object's space, is inside that
     object's bounding sphere and box; and the sphere's tightness is reported."""
     build_random_scene(rng)
-    items = pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get(), selectable_only=False)
+    items = pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get(), selectable_only=False)
     origins, dirs = random_rays(rng, 600)
     checked = 0
     for o, d in zip(origins, dirs):

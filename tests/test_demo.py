@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Issue #5's demo: the Utah teapot (``addon/teapot.py``) and ``scripts/demo.py``, the README's
+"""Issue #5's demo: the Utah teapot (``addon/lecture/teapot.py``) and ``scripts/demo.py``, the README's
 main command, run as a user runs it (Blender as a Python module: ``python scripts/demo.py``; a
 blender binary: ``blender --background --python scripts/demo.py -- ...``, under a private Xvfb
 when there is no display, so that Workbench can render the figures)."""
@@ -33,7 +33,7 @@ INK = (0.12, 0.12, 0.15)
 # --- the teapot data and its tessellation ------------------------------------------------------
 
 def test_newell_data_counts(pb):
-    t = pb.addon.teapot
+    t = pb.addon.lecture.teapot
     assert t.PATCHES.shape == (32, 16)
     assert t.VERTICES.shape == (306, 3)
     assert t.PATCHES.min() == 0 and t.PATCHES.max() == 305
@@ -49,7 +49,7 @@ def _key(points):
 def test_newell_data_is_symmetric(pb):
     """A typo in the 306 points or the 512 indices would break the teapot's symmetries: every
     patch has a mirror image in y = 0, and the round parts map onto themselves turned by 90°."""
-    t = pb.addon.teapot
+    t = pb.addon.lecture.teapot
     cp = t.control_points().reshape(32, 16, 3)
     keys = [_key(c) for c in cp]
     mirror = np.diag([1.0, -1.0, 1.0])
@@ -60,7 +60,7 @@ def test_newell_data_is_symmetric(pb):
 
 
 def test_patch_corners_are_corner_control_points(pb):
-    t = pb.addon.teapot
+    t = pb.addon.lecture.teapot
     for p in range(32):
         cp = t.control_points(p)
         for (u, v), (i, j) in (((0, 0), (0, 0)), ((1, 0), (3, 0)), ((0, 1), (0, 3)), ((1, 1), (3, 3))):
@@ -80,7 +80,7 @@ def _de_casteljau(points, s):
 def test_patch_evaluation_is_de_casteljaus(pb, rng):
     """The Bernstein sum against an independent evaluation: de Casteljau along v in each row,
     then along u."""
-    t = pb.addon.teapot
+    t = pb.addon.lecture.teapot
     np.testing.assert_allclose(t.bernstein(rng.random(50)).sum(axis=-1), 1.0, atol=1e-14)
     for _ in range(40):
         p, u, v = int(rng.integers(32)), float(rng.random()), float(rng.random())
@@ -95,7 +95,7 @@ def test_tessellation_is_closed_enough(pb, n):
     body's rim and the lid's edge, 4 patches × n edges each; both ends of the handle and of the
     spout, 2 patches × n each); every face wound outwards, consistently (a shared edge is crossed
     both ways)."""
-    t = pb.addon.teapot
+    t = pb.addon.lecture.teapot
     m = t.tessellate(n)
     assert len(m.quads) + len(m.triangles) == 32 * n * n  # a pole cell is a triangle, none vanish
     assert len(m.triangles) == 8 * n                       # lid and bottom: 4 patches × n cells each
@@ -144,8 +144,8 @@ def test_tessellation_is_closed_enough(pb, n):
 def test_tessellation_bounds_and_up_axis(pb):
     """Newell's teapot stands on z = 0 with its knob at z = 3.15 (z up, as Blender), the spout
     towards +x (tip at x ≈ 3.43), the handle towards −x (x = −3), 4 wide in y."""
-    t = pb.addon.teapot
-    lo, hi = t.bounds()
+    t = pb.addon.lecture.teapot
+    lo, hi = t.extent()
     np.testing.assert_allclose(lo, [-3.0, -2.0, 0.0], atol=1e-6)
     np.testing.assert_allclose(hi, [3.434, 2.0, 3.15], atol=2e-3)
     m = t.tessellate(8)
@@ -166,10 +166,10 @@ def test_tessellation_bounds_and_up_axis(pb):
 def test_teapot_mesh_in_blender(pb, clean_scene):
     """The tessellation as a Blender mesh (foreach_set, as the demo makes it): valid as it is,
     and Blender's own ray cast hits it where Pickball's does."""
-    t = pb.addon.teapot
+    t = pb.addon.lecture.teapot
     m = t.tessellate(6)
     start, _total, corners = m.loops()
-    mesh, corrected = pb.addon.scene.new_mesh("Teapot", m.vertices, start, corners)  # as the demo makes it
+    mesh, corrected = pb.addon.blender.meshes.new_mesh("Teapot", m.vertices, start, corners)  # as the demo makes it
     assert not corrected, "the teapot's faces needed Blender's corrections"
     assert len(mesh.edges) == len(np.unique(m.edges(), axis=0))
     obj = bpy.data.objects.new("Teapot", mesh)
@@ -177,7 +177,7 @@ def test_teapot_mesh_in_blender(pb, clean_scene):
     obj.location, obj.rotation_euler, obj.scale = (0.3, -0.2, 0.1), (0.2, 0.1, 0.7), (0.5, 0.7, 0.6)
     bpy.context.view_layer.update()
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    items = pb.addon.picking.PickScene(pb.addon.scene.pickables(depsgraph))
+    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(depsgraph))
     for origin in ((0.4, -5.0, 0.9), (5.0, 0.1, 0.8), (0.2, 0.1, 6.0)):
         direction = Vector((0.3, -0.2, 1.0)) - Vector(origin)
         ok, loc, _n, _i, hit_obj, _m = clean_scene.ray_cast(depsgraph, Vector(origin), direction.normalized())
@@ -240,10 +240,10 @@ def demo(tmp_path_factory, pb):
 
 
 def test_demo_prints_the_report_only(demo, pb):
-    lab = pb.addon.lab
+    lecture = pb.addon.lecture
     out = demo["stdout"]
     assert out.startswith("# Pickball: picking step by step")
-    for heading in lab.PICK_HEADINGS + lab.DRAG_HEADINGS:
+    for heading in lecture.markdown.PICK_HEADINGS + lecture.markdown.DRAG_HEADINGS:
         assert f"## {heading}" in out
     assert "### Teapot: passed" in out and "### Sphere: culled" in out
     for noise in ("Read blend", "Saved:", "Blender quit", "Fra:", "EGL", "Warning", "Error"):
@@ -264,7 +264,7 @@ def test_demo_scene(demo, pb):
     assert {o.data.type for o in scene.objects if o.type == "LIGHT"} == {"SUN", "AREA"}
     assert scene.camera.name == "Camera"
     pot, ball = scene.objects["Teapot"], scene.objects["Sphere"]
-    m = pb.addon.teapot.tessellate(10)
+    m = pb.addon.lecture.teapot.tessellate(10)
     assert len(pot.data.vertices) == len(m.vertices) and len(pot.data.polygons) == 32 * 10 * 10
     # each its own world transform: the teapot turned, the sphere non-uniformly scaled
     assert pot.matrix_world.to_euler().z != 0.0 and len(set(round(s, 6) for s in ball.scale)) == 3
@@ -299,8 +299,8 @@ def test_demo_pick_hits_the_teapot_as_blender_does(demo, pb):
     assert ok and obj.name == "Teapot"
     np.testing.assert_allclose(d["hit"]["location"], np.array(loc), atol=1e-4)
     # Pickball on the saved file, in this process, says the same as the demo did
-    view = pb.addon.scene.view_from_camera(scene, cam, w, h)
-    items = pb.addon.picking.PickScene(pb.addon.scene.pickables(depsgraph))
+    view = pb.addon.blender.views.view_from_camera(scene, cam, w, h)
+    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(depsgraph))
     hit, passed = pb.addon.picking.pick(items, *pb.addon.rays.screen_ray(x_s, y_s, view))
     assert hit.name == "Teapot" and hit.polygon == d["hit"]["polygon"]
     np.testing.assert_allclose(hit.location, d["hit"]["location"], atol=1e-9)
@@ -322,9 +322,9 @@ def test_barycentric_weights_are_area_ratios(demo, pb):
     d = demo["json"]
     bpy.ops.wm.open_mainfile(filepath=str(demo["out"] / "demo.blend"))
     scene = bpy.context.scene
-    view = pb.addon.scene.view_from_camera(scene, scene.camera, *d["resolution"])
-    items = pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get())
-    tri = pb.addon.lab.pick_report(view, items, *d["pixel"])["triangle"]
+    view = pb.addon.blender.views.view_from_camera(scene, scene.camera, *d["resolution"])
+    items = pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get())
+    tri = pb.addon.lecture.report.pick_report(view, items, *d["pixel"])["triangle"]
     a, b, c, p = (np.array(tri[k]) for k in ("a_world", "b_world", "c_world", "point_world"))
 
     def area(x, y, z):

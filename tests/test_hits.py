@@ -43,7 +43,7 @@ def test_hits_agree_with_scene_ray_cast(pb, random_scene, rng):
     what differs by design (unselectable objects) is ``test_differences_by_design``."""
     roles, depsgraph = random_scene
     scene = bpy.context.scene
-    items = pb.addon.scene.pickables(depsgraph, selectable_only=False)
+    items = pb.addon.blender.pickables.pickables(depsgraph, selectable_only=False)
     origins, dirs = random_rays(rng, RAYS)
     hits = polygon_ties = object_ties = blender_normal_off = 0
     seen = set()
@@ -95,7 +95,7 @@ def test_object_space_hits_agree_with_object_ray_cast(pb, random_scene, rng):
     object with the same object-space ray: location (object space) and polygon."""
     roles, depsgraph = random_scene
     # (Object.ray_cast sees an object's own mesh, not the instances it makes)
-    items = [i for i in pb.addon.scene.pickables(depsgraph, selectable_only=False) if not i.is_instance]
+    items = [i for i in pb.addon.blender.pickables.pickables(depsgraph, selectable_only=False) if not i.is_instance]
     origins, dirs = random_rays(rng, 800)
     checked = 0
     for o, d in zip(origins, dirs):
@@ -141,8 +141,8 @@ def test_differences_by_design(pb, clean_scene):
         else:
             col.hide_select = True
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    picked = pb.addon.scene.pickables(depsgraph)
-    everything = pb.addon.scene.pickables(depsgraph, selectable_only=False)
+    picked = pb.addon.blender.pickables.pickables(depsgraph)
+    everything = pb.addon.blender.pickables.pickables(depsgraph, selectable_only=False)
     expect_blender = {"visible": True, "unselectable": True, "hidden": False, "disabled": False,
                       "excluded": False, "unselectable_collection": True, "zero_scale": False}
     expect_pickball = {"visible": True}

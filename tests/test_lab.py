@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The step-by-step report (issue #5, ``addon/lab.py``) and its sidebar panel and operators
+"""The step-by-step report (issue #5, ``addon/lecture/``) and its sidebar panel and operators
 (``operators/panel.py``): the report's numbers are the slides' relationships (the slides' own
 matrices send the start point back to (x_s, y_s), Cramer's ratios are (t, u, v), p = ua + vb + wc
 = s + td), its hit is ``picking.pick``'s on real scenes, its lecture form is Blender's by the
@@ -59,8 +59,8 @@ def lecture_scene(scene, **camera):
 
 
 def view_and_items(pb, scene, cam):
-    view = pb.addon.scene.view_from_camera(scene, cam)
-    items = pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get())
+    view = pb.addon.blender.views.view_from_camera(scene, cam)
+    items = pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get())
     return view, items
 
 
@@ -91,13 +91,13 @@ def test_report_hit_is_picking_pick(pb, lab_scene, rng, mode):
     pixel, whether the report reads every geometry or only what the pipeline did; and the report
     is strict JSON."""
     view, items, _ = lab_scene
-    lab, picking = pb.addon.lab, pb.addon.picking
+    lecture, picking = pb.addon.lecture, pb.addon.picking
     hits = 0
     for x_s, y_s in pixels(pb, view, rng):
         origin, direction = pb.addon.rays.screen_ray(x_s, y_s, view)
         hit, passed = picking.pick(items, origin, direction, mode)
         for read_all in (True, False):
-            r = lab.pick_report(view, items, x_s, y_s, mode, read_all=read_all)
+            r = lecture.report.pick_report(view, items, x_s, y_s, mode, read_all=read_all)
             json.dumps(r, allow_nan=False)
             assert r["bounds_passed"] == passed
             assert [o["label"] for o in r["objects"] if o["passed"]] == passed
@@ -115,7 +115,7 @@ def test_report_hit_is_picking_pick(pb, lab_scene, rng, mode):
             assert r["hits"][0]["label"] == got["label"]
             assert (r["triangle"] is not None) == (mode == "exact")
         hits += hit is not None
-    assert "## " + lab.PICK_HEADINGS[-1] in lab.to_markdown(r)
+    assert "## " + lecture.markdown.PICK_HEADINGS[-1] in lecture.markdown.to_markdown(r)
     assert hits >= 4  # the centres hit, at least
 
 
@@ -123,12 +123,12 @@ def test_read_all_or_not_the_same_numbers_where_read(pb, lab_scene):
     """Without read_all, an object the ray's stand-in volumes miss shows the stand-ins, flagged;
     an object the pipeline read shows the same volumes either way."""
     view, items, _ = lab_scene
-    lab = pb.addon.lab
+    lecture = pb.addon.lecture
     x_s, y_s = centre_pixel(pb, view, "Sphere")
-    pb.addon.scene.CACHE.clear()
+    pb.addon.blender.cache.CACHE.clear()
     fresh = view_and_items(pb, bpy.context.scene, bpy.context.scene.camera)[1]
-    lazy = lab.pick_report(view, fresh, x_s, y_s, read_all=False)
-    full = lab.pick_report(view, items, x_s, y_s, read_all=True)
+    lazy = lecture.report.pick_report(view, fresh, x_s, y_s, read_all=False)
+    full = lecture.report.pick_report(view, items, x_s, y_s, read_all=True)
     assert lazy["hit"]["object"] == full["hit"]["object"] == "Sphere"
     assert all(o["volumes_read"] for o in full["objects"])
     assert not all(o["volumes_read"] for o in lazy["objects"]), "the ray misses some stand-in"
@@ -146,10 +146,10 @@ def test_screen_to_camera_as_the_slides_derive_it(pb, lab_scene):
     (x_c, y_c) are the (corrected) slide formulas; Blender's matrices send Blender's start point
     to the region point."""
     view, items, cam = lab_scene
-    lab, conv = pb.addon.lab, pb.addon.conventions
+    lecture, conv = pb.addon.lecture, pb.addon.conventions
     for x_s, y_s in [(0, 0), (W, H), (123.25, 301.5), centre_pixel(pb, view, "Piece")]:
-        b = lab.pick_report(view, items, x_s, y_s)
-        lec = lab.lecture_form(b)
+        b = lecture.report.pick_report(view, items, x_s, y_s)
+        lec = lecture.report.lecture_form(b)
         pr = lec["projection"]
         m11, m22, n, f = pr["m11"], pr["m22"], pr["near"], pr["far"]
         assert m22 == pytest.approx(1 / math.tan(pr["fovy"] / 2)) and m11 == pytest.approx(m22 / pr["aspect"])
@@ -185,10 +185,10 @@ def test_shifted_and_orthographic_frusta(pb, clean_scene, kind):
     slide's plus the shift terms, and the report's world ray is the pipeline's."""
     cam = lecture_scene(clean_scene, kind=kind, shift=(0.12, -0.07))
     view, items = view_and_items(pb, clean_scene, cam)
-    lab, conv = pb.addon.lab, pb.addon.conventions
+    lecture, conv = pb.addon.lecture, pb.addon.conventions
     for x_s, y_s in [(17.5, 390.0), (320, 200), (600.25, 3.75)]:
-        b = lab.pick_report(view, items, x_s, y_s)
-        lec = lab.lecture_form(b)
+        b = lecture.report.pick_report(view, items, x_s, y_s)
+        lec = lecture.report.lecture_form(b)
         pr = lec["projection"]
         assert pr["is_perspective"] == (kind == "PERSP") and any(pr["shift"])
         for form, r in (("lecture", lec), ("blender", b)):
@@ -211,7 +211,7 @@ def test_shifted_and_orthographic_frusta(pb, clean_scene, kind):
         else:
             assert pr["fovy"] is None
             np.testing.assert_allclose(lec["camera"]["direction"], [0, 0, 1])
-        md = lab.to_markdown(b)
+        md = lecture.markdown.to_markdown(b)
         assert ("orthographic view" in md) == (kind == "ORTHO") and "off-centre terms" in md
         origin, direction = pb.addon.rays.screen_ray(x_s, y_s, view)
         np.testing.assert_array_equal(b["world_ray"]["origin"], origin)
@@ -223,9 +223,9 @@ def test_inverse_view_is_r_inverse_t_inverse(pb, lab_scene):
     the camera's location, u, v, n its axes (n the direction it looks in), and the lecture's
     M_view⁻¹ takes the lecture's start point to the world-space origin (row vectors)."""
     view, items, cam = lab_scene
-    lab = pb.addon.lab
-    b = lab.pick_report(view, items, 200.0, 150.0)
-    lec = lab.lecture_form(b)
+    lecture = pb.addon.lecture
+    b = lecture.report.pick_report(view, items, 200.0, 150.0)
+    lec = lecture.report.lecture_form(b)
     camera_world = np.array(cam.matrix_world)
     for r in (b, lec):
         vw = r["view"]
@@ -255,10 +255,10 @@ def test_objects_rays_and_bounding_volumes(pb, lab_scene):
     it, the slabs' bounds lie on the box's planes, pass/fail is the discriminant's and the
     intervals'."""
     view, items, _ = lab_scene
-    lab = pb.addon.lab
+    lecture = pb.addon.lecture
     x_s, y_s = centre_pixel(pb, view, "Piece")
-    b = lab.pick_report(view, items, x_s, y_s)
-    lec = lab.lecture_form(b)
+    b = lecture.report.pick_report(view, items, x_s, y_s)
+    lec = lecture.report.lecture_form(b)
     origin, direction = np.array(b["world_ray"]["origin"]), np.array(b["world_ray"]["direction"])
     assert {o["label"] for o in b["objects"]} == {"Piece", "Sphere", "Wall", "Cone"}
     outcomes = set()
@@ -310,9 +310,9 @@ def test_cramer_ratios_and_the_hit_point(pb, lab_scene):
     their ratios are the reported (t, u, v); p = ua + vb + wc = s + td, in world space the hit's
     location, and mathutils' intersect_ray_tri finds the same point."""
     view, items, _ = lab_scene
-    lab = pb.addon.lab
+    lecture = pb.addon.lecture
     for name in ("Piece", "Sphere", "Cone"):
-        r = lab.pick_report(view, items, *centre_pixel(pb, view, name))
+        r = lecture.report.pick_report(view, items, *centre_pixel(pb, view, name))
         tri = r["triangle"]
         assert tri["label"] == r["hit"]["label"]
         a, b, c = (np.array(tri[k]) for k in "abc")
@@ -344,12 +344,12 @@ def test_lecture_form_is_blender_form_converted(pb, lab_scene):
     z flip into and out of camera space), camera points and vectors with z negated, clip
     coordinates with depth in [0, 1]; everything in world and object space unchanged."""
     view, items, _ = lab_scene
-    lab, conv = pb.addon.lab, pb.addon.conventions
-    b = lab.pick_report(view, items, *centre_pixel(pb, view, "Sphere"))
-    lec = lab.lecture_form(b)
+    lecture, conv = pb.addon.lecture, pb.addon.conventions
+    b = lecture.report.pick_report(view, items, *centre_pixel(pb, view, "Sphere"))
+    lec = lecture.report.lecture_form(b)
     assert (b["conventions"], lec["conventions"]) == ("blender", "lecture")
-    assert lab.lecture_form(lec) == lec
-    assert lab.pick_report(view, items, *centre_pixel(pb, view, "Sphere"), conventions="lecture") == lec
+    assert lecture.report.lecture_form(lec) == lec
+    assert lecture.report.pick_report(view, items, *centre_pixel(pb, view, "Sphere"), conventions="lecture") == lec
     p_b = arr(b["projection"]["matrix"])
     np.testing.assert_allclose(arr(lec["projection"]["matrix"]), (conv.DEPTH_01 @ p_b @ F4).T)
     np.testing.assert_allclose(lec["camera"]["start"], arr(b["camera"]["start"]) * [1, 1, -1])
@@ -375,44 +375,44 @@ def test_lecture_form_is_blender_form_converted(pb, lab_scene):
 
 
 def test_a_miss_an_empty_scene_and_a_zero_scale(pb, clean_scene):
-    lab = pb.addon.lab
+    lecture = pb.addon.lecture
     cam = add_camera(clean_scene)
     bpy.ops.mesh.primitive_cube_add(location=(0, 0, 1))
     bpy.context.object.scale = (1, 0, 1)
     bpy.context.object.name = "Flat"
     bpy.context.view_layer.update()
     view, items = view_and_items(pb, clean_scene, cam)
-    r = lab.pick_report(view, items, 320, 200)
+    r = lecture.report.pick_report(view, items, 320, 200)
     assert r["hit"] is None and r["objects"] == [] and r["bounds_passed"] == []
     assert r["objects_skipped"] == [{"label": "Flat", "reason": "zero scale: M_world cannot be inverted"}]
     json.dumps(r, allow_nan=False)
-    md = lab.to_markdown(r)
+    md = lecture.markdown.to_markdown(r)
     assert "Nothing hit." in md and "Flat: not tested" in md
-    r = lab.pick_report(view, [], 10, 10)
-    assert r["hit"] is None and r["objects"] == [] and "No pickable object." in lab.to_markdown(r)
+    r = lecture.report.pick_report(view, [], 10, 10)
+    assert r["hit"] is None and r["objects"] == [] and "No pickable object." in lecture.markdown.to_markdown(r)
     with pytest.raises(ValueError, match="mode"):
-        lab.pick_report(view, [], 10, 10, mode="nearest")
+        lecture.report.pick_report(view, [], 10, 10, mode="nearest")
 
 
 def test_parallel_slab_and_max_objects(pb, clean_scene):
     """An axis-aligned ray: the slabs it runs parallel to are (−∞, ∞) inside, flagged, None in
     the JSON; max_objects lists every object that passed and cuts the culled."""
-    lab = pb.addon.lab
+    lecture = pb.addon.lecture
     for i in range(6):
         bpy.ops.mesh.primitive_cube_add(location=(4.0 * i, 0.0, 0.0), size=1.0)
     bpy.context.view_layer.update()
-    items = pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get())
+    items = pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get())
     # a camera at (0, −10, 0) looking along +Y, exactly: rows u = x, v = z, and its +Z = −Y
     view_matrix = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, -10], [0, 0, 0, 1]])
     view = pb.addon.rays.View(pb.addon.projection.perspective_fovy(0.8, W / H, 0.1, 100.0), view_matrix, W, H)
-    r = lab.pick_report(view, items, W / 2, H / 2, max_objects=2)
+    r = lecture.report.pick_report(view, items, W / 2, H / 2, max_objects=2)
     assert r["hit"]["object"] == "Cube" and len(r["objects"]) == 2 and r["objects_omitted"] == 4
     cube = r["objects"][0]
     x, y, z = cube["box"]["slabs"]
     assert x["parallel"] and z["parallel"] and x["inside"] and z["inside"] and not y["parallel"]
     assert x["enter"] is None and x["exit"] is None and cube["box"]["passed"]
     json.dumps(r, allow_nan=False)
-    assert "(−∞, ∞): parallel, inside the slab" in lab.to_markdown(r)
+    assert "(−∞, ∞): parallel, inside the slab" in lecture.markdown.to_markdown(r)
 
 
 # --- the drag report ---------------------------------------------------------------------------
@@ -433,7 +433,7 @@ def drag_setup(pb, clean_scene):
     bpy.ops.mesh.primitive_monkey_add(location=(0.4, 0.2, -0.3), rotation=(0.3, -0.5, 1.1), scale=(1.3, 1.3, 1.3))
     obj = bpy.context.object
     bpy.context.view_layer.update()
-    view = pb.addon.scene.view_from_camera(clean_scene, cam)
+    view = pb.addon.blender.views.view_from_camera(clean_scene, cam)
     return obj, view
 
 
@@ -449,12 +449,12 @@ def test_drag_report_is_the_slides_arcball(pb, drag_setup):
     Rᵀ, its object axis the world axis in the object's frame at that moment; the total turns
     the object as its world matrix says."""
     obj, view = drag_setup
-    lab, dragging = pb.addon.lab, pb.addon.drag
+    lecture, dragging = pb.addon.lecture, pb.addon.blender.drag
     start_rot = world_rotation(obj)
     drag = dragging.ArcballDrag(obj, view, DRAG[0])
     for p in DRAG[1:]:
         drag.move(*p)
-    r = lab.drag_report(drag)
+    r = lecture.report.drag_report(drag)
     json.dumps(r, allow_nan=False)
     assert r["object"] == obj.name and len(r["pairs"]) == len(DRAG) - 1 and r["steps_consistent"]
     r_view = np.array(view.view_matrix)[:3, :3]
@@ -493,13 +493,13 @@ def test_drag_lecture_form(pb, drag_setup):
     the ball vectors written there (F v): (−a_x, −a_y, a_z), the rotation F R F; the lecture's
     M_view takes the world axis to it with the reflection's sign; the rest is unchanged."""
     obj, view = drag_setup
-    lab = pb.addon.lab
-    drag = pb.addon.drag.ArcballDrag(obj, view, DRAG[0])
+    lecture = pb.addon.lecture
+    drag = pb.addon.blender.drag.ArcballDrag(obj, view, DRAG[0])
     for p in DRAG[1:4]:
         drag.move(*p)
-    b = lab.drag_report(drag)
-    lec = lab.lecture_form(b)
-    assert lab.drag_report(drag, conventions="lecture") == lec
+    b = lecture.report.drag_report(drag)
+    lec = lecture.report.lecture_form(b)
+    assert lecture.report.drag_report(drag, conventions="lecture") == lec
     r_lec = arr(lec["view_rotation"])
     for pb_, pl in zip(b["pairs"], lec["pairs"]):
         a_b, a_l = np.array(pb_["axis_camera"]), np.array(pl["axis_camera"])
@@ -517,8 +517,8 @@ def test_drag_lecture_form(pb, drag_setup):
     np.testing.assert_allclose(lec["total"]["axis_camera"], np.array(q_l.axis), atol=1e-5)
     # a constraint axis is a direction: z negated, and perpendicular to the lecture's ball vectors
     drag.set_constraint(0)
-    b = lab.drag_report(drag)
-    lec = lab.lecture_form(b)
+    b = lecture.report.drag_report(drag)
+    lec = lecture.report.lecture_form(b)
     a_b, a_l = np.array(b["constraint"]["axis_camera"]), np.array(lec["constraint"]["axis_camera"])
     np.testing.assert_allclose(a_l, a_b * [1, 1, -1])
     np.testing.assert_allclose(a_l, np.array([1.0, 0, 0]) @ r_lec, atol=1e-12)  # world X, row vectors
@@ -528,12 +528,12 @@ def test_drag_lecture_form(pb, drag_setup):
 
 def test_drag_constraint_and_shoemake(pb, drag_setup):
     obj, view = drag_setup
-    lab, dragging, ab = pb.addon.lab, pb.addon.drag, pb.addon.arcball
+    lecture, dragging, ab = pb.addon.lecture, pb.addon.blender.drag, pb.addon.arcball
     drag = dragging.ArcballDrag(obj, view, DRAG[0])
     drag.set_constraint(2)
     for p in DRAG[1:4]:
         drag.move(*p)
-    r = lab.drag_report(drag)
+    r = lecture.report.drag_report(drag)
     axis_c = np.array(r["constraint"]["axis_camera"])
     assert r["constraint"]["axis"] == "Z" and r["steps_consistent"]
     for pair in r["pairs"]:
@@ -541,11 +541,11 @@ def test_drag_constraint_and_shoemake(pb, drag_setup):
         np.testing.assert_allclose(pair["axis_world"], np.sign(pair["axis_world"][2]) * np.array([0, 0, 1.0]), atol=1e-7)
     drag.restore()
     bpy.context.view_layer.update()
-    geo = pb.addon.scene.read_geometry(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()))
+    geo = pb.addon.blender.meshes.read_geometry(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()))
     drag = dragging.ArcballDrag(obj, view, DRAG[0], "shoemake", geo)
     for p in DRAG[1:4]:
         drag.move(*p)
-    r = lab.drag_report(drag)
+    r = lecture.report.drag_report(drag)
     assert r["ball"] == "shoemake" and r["steps_consistent"] is None
     for pair in r["pairs"]:
         np.testing.assert_allclose(pair["v_i"], ab.ball_point(*pair["p_i"], drag.centre, drag.radius))
@@ -554,7 +554,7 @@ def test_drag_constraint_and_shoemake(pb, drag_setup):
     axis, angle = ab.axis_angle(q)
     np.testing.assert_allclose(r["total"]["axis_camera"], axis, atol=1e-12)
     assert r["total"]["angle"] == pytest.approx(angle)
-    assert "Shoemake's ball" in lab.to_markdown(r)
+    assert "Shoemake's ball" in lecture.markdown.to_markdown(r)
 
 
 # --- Markdown ------------------------------------------------------------------------------------
@@ -562,36 +562,36 @@ def test_drag_constraint_and_shoemake(pb, drag_setup):
 @pytest.mark.parametrize("conventions", ["both", "lecture", "blender"])
 def test_markdown_has_every_step(pb, lab_scene, drag_setup, conventions):
     view, items, _ = lab_scene
-    lab = pb.addon.lab
-    pick = lab.pick_report(view, items, *centre_pixel(pb, view, "Piece"))
+    lecture = pb.addon.lecture
+    pick = lecture.report.pick_report(view, items, *centre_pixel(pb, view, "Piece"))
     obj, drag_view = drag_setup  # (its camera and object join the same scene: the pick is done)
-    drag = pb.addon.drag.ArcballDrag(obj, drag_view, DRAG[0])
+    drag = pb.addon.blender.drag.ArcballDrag(obj, drag_view, DRAG[0])
     for p in DRAG[1:]:
         drag.move(*p)
-    dr = lab.drag_report(drag)
-    for report, headings in ((pick, lab.PICK_HEADINGS), (dr, lab.DRAG_HEADINGS)):
-        md = lab.to_markdown(report, conventions)
+    dr = lecture.report.drag_report(drag)
+    for report, headings in ((pick, lecture.markdown.PICK_HEADINGS), (dr, lecture.markdown.DRAG_HEADINGS)):
+        md = lecture.markdown.to_markdown(report, conventions)
         for heading in headings:
             assert f"\n## {heading}\n" in md, heading
         assert not re.search(r"\b(nan|inf|infinity)\b", md, re.IGNORECASE)
         labelled = "*The slides' form" in md and "*Blender's form" in md
         assert labelled == (conventions == "both")
-    md = lab.to_markdown(pick, conventions)
-    lec = lab.lecture_form(pick)
-    assert lab.fmt(lec["projection"]["m11"]) in md and lab.fmt(lec["triangle"]["det"]) in md
+    md = lecture.markdown.to_markdown(pick, conventions)
+    lec = lecture.report.lecture_form(pick)
+    assert lecture.text.fmt(lec["projection"]["m11"]) in md and lecture.text.fmt(lec["triangle"]["det"]) in md
     for name in ("Piece", "Sphere", "Wall", "Cone"):
         assert f"### {name}: " in md
     if conventions != "blender":  # the lecture's start point: z = +n
-        assert lab.vec(lec["camera"]["start"]) in md
+        assert lecture.text.vec(lec["camera"]["start"]) in md
     if conventions != "lecture":
-        assert lab.vec(pick["camera"]["start"]) in md
-    both = lab.to_markdown([pick, dr], conventions)
+        assert lecture.text.vec(pick["camera"]["start"]) in md
+    both = lecture.markdown.to_markdown([pick, dr], conventions)
     assert both.startswith("# Pickball: picking") and "# Pickball: the arcball drag" in both
-    assert lab.to_markdown(lec, "lecture") == lab.to_markdown(pick, "lecture")
+    assert lecture.markdown.to_markdown(lec, "lecture") == lecture.markdown.to_markdown(pick, "lecture")
     if conventions != "lecture":
         with pytest.raises(ValueError, match="lecture's form"):
-            lab.to_markdown(lec, conventions)  # Blender's form cannot be made from it
-    assert lab.fmt(-0.0) == "0" and lab.fmt(1 / 3) == "0.333333" and lab.fmt(None) == "—"
+            lecture.markdown.to_markdown(lec, conventions)  # Blender's form cannot be made from it
+    assert lecture.text.fmt(-0.0) == "0" and lecture.text.fmt(1 / 3) == "0.333333" and lecture.text.fmt(None) == "—"
 
 
 # --- the panel and its operators ------------------------------------------------------------------
@@ -634,48 +634,48 @@ def draw_panel(pb, lecture):
 
 
 def test_panel_draws_the_report_in_both_forms(pb, lab_scene, drag_setup):
-    panel, lab = pb.operators.panel, pb.addon.lab
-    panel.clear()
+    panel, reports, lecture = pb.operators.panel, pb.operators.reports, pb.addon.lecture
+    reports.clear()
     assert "Pick an object with the Pickball tool" in draw_panel(pb, True)
     view, items, _ = lab_scene
-    pick = lab.pick_report(view, items, *centre_pixel(pb, view, "Sphere"))
+    pick = lecture.report.pick_report(view, items, *centre_pixel(pb, view, "Sphere"))
     obj, drag_view = drag_setup
-    drag = pb.addon.drag.ArcballDrag(obj, drag_view, DRAG[0])
+    drag = pb.addon.blender.drag.ArcballDrag(obj, drag_view, DRAG[0])
     for p in DRAG[1:]:
         drag.move(*p)
-    panel.remember_pick(pick)
-    panel.record_drag(drag)
-    assert panel.last_drag()["pairs"] == lab.drag_report(drag)["pairs"]
+    reports.remember_pick(pick)
+    reports.record_drag(drag)
+    assert reports.last_drag()["pairs"] == lecture.report.drag_report(drag)["pairs"]
     logs = {}
-    for lecture in (True, False):
-        log = logs[lecture] = draw_panel(pb, lecture)
+    for lecture_form in (True, False):
+        log = logs[lecture_form] = draw_panel(pb, lecture_form)
         assert "op:pickball.report_copy" in log and "op:pickball.report_save" in log
         assert "Pick: Sphere" in log and any(x.startswith("Drag: ") for x in log)
         for title in panel.PICK_TITLES[:5] + panel.PICK_TITLES[6:]:
             assert title in log, title
         assert any(x.startswith(panel.PICK_TITLES[5] + ": ") for x in log)
         assert not [x for x in log if "nan" in x.lower()]
-    form = lab.lecture_form(pick)
-    assert lab.fmt(form["camera"]["start"][2], panel.DIGITS) in logs[True]       # z = +n
-    assert lab.fmt(pick["camera"]["start"][2], panel.DIGITS) in logs[False]      # z = −n
-    panel.clear()
-    assert panel.reports() == []
+    form = lecture.report.lecture_form(pick)
+    assert lecture.text.fmt(form["camera"]["start"][2], panel.DIGITS) in logs[True]       # z = +n
+    assert lecture.text.fmt(pick["camera"]["start"][2], panel.DIGITS) in logs[False]      # z = −n
+    reports.clear()
+    assert reports.reports() == []
 
 
 def test_copy_and_save_operators(pb, lab_scene, tmp_path):
-    panel, lab = pb.operators.panel, pb.addon.lab
-    panel.clear()
+    panel, reports, lecture = pb.operators.panel, pb.operators.reports, pb.addon.lecture
+    reports.clear()
     target = tmp_path / "report.md"
     # no report yet: both say so and cancel, and write nothing
     assert bpy.ops.pickball.report_copy() == {"CANCELLED"}
     assert bpy.ops.pickball.report_save(filepath=str(target)) == {"CANCELLED"}
     assert not target.exists()
     view, items, _ = lab_scene
-    pick = lab.pick_report(view, items, *centre_pixel(pb, view, "Piece"))
-    panel.remember_pick(pick)
+    pick = lecture.report.pick_report(view, items, *centre_pixel(pb, view, "Piece"))
+    reports.remember_pick(pick)
     for conventions in ("both", "lecture", "blender"):
         assert bpy.ops.pickball.report_save(filepath=str(target), conventions=conventions) == {"FINISHED"}
-        assert target.read_text(encoding="utf-8") == lab.to_markdown(pick, conventions)
+        assert target.read_text(encoding="utf-8") == lecture.markdown.to_markdown(pick, conventions)
     with pytest.raises(RuntimeError, match="Cannot save the report"):
         bpy.ops.pickball.report_save(filepath=str(tmp_path / "no such folder" / "r.md"))
     # The clipboard: Blender in background mode has none (setting it does nothing, it reads back
@@ -684,8 +684,8 @@ def test_copy_and_save_operators(pb, lab_scene, tmp_path):
     if bpy.app.background:
         assert result == {"CANCELLED"} and bpy.context.window_manager.clipboard == ""
     else:
-        assert result == {"FINISHED"} and bpy.context.window_manager.clipboard == lab.to_markdown(pick)
-    panel.clear()
+        assert result == {"FINISHED"} and bpy.context.window_manager.clipboard == lecture.markdown.to_markdown(pick)
+    reports.clear()
 
 
 def test_pick_operator_fills_the_panel_and_a_file_load_clears_it(pb):
@@ -693,10 +693,10 @@ def test_pick_operator_fills_the_panel_and_a_file_load_clears_it(pb):
     (the same ray: its hit is the selected object), and loading a file clears it."""
     from test_rays import live_views
     from bpy_extras import view3d_utils
-    panel = pb.operators.panel
+    reports = pb.operators.reports
     path, data = live_views()
     bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)
-    assert panel.reports() == []
+    assert reports.reports() == []
     screen = bpy.data.screens[data["screen"]]
     rec = next(v for v in data["views"] if v["name"] == "persp")
     area = screen.areas[rec["area_index"]]
@@ -706,7 +706,7 @@ def test_pick_operator_fills_the_panel_and_a_file_load_clears_it(pb):
     x, y = view3d_utils.location_3d_to_region_2d(region, rv3d, cube.matrix_world.translation)
     with bpy.context.temp_override(screen=screen, area=area, region=region):
         assert bpy.ops.pickball.pick(x=int(round(x)), y=int(round(y))) == {"FINISHED"}
-    r = panel.last_pick()
+    r = reports.last_pick()
     assert r["hit"]["object"] == "Cube" and cube.select_get()
     assert (r["screen"]["x_region"], r["screen"]["y_region"]) == (int(round(x)), int(round(y)))
     assert (r["screen"]["w"], r["screen"]["h"]) == (region.width, region.height)
@@ -716,15 +716,15 @@ def test_pick_operator_fills_the_panel_and_a_file_load_clears_it(pb):
     np.testing.assert_allclose(d / np.linalg.norm(d), direction, atol=5e-4)
     rel = np.array(r["world_ray"]["origin"]) - np.array(origin)
     assert np.linalg.norm(rel - direction * (rel @ direction)) < 1e-3
-    bpy.ops.wm.read_homefile(use_empty=True)  # load_pre -> rotate.end_running -> panel.clear
-    assert panel.reports() == []
+    bpy.ops.wm.read_homefile(use_empty=True)  # load_pre -> rotate.end_running -> reports.clear
+    assert reports.reports() == []
 
 
 def test_drag_session_fills_the_panel(pb, drag_setup):
     """A drag through the operator's session (stand-in events, as test_arcball drives it): when it
     ends, the panel holds its report; a press released without motion leaves none."""
     obj, view = drag_setup
-    panel, rotate = pb.operators.panel, pb.operators.rotate
+    reports, rotate = pb.operators.reports, pb.operators.rotate
 
     class Recorder:
         def header_text_set(self, text):
@@ -739,21 +739,21 @@ def test_drag_session_fills_the_panel(pb, drag_setup):
         return SimpleNamespace(type=kind, value=value, mouse_region_x=x, mouse_region_y=y, ctrl=False, shift=False)
 
     context = SimpleNamespace(area=Recorder(), workspace=Recorder(), scene=bpy.context.scene)
-    panel.clear()
+    reports.clear()
     s = rotate.DragSession(context, obj, None, view, (300, 280), "lecture", 3)
     s.handle(context, event("LEFTMOUSE", "RELEASE", 300, 280))
     s.end()
-    assert panel.last_drag() is None
+    assert reports.last_drag() is None
     s = rotate.DragSession(context, obj, None, view, (300, 280), "lecture", 3)
     for x, y in [(310, 285), (340, 300), (380, 330)]:
         s.handle(context, event("MOUSEMOVE", x=x, y=y))
     assert s.handle(context, event("LEFTMOUSE", "RELEASE", 380, 330)) == {"FINISHED"}
     s.end()
-    r = panel.last_drag()
+    r = reports.last_drag()
     assert r["object"] == obj.name and len(r["pairs"]) == 3
     np.testing.assert_allclose(r["points"][-1], [380, H - 330])
     rotate.end_running()
-    assert panel.reports() == []
+    assert reports.reports() == []
 
 
 def test_panel_property_and_classes_come_and_go(pb):
@@ -761,18 +761,18 @@ def test_panel_property_and_classes_come_and_go(pb):
     disabling removes it with the panel and operators, twice over."""
     import addon_utils
     module = "bl_ext.user_default.pickball"
-    panel = pb.operators.panel
+    panel, reports = pb.operators.panel, pb.operators.reports
     classes = panel.classes
     try:
         for _ in range(2):
             assert hasattr(bpy.types.WindowManager, panel.PROP)
             assert all(c.is_registered for c in classes)
             assert bpy.ops.pickball.report_save.idname() == "PICKBALL_OT_report_save"
-            panel.remember_pick({"kind": "pick"})
+            reports.remember_pick({"kind": "pick"})
             addon_utils.disable(module, default_set=True)
             assert not hasattr(bpy.types.WindowManager, panel.PROP)
             assert not any(c.is_registered for c in classes)
-            assert panel.reports() == []
+            assert reports.reports() == []
             addon_utils.enable(module, default_set=True)
     finally:
         if module not in bpy.context.preferences.addons:

@@ -1,6 +1,13 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The package's shape: the lecture's math modules never import bpy; nothing touches sys.path;
-imports inside the package are relative (Blender loads it as ``bl_ext.<repo>.pickball``)."""
+"""The package's shape, checked by folder (``addon/__init__.py`` says which is which):
+
+- ``addon/*.py`` (the lecture's math) and ``addon/lecture/`` (the teaching material) import
+  numpy, mathutils and the standard library only, never Blender's modules, and never the
+  Blender side (``addon/blender/``) or the operators;
+- ``addon/blender/`` (the boundary with Blender) never imports the operators;
+- nothing touches sys.path or imports bgl; imports inside the package are relative (Blender loads
+  it as ``bl_ext.<repo>.pickball``).
+"""
 
 import ast
 import sys
@@ -8,11 +15,10 @@ from pathlib import Path
 
 import pytest
 
-PURE = ["conventions", "projection", "rays", "bounds", "triangles", "clusters", "geometry", "picking",
-        "arcball", "drag", "lab", "teapot"]
-# Blender's own modules (everything of it but mathutils): the math modules must run without them
+# Blender's own modules (everything of it but mathutils): the pure modules must run without them
 BLENDER = {"bpy", "bmesh", "gpu", "gpu_extras", "blf", "bgl", "bpy_extras", "bpy_types", "addon_utils", "bl_ui",
            "bl_operators", "aud", "idprop", "imbuf", "freestyle", "bl_math"}
+PURE_FOLDERS = ("addon", "addon/lecture")
 
 
 def imports(path):
@@ -20,34 +26,81 @@ def imports(path):
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             for alias in node.names:
-                yield 0, alias.name
+                yield 0, alias.name, []
         elif isinstance(node, ast.ImportFrom):
-            yield node.level, node.module or ""
+            yield node.level, node.module or "", [a.name for a in node.names]
 
 
-def package_files(pb):
-    root = Path(pb.__file__).parent
-    return root, sorted(p for p in root.rglob("*.py"))
+def root(pb):
+    return Path(pb.__file__).parent
 
 
-@pytest.mark.parametrize("name", PURE)
-def test_math_modules_import_numpy_and_mathutils_only(pb, name):
-    root, _ = package_files(pb)
-    for level, module in imports(root / "addon" / f"{name}.py"):
-        if level:  # relative: must stay inside the pure modules
-            assert module.split(".")[0] in PURE + [""], (name, module)
-        else:
-            top = module.split(".")[0]
-            assert top not in BLENDER, f"addon/{name}.py imports {module}"
-            assert top in {"numpy", "mathutils"} or top in sys.stdlib_module_names, f"addon/{name}.py imports {module}"
+def resolve(path, level, module, names, top):
+    """Where a relative import lands, as package paths from the package root ("addon/blender",
+    "addon/rays", ...): one per name imported from a package, else the module itself."""
+    base = path.parent
+    for _ in range(level - 1):
+        base = base.parent
+    target = (base / module.replace(".", "/")) if module else base
+    rel = target.relative_to(top).as_posix()
+    if (target / "__init__.py").exists():
+        return [f"{rel}/{n}" if (target / f"{n}.py").exists() or (target / n).is_dir() else rel for n in names]
+    return [rel]
+
+
+def pure_files(pb):
+    top = root(pb)
+    return [p for folder in PURE_FOLDERS for p in sorted((top / folder).glob("*.py"))]
+
+
+def test_the_folders_hold_what_the_layout_says(pb):
+    """Every module is in one of the folders, and the pure ones are the ones the docstrings list."""
+    top = root(pb)
+    names = {p.relative_to(top).as_posix() for p in top.rglob("*.py")}
+    assert {n.split("/")[0] for n in names} <= {"__init__.py", "addon", "operators"}, names
+    assert {"addon/batch.py", "addon/rays.py", "addon/lecture/report.py", "addon/lecture/teapot.py",
+            "addon/blender/pickables.py", "addon/blender/drag.py", "operators/reports.py"} <= names
+    listed = pb.addon.__doc__ + pb.addon.lecture.__doc__ + pb.addon.blender.__doc__
+    for n in names:
+        if n.startswith("addon/") and not n.endswith("__init__.py"):
+            assert f"\n{Path(n).stem} " in listed, f"{n} is not in its package's table"
+
+
+def test_math_and_lecture_import_numpy_and_mathutils_only(pb):
+    top = root(pb)
+    files = pure_files(pb)
+    assert len(files) >= 15
+    for path in files:
+        rel = path.relative_to(top).as_posix()
+        for level, module, names in imports(path):
+            if level:  # relative: must land in a pure folder
+                for target in resolve(path, level, module, names, top):
+                    assert not target.startswith(("addon/blender", "operators")), f"{rel} imports {target}"
+                    assert target.rsplit("/", 1)[0] in PURE_FOLDERS or target in PURE_FOLDERS, \
+                        f"{rel} imports {target}"
+            else:
+                first = module.split(".")[0]
+                assert first not in BLENDER, f"{rel} imports {module}"
+                assert first in {"numpy", "mathutils"} or first in sys.stdlib_module_names, f"{rel} imports {module}"
+
+
+@pytest.mark.parametrize("folder", ["addon", "addon/lecture", "addon/blender"])
+def test_addon_never_imports_the_operators(pb, folder):
+    top = root(pb)
+    for path in sorted((top / folder).glob("*.py")):
+        for level, module, names in imports(path):
+            if level:
+                for target in resolve(path, level, module, names, top):
+                    assert not target.startswith("operators"), f"{path.relative_to(top)} imports {target}"
 
 
 def test_relative_imports_and_no_sys_path(pb):
-    root, files = package_files(pb)
+    top = root(pb)
+    files = sorted(top.rglob("*.py"))
     assert files
     for path in files:
         text = path.read_text()
         assert "sys.path" not in text, path
-        assert "bgl" not in {m.split(".")[0] for _, m in imports(path)}, path
-        for level, module in imports(path):
+        assert "bgl" not in {m.split(".")[0] for _, m, _ in imports(path)}, path
+        for level, module, _ in imports(path):
             assert level or module.split(".")[0] not in {"addon", "operators", "pickball"}, (path, module)

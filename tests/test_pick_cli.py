@@ -82,7 +82,7 @@ def test_pixels_and_rays_agree_with_scene_ray_cast(pb, blend, tmp_path):
     queries = [("pixel", p) for p in pixels[:10]] + [("ray", r) for r in rays] + \
               [("pixel", p) for p in pixels[10:]]
     assert len(answers) == len(queries)
-    view = pb.addon.scene.view_from_camera(scene, scene.camera, w, h)
+    view = pb.addon.blender.views.view_from_camera(scene, scene.camera, w, h)
     hits = 0
     for (kind, q), answer in zip(queries, answers):
         assert answer[kind] == pytest.approx(list(q))

@@ -49,7 +49,7 @@ def make_camera(scene, spec, rng):
 def test_camera_projection_is_calc_matrix_camera(pb, clean_scene, rng, spec):
     cam = make_camera(clean_scene, spec, rng)
     w, h = spec["res"]
-    ours = pb.addon.scene.view_from_camera(clean_scene, cam).projection
+    ours = pb.addon.blender.views.view_from_camera(clean_scene, cam).projection
     theirs = np.array(cam.calc_matrix_camera(bpy.context.evaluated_depsgraph_get(), x=w, y=h,
                                              scale_x=spec["aspect"][0], scale_y=spec["aspect"][1]))
     np.testing.assert_allclose(ours, theirs, rtol=1e-5, atol=1e-6)
@@ -60,7 +60,7 @@ def test_corner_rays_pass_through_view_frame(pb, clean_scene, rng, spec):
     """The rays through the image's four corners pass through the corners of the camera frame
     Blender draws (``view_frame``), and the centre ray follows the view axis when unshifted."""
     cam = make_camera(clean_scene, spec, rng)
-    view = pb.addon.scene.view_from_camera(clean_scene, cam)
+    view = pb.addon.blender.views.view_from_camera(clean_scene, cam)
     w, h = spec["res"]
     frame = np.array([list(v) for v in cam.data.view_frame(scene=clean_scene)])  # camera-local
     world = np.array(cam.matrix_world)
@@ -141,7 +141,7 @@ def test_viewport_rays_match_view3d_utils(pb):
     assert regions, "the startup file has 3D viewports"
     conv, rays = pb.addon.conventions, pb.addon.rays
     for name, region, rv3d in regions:
-        view = pb.addon.scene.view_from_region(region, rv3d)
+        view = pb.addon.blender.views.view_from_region(region, rv3d)
         w, h = region.width, region.height
         for x, y in [(0, 0), (w, h), (w / 2, h / 2), (13, h - 7), (w * 0.9, h * 0.2), (-40, h + 30)]:
             origin_b = np.array(view3d_utils.region_2d_to_origin_3d(region, rv3d, (x, y)))
@@ -220,7 +220,7 @@ def test_live_viewport_rays_match_view3d_utils(pb):
         region = area.regions[rec["region_index"]]
         rv3d = area.spaces.active.region_3d
         assert (region.width, region.height) == (rec["region"]["width"], rec["region"]["height"])
-        view = pb.addon.scene.view_from_region(region, rv3d)
+        view = pb.addon.blender.views.view_from_region(region, rv3d)
         assert view.is_perspective == rec["is_perspective"], rec["name"]
         kinds.add((rec["view_perspective"], rec["is_perspective"]))
         w, h = region.width, region.height

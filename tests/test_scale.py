@@ -43,7 +43,7 @@ def test_fast_read_is_blenders_loop_triangles(pb, clean_scene, rng, kind, jitter
         obj.data.vertices.foreach_set("co", co)
         obj.data.update()
     mesh = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
-    _, tri, poly = pb.addon.scene.mesh_arrays(mesh)
+    _, tri, poly = pb.addon.blender.meshes.mesh_arrays(mesh)
     theirs_tri, theirs_poly = loop_triangles(mesh)
     np.testing.assert_array_equal(poly, theirs_poly)
     np.testing.assert_array_equal(tri, theirs_tri)
@@ -76,8 +76,8 @@ def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng):
     scene.collection.objects.link(cam)
     cam.location, cam.rotation_euler = (3.0, -19.0, 6.0), (1.3, 0.0, 0.15)
     bpy.context.view_layer.update()
-    view = pb.addon.scene.view_from_camera(scene, cam, 96, 54)
-    items = pb.addon.picking.PickScene(pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get()))
+    view = pb.addon.blender.views.view_from_camera(scene, cam, 96, 54)
+    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
     obj, poly, depth, picked = pb.addon.batch.pick_map(items, view)
     hits = 0
     for row in range(54):
@@ -96,23 +96,23 @@ def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng):
 def test_cache_follows_the_depsgraph(pb, rng):
     """Moving an object or the view reuses the object-space caches; editing a mesh or its
     modifiers rebuilds only that object's; deleted objects and file loads free theirs."""
-    cache = pb.addon.scene.CACHE
-    assert pb.addon.scene._depsgraph_update_post in bpy.app.handlers.depsgraph_update_post  # the add-on's
+    cache = pb.addon.blender.cache.CACHE
+    assert pb.addon.blender.cache._depsgraph_update_post in bpy.app.handlers.depsgraph_update_post  # the add-on's
     build_random_scene(rng)
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    scene_items = pb.addon.picking.PickScene(pb.addon.scene.pickables(depsgraph))
+    scene_items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(depsgraph))
     scene_items.load()
     builds, entries = cache.builds, dict(cache.entries)
     assert entries
     # a pick, then all again: nothing read
-    pb.addon.picking.pick(pb.addon.scene.pickables(depsgraph), (0, 0, 20), (0, 0, -1))
+    pb.addon.picking.pick(pb.addon.blender.pickables.pickables(depsgraph), (0, 0, 20), (0, 0, -1))
     assert cache.builds == builds
     # move objects and the camera's view: the same Geometry objects
     moved = bpy.data.objects["obj00_cube"]
     moved.location.x += 3
     moved.rotation_euler.z += 1
     bpy.context.view_layer.update()
-    items = pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get())
+    items = pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get())
     moved_item = next(i for i in items if i.object == moved)
     np.testing.assert_allclose(moved_item.matrix_world, np.array(moved.matrix_world), atol=1e-6)  # new matrix,
     assert moved_item.slot.loaded and moved_item.geometry is entries[(moved.session_uid, 0)]   # same geometry
@@ -125,7 +125,7 @@ def test_cache_follows_the_depsgraph(pb, rng):
     bpy.context.view_layer.update()
     gone = {k for k in entries if k not in cache.entries}
     assert gone == {k for k in entries if k[0] == edited.session_uid}
-    scene_items = pb.addon.picking.PickScene(pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get()))
+    scene_items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
     scene_items.load()
     assert cache.builds == builds + len(gone)
     # a modifier: the same
@@ -138,7 +138,7 @@ def test_cache_follows_the_depsgraph(pb, rng):
     uid = bpy.data.objects["obj02_ico_sphere"].session_uid
     bpy.data.objects.remove(bpy.data.objects["obj02_ico_sphere"])
     bpy.context.view_layer.update()
-    pb.addon.scene.pickables(bpy.context.evaluated_depsgraph_get())
+    pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get())
     assert not [k for k in cache.entries if k[0] == uid]
     # a file load: everything
     bpy.ops.wm.read_homefile(use_empty=True)
@@ -148,7 +148,7 @@ def test_cache_follows_the_depsgraph(pb, rng):
 def test_memory_per_triangle(pb, clean_scene):
     """At most 64 bytes of cache per triangle."""
     bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=6)
-    g = pb.addon.scene.read_geometry(bpy.context.object.evaluated_get(bpy.context.evaluated_depsgraph_get()))
+    g = pb.addon.blender.meshes.read_geometry(bpy.context.object.evaluated_get(bpy.context.evaluated_depsgraph_get()))
     per_triangle = g.nbytes / len(g.tri_a)
     print(f"\ncache: {per_triangle:.1f} bytes per triangle ({len(g.tri_a)} triangles)")
     assert per_triangle <= 64
@@ -159,15 +159,15 @@ def test_first_pick_reads_only_what_the_ray_needs(pb, rng):
     the whole scene; its answer is the one a scene read whole gives."""
     build_random_scene(rng)
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    pb.addon.scene.CACHE.clear()
-    before = pb.addon.scene.CACHE.builds
-    items = pb.addon.scene.pickables(depsgraph)
+    pb.addon.blender.cache.CACHE.clear()
+    before = pb.addon.blender.cache.CACHE.builds
+    items = pb.addon.blender.pickables.pickables(depsgraph)
     lazy = pb.addon.picking.PickScene(items)
     origins, dirs = random_rays(rng, 40)
-    whole = pb.addon.picking.PickScene(pb.addon.scene.pickables(depsgraph, cache=pb.addon.scene.GeometryCache()))
+    whole = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(depsgraph, cache=pb.addon.blender.cache.GeometryCache()))
     whole.load()
     pb.addon.picking.pick(lazy, origins[0], dirs[0])
-    read_for_first = pb.addon.scene.CACHE.builds - before
+    read_for_first = pb.addon.blender.cache.CACHE.builds - before
     assert read_for_first < len({id(i.slot) for i in items}) / 2, read_for_first
     for o, d in zip(origins, dirs):
         a, pa = pb.addon.picking.pick(lazy, o, d)

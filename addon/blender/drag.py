@@ -24,7 +24,7 @@ import math
 import numpy as np
 from mathutils import Euler, Quaternion
 
-from . import arcball, rays
+from .. import arcball, rays
 
 SNAP_STEP = math.radians(5.0)
 PRECISION = 0.1  # Shift: mouse motion counts a tenth, as in Blender's transforms
@@ -201,7 +201,9 @@ class ArcballDrag:
         axis_w = self.local_axes[:, k] if space == "LOCAL" else np.eye(3)[k]
         return self.view_rotation @ axis_w
 
-    def _vector(self, p):
+    def ball_vector(self, p):
+        """Screen point p (y down) -> v on the drag's ball (the lecture's or Shoemake's), projected
+        onto the plane perpendicular to the constraint axis when there is one."""
         w, h = self.view.width, self.view.height
         if self.ball == "lecture":
             v = arcball.project_to_sphere(arcball.normalize_to_square(p[0], p[1], w, h))
@@ -214,9 +216,9 @@ class ArcballDrag:
         """The camera-space rotation after position i: the lecture's ball composes one rotation
         per successive pair; Shoemake's is the quaternion from the start to position i."""
         if self.ball == "lecture":
-            axis, angle = arcball.rotation_between(self._vector(self.points[i - 1]), self._vector(self.points[i]))
+            axis, angle = arcball.rotation_between(self.ball_vector(self.points[i - 1]), self.ball_vector(self.points[i]))
             return arcball.multiply(arcball.quaternion(axis, angle), self.totals[i - 1]) if axis.any() else self.totals[i - 1]
-        return arcball.shoemake_quaternion(self._vector(self.points[0]), self._vector(self.points[i]))
+        return arcball.shoemake_quaternion(self.ball_vector(self.points[0]), self.ball_vector(self.points[i]))
 
     def _record_step(self, i):
         delta = arcball.multiply(self.totals[i], conjugate(self.totals[i - 1]))

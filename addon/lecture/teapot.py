@@ -296,7 +296,7 @@ def signed_volume(vertices, quads, triangles):
     return float(np.einsum("ij,ij->", a, np.cross(b, c)) / 6.0)
 
 
-def bounds():
+def extent():
     """The teapot's axis-aligned bounds (min, max) from a fine tessellation (a patch lies in
     its control points' convex hull, so the control points bound it too)."""
     pts = grid(32).reshape(-1, 3)

@@ -1,0 +1,82 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The object-space geometry kept between picks, and the handlers that keep it in step with
+Blender (depsgraph updates drop what was re-evaluated; a file load drops everything)."""
+
+import bpy
+
+
+class GeometryCache:
+    """Object-space geometry, kept between picks: moving an object or the view reuses it (the
+    lecture's reason for testing in object space).  An object whose geometry the depsgraph
+    re-evaluates (a mesh edit, a modifier) loses its entries; so does one that is gone (not seen
+    by the last full pass over the depsgraph); a file load clears everything."""
+
+    def __init__(self):
+        self.entries = {}   # key -> Geometry;  key = (owner session_uid, which geometry)
+        self.builds = 0     # how many geometries were read and built (for tests and benchmarks)
+
+    def get(self, key, read):
+        geo = self.entries.get(key)
+        if geo is None:
+            geo = self.entries[key] = read()
+            self.builds += 1
+        return geo
+
+    def drop_owner(self, uid):
+        for key in [k for k in self.entries if k[0] == uid]:
+            del self.entries[key]
+
+    def clear(self):
+        self.entries.clear()
+
+    @property
+    def nbytes(self):
+        return sum(g.nbytes for g in self.entries.values())
+
+    @property
+    def triangles(self):
+        return sum(len(g.tri_a) for g in self.entries.values())
+
+    def on_depsgraph_update(self, scene, depsgraph):
+        """depsgraph_update_post: forget the geometry of the objects re-evaluated (an edit of
+        object data comes with an update of every object using it)."""
+        for update in depsgraph.updates:
+            if update.is_updated_geometry and isinstance(update.id, bpy.types.Object):
+                self.drop_owner(update.id.original.session_uid)
+
+    def on_load(self, *_args):
+        self.clear()
+
+
+CACHE = GeometryCache()
+
+
+@bpy.app.handlers.persistent
+def _depsgraph_update_post(scene, depsgraph):
+    CACHE.on_depsgraph_update(scene, depsgraph)
+
+
+@bpy.app.handlers.persistent
+def _load_post(*args):
+    CACHE.on_load(*args)
+
+
+def tracking():
+    """Whether CACHE is kept in step with Blender now (``track_updates`` is on)."""
+    return _depsgraph_update_post in bpy.app.handlers.depsgraph_update_post
+
+
+def track_updates(enable=True):
+    """Keep CACHE in step with Blender: the add-on calls this in register and unregister.
+    Idempotent.  (Scripts that pick once per process need not: see ``pickables.pickables``.)"""
+    for handlers, fn in ((bpy.app.handlers.depsgraph_update_post, _depsgraph_update_post),
+                         (bpy.app.handlers.load_post, _load_post),
+                         (bpy.app.handlers.load_pre, _load_post)):
+        present = [h for h in handlers if getattr(h, "__name__", "") == fn.__name__
+                   and getattr(h, "__module__", "") == fn.__module__]
+        for h in present:
+            handlers.remove(h)
+        if enable:
+            handlers.append(fn)
+    if not enable:
+        CACHE.clear()
