@@ -12,14 +12,11 @@ object with "object", "steps" (per pair of successive points "axis_camera", "axi
 world rotation).  Bad input: one line on stderr, exit status 2.
 """
 
-import importlib.util
 import json
+import runpy
 from pathlib import Path
 
-_spec = importlib.util.spec_from_file_location("pickball_cli", Path(__file__).resolve().parent / "cli.py")
-cli = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(cli)
-cli.PROG = "arcball.py"
+cli = runpy.run_path(str(Path(__file__).with_name("cli.py")))["load"]("arcball.py")
 
 
 def parse(argv):

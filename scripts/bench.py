@@ -15,7 +15,7 @@ pixel.  Every figure with its ratio Pickball / Blender.  Not a test: the tests c
 """
 
 import argparse
-import importlib.util
+import runpy
 import statistics
 import subprocess
 import sys
@@ -24,9 +24,7 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-_spec = importlib.util.spec_from_file_location("pickball_cli", HERE / "cli.py")
-cli = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(cli)
+cli = runpy.run_path(str(HERE / "cli.py"))["load"]("bench.py")
 
 BLENDER_LOOP = r'''
 import sys, time, numpy as np, bpy

@@ -7,7 +7,16 @@
   writes to stdout) lands on stderr; the JSON goes to the original stdout.
 - ``fail(message)``: a user's mistake: one line on stderr, exit status 2, no traceback.
 - ``load_pickball()``: the add-on package next to ``scripts/``, imported under the name
-  ``pickball`` (through importlib, without touching sys.path).
+  ``pickball`` (through importlib, without touching sys.path); ``load_script(name)`` another
+  script's module or package of ``scripts/`` (the demo's ``figures``).
+
+A script reaches this file by its path, in one line (Blender runs ``--python FILE`` without
+putting FILE's folder on sys.path, and nothing here touches sys.path)::
+
+    cli = runpy.run_path(str(Path(__file__).with_name("cli.py")))["load"]("pick.py")
+
+``load`` imports this file once per process as the module ``pickball_cli`` and names the script
+in its error lines.
 """
 
 import argparse
@@ -84,16 +93,43 @@ def fail(message, status=USAGE_ERROR):
     os._exit(status)
 
 
+def import_path(name, path):
+    """The module (a .py file) or package (a folder with __init__.py) at ``path``, imported as
+    ``name`` once per process: the one loader of Pickball's command lines."""
+    if name in sys.modules:
+        return sys.modules[name]
+    path = Path(path)
+    if path.is_dir():
+        spec = importlib.util.spec_from_file_location(name, path / "__init__.py",
+                                                      submodule_search_locations=[str(path)])
+    else:
+        spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]
+        raise
+    return module
+
+
+def load(prog):
+    """This file as the module ``pickball_cli``, with ``prog`` the script's name in error lines."""
+    module = import_path("pickball_cli", Path(__file__).resolve())
+    module.PROG = prog
+    return module
+
+
 def load_pickball():
     """Import the checkout's add-on package as ``pickball``."""
-    if "pickball" in sys.modules:
-        return sys.modules["pickball"]
-    spec = importlib.util.spec_from_file_location(
-        "pickball", ROOT / "__init__.py", submodule_search_locations=[str(ROOT)])
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["pickball"] = module
-    spec.loader.exec_module(module)
-    return module
+    return import_path("pickball", ROOT)
+
+
+def load_script(name):
+    """``scripts/<name>.py`` or the package ``scripts/<name>/``, as ``pickball_<name>``."""
+    here = ROOT / "scripts"
+    return import_path(f"pickball_{name}", here / name if (here / name).is_dir() else here / f"{name}.py")
 
 
 @contextlib.contextmanager

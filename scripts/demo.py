@@ -22,10 +22,10 @@ Stdout carries the report only; Blender's own messages and progress go to stderr
 """
 
 import argparse
-import importlib.util
 import json
 import math
 import os
+import runpy
 import subprocess
 import sys
 from pathlib import Path
@@ -33,15 +33,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
-def _load(name, path):
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-cli = _load("pickball_cli", HERE / "cli.py")
-cli.PROG = "demo.py"
+cli = runpy.run_path(str(HERE / "cli.py"))["load"]("demo.py")
 
 # --- the scene ---------------------------------------------------------------------------------
 
@@ -233,7 +225,7 @@ def run(args):
     from pickball.addon.blender import drag as dragging, meshes, pickables, views
     from pickball.addon.lecture import markdown, report as lecture_report, teapot
 
-    figures = _load("pickball_figures", HERE / "figures.py")
+    figures = cli.load_script("figures")
 
     folder = Path(args.out).resolve()
     try:

@@ -11,16 +11,13 @@ Output: stdout carries only JSON, one object per query, in the order the options
 """
 
 import argparse
-import importlib.util
 import json
+import runpy
 import sys
 import time
 from pathlib import Path
 
-_spec = importlib.util.spec_from_file_location("pickball_cli", Path(__file__).resolve().parent / "cli.py")
-cli = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(cli)
-cli.PROG = "pick.py"
+cli = runpy.run_path(str(Path(__file__).with_name("cli.py")))["load"]("pick.py")
 
 
 def parse(argv):

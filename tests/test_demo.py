@@ -4,10 +4,10 @@ main command, run as a user runs it (Blender as a Python module: ``python script
 blender binary: ``blender --background --python scripts/demo.py -- ...``, under a private Xvfb
 when there is no display, so that Workbench can render the figures)."""
 
-import importlib.util
 import json
 import math
 import os
+import runpy
 import shutil
 import subprocess
 import sys
@@ -353,10 +353,8 @@ def test_demo_drag_turns_the_teapot_about_its_axis(demo):
 
 def read_png(path):
     """RGB (H, W, 3), row 0 at the top, by scripts/figures.py's own reader."""
-    spec = importlib.util.spec_from_file_location("pickball_figures", REPO / "scripts" / "figures.py")
-    figures_module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(figures_module)
-    return figures_module.read_png(bpy, path)[..., :3]
+    cli = runpy.run_path(str(REPO / "scripts" / "cli.py"))["load"]("test_demo.py")
+    return cli.load_script("figures").read_png(bpy, path)[..., :3]
 
 
 def near(img, xy, colour, radius=3, tol=0.08):
