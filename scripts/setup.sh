@@ -55,11 +55,17 @@ make_venv() {  # make_venv NAME PYVER REQUIREMENTS...
     local dir="$PICKBALL_CACHE/$name" stamp py
     stamp=$(printf '%s\n' "$@" | sha1sum | cut -c1-12)
     if [ -f "$dir/.stamp-$stamp" ]; then return 0; fi
-    py=$(find_python "$pyver") || { log "no Python $pyver found (install it, e.g. with pyenv)"; exit 1; }
-    log "making $name with $py: $*"
-    rm -rf "$dir"
-    "$py" -m venv "$dir"
-    quiet "$dir/bin/python" -m pip install --upgrade pip
+    if [ -x "$dir/bin/python" ] && "$dir/bin/python" -c 'import bpy' >/dev/null 2>&1; then
+        # a working venv with other pins: install what changed (pip keeps what is satisfied)
+        log "updating $name: $*"
+    else
+        py=$(find_python "$pyver") || { log "no Python $pyver found (install it, e.g. with pyenv)"; exit 1; }
+        log "making $name with $py: $*"
+        rm -rf "$dir"
+        "$py" -m venv "$dir"
+        quiet "$dir/bin/python" -m pip install --upgrade pip
+    fi
+    rm -f "$dir"/.stamp-*
     quiet "$dir/bin/python" -m pip install "$@"
     "$dir/bin/python" -c 'import bpy, numpy; print("setup:", bpy.app.version_string, "numpy", numpy.__version__)' >&2
     touch "$dir/.stamp-$stamp"
@@ -67,9 +73,10 @@ make_venv() {  # make_venv NAME PYVER REQUIREMENTS...
 
 mkdir -p "$PICKBALL_CACHE"
 # numpy pinned to what each Blender release bundles (4.2 LTS: 1.26.4; 5.3 wheel asks numpy>=2.2,<3).
-make_venv venv-4.2 3.11 bpy==4.2.23 numpy==1.26.4 pytest==8.3.5 hypothesis==6.131.0
+# ruff (the linter scripts/test.sh runs first, with the repository's ruff.toml) in both.
+make_venv venv-4.2 3.11 bpy==4.2.23 numpy==1.26.4 pytest==8.3.5 hypothesis==6.131.0 ruff==0.17.7
 [ -z "$only_module" ] || exit 0
-make_venv venv-5.3 3.13 bpy==5.3.0 numpy==2.3.5 pytest==8.3.5 hypothesis==6.131.0
+make_venv venv-5.3 3.13 bpy==5.3.0 numpy==2.3.5 pytest==8.3.5 hypothesis==6.131.0 ruff==0.17.7
 
 if [ -n "${BLENDER:-}" ]; then
     log "BLENDER=$BLENDER given: no Debian root needed"

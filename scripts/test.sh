@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # test.sh [PYTEST ARGS...]: the one test command (.ci/run runs it).
-# Sets up the Blender builds (scripts/setup.sh), builds the zip (scripts/build.sh), then runs pytest
-# on each build in turn, each with a fresh Blender user folder the tests install the zip into:
+# Sets up the Blender builds (scripts/setup.sh), lints (ruff, ruff.toml), builds the zip
+# (scripts/build.sh), then runs pytest on each build in turn, each with a fresh Blender user folder the tests install the zip into:
 #   venv-4.2  bpy 4.2 module     venv-5.3  bpy 5.3 module
 #   debian    Debian 13's blender 4.3 binary in the chroot, or $BLENDER if set (run directly)
 #   ui        the same blender with its full UI under Xvfb, the Pickball tool driven by simulated
@@ -22,6 +22,10 @@ since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1fs", b - a }'; }
 t=$(now)
 bash scripts/setup.sh || { echo "test: scripts/setup.sh failed" >&2; exit 1; }
 echo "test: setup $(since "$t")"
+t=$(now)
+# The linter first, with the repository's ruff.toml: a finding fails the run before any test.
+"$PICKBALL_CACHE/venv-5.3/bin/ruff" check --no-cache . || { echo "test: ruff found problems (ruff.toml)" >&2; exit 1; }
+echo "test: ruff $(since "$t")"
 t=$(now)
 zip=$(bash scripts/build.sh) || { echo "test: scripts/build.sh failed" >&2; exit 1; }
 echo "test: build $(since "$t"): $zip"
