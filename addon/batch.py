@@ -19,8 +19,8 @@ all of them.  (The single ray walks the cluster hierarchy instead: ``clusters``.
 import numpy as np
 
 from . import bounds, rays, triangles
-from .vec3 import dot3
 from .picking import PickScene, barycentric_point, distance
+from .vec3 import dot3
 
 PAIRS_PER_CHUNK = 1_000_000  # (pixel, triangle) pairs held at once
 

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import bounds, clusters as cluster_tree
+from . import bounds
+from . import clusters as cluster_tree
 
 
 @dataclass(frozen=True)

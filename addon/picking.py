@@ -107,7 +107,7 @@ class PickScene:
         pending = [i for i in items if "inverse_world" not in i.__dict__]
         if pending:  # step 3's matrices, all at once
             inverse, ok = rays.inverse_world_many([i.matrix_world for i in pending])
-            for item, inv, good in zip(pending, inverse, ok):
+            for item, inv, good in zip(pending, inverse, ok, strict=True):
                 item.__dict__["inverse_world"] = inv if good else None
         self.items = [i for i in items if i.inverse_world is not None
                       and not (i.slot.loaded and i.geometry.empty)]

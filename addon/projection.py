@@ -7,8 +7,8 @@ is the same matrix plus lens shift (an off-centre frustum); ``camera_projection`
 own ``BKE_camera_params_compute_viewplane`` so that it equals ``Object.calc_matrix_camera``.
 """
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
 import numpy as np
 

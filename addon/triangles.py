@@ -19,7 +19,6 @@ ray casts the test is two-sided: the sign of |d A B| (which side the ray comes f
 
 import numpy as np
 
-
 #: |d A B| below this fraction of |d|·|A|·|B| means the ray is parallel to the triangle's plane or
 #: the triangle is degenerate (a line or a point): no unique solution, no hit.  Relative, so
 #: triangles of 1e-6 and coordinates of 1e6 are treated alike.

@@ -10,7 +10,8 @@ when told by ``viewports.tag_redraw``.
 
 import traceback
 
-from ..addon.lecture import markdown, report as lecture_report
+from ..addon.lecture import markdown
+from ..addon.lecture import report as lecture_report
 from . import viewports
 
 READ_ALL_UP_TO = 32   # objects: up to this many, the report reads every geometry (tight volumes)

@@ -34,17 +34,14 @@ def parse(argv):
     return args
 
 
-def vec(v):
-    return [float(x) for x in v]
-
-
 def main():
     out = cli.json_stdout()
     try:
         args = parse(cli.arguments())
         import bpy
         cli.load_pickball()
-        from pickball.addon.blender import drag as dragging, meshes, pickables, views
+        from pickball.addon.blender import drag as dragging
+        from pickball.addon.blender import meshes, pickables, views
 
         scene = cli.load_scene(bpy, args.blend)
         camera = cli.find_camera(bpy, scene, args.camera)
@@ -76,10 +73,10 @@ def main():
         "object": obj.name,
         "ball": args.ball,
         "resolution": [w, h],
-        "steps": [{"axis_camera": vec(a_c), "axis_object": vec(a_o), "angle": float(angle)}
+        "steps": [{"axis_camera": cli.floats(a_c), "axis_object": cli.floats(a_o), "angle": float(angle)}
                   for a_c, a_o, angle in drag.steps],
-        "matrix_world": [vec(row) for row in obj.matrix_world],
-        "rotation_quaternion": vec(obj.matrix_world.to_quaternion()),
+        "matrix_world": [cli.floats(row) for row in obj.matrix_world],
+        "rotation_quaternion": cli.floats(obj.matrix_world.to_quaternion()),
     }
     if args.save:
         with cli.captured_output():

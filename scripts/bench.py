@@ -61,7 +61,7 @@ def median_ms(samples):
 def build_scene_a(bpy, rng):
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=8, radius=2.5)
-    for i in range(100):
+    for _ in range(100):
         bpy.ops.mesh.primitive_uv_sphere_add(segments=64, ring_count=40, radius=rng.uniform(0.2, 0.6),
                                              location=rng.uniform([-9, -4, -5], [9, 9, 5]))
     return add_camera(bpy, (0.0, -16.0, 2.0))
@@ -102,7 +102,8 @@ def bench_scene(name, build, args, rng_seed, report):
     import numpy as np
     from mathutils import Vector
     from pickball.addon import picking, rays
-    from pickball.addon.blender import cache as geometry_cache, pickables, views
+    from pickball.addon.blender import cache as geometry_cache
+    from pickball.addon.blender import pickables, views
 
 
     rng = np.random.default_rng(rng_seed)
@@ -135,7 +136,7 @@ def bench_scene(name, build, args, rng_seed, report):
         blender_warm.append(time.perf_counter() - t0)
         answers.append(ob.name if ok else None)
     o, d = ray_list[0]
-    for k in range(args.first):
+    for _ in range(args.first):
         cam = build(bpy, np.random.default_rng(rng_seed))
         scene = bpy.context.scene
         cache = geometry_cache.GeometryCache()
@@ -146,7 +147,7 @@ def bench_scene(name, build, args, rng_seed, report):
         ours_first.append(time.perf_counter() - t0)
     built_first = cache.builds
     ours_warm, agree = [], 0
-    for (o, d), theirs in zip(ray_list, answers):
+    for (o, d), theirs in zip(ray_list, answers, strict=True):
         t0 = time.perf_counter()
         hit, _ = picking.pick(pscene, o, d)
         ours_warm.append(time.perf_counter() - t0)
@@ -182,7 +183,8 @@ def bench_scene(name, build, args, rng_seed, report):
         ("first pick (builds what it needs), median", median_ms(ours_first),
          "first Scene.ray_cast (builds BVHs), median", median_ms(blender_first)),
         ("warm pick, median", median_ms(ours_warm), "warm Scene.ray_cast, median", median_ms(blender_warm)),
-        ("warm pick with the items gathered again", median_ms(per_click), "warm Scene.ray_cast, median", median_ms(blender_warm)),
+        ("warm pick with the items gathered again", median_ms(per_click),
+         "warm Scene.ray_cast, median", median_ms(blender_warm)),
         (f"warm pick on {big.name} alone", median_ms(ours_big), "BVHTree.ray_cast, median", median_ms(bvh_warm)),
     ]
     report.append(f"\n## scene {name}: {n_objects} objects, {n_faces:,} faces, {tris:,} triangles, {args.rays} rays, "

@@ -70,6 +70,11 @@ def positive_int(text):
     return value
 
 
+def floats(values):
+    """A vector or a row of a matrix as a list of plain floats, for JSON."""
+    return [float(x) for x in values]
+
+
 _json_out = None
 
 

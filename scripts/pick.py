@@ -7,12 +7,14 @@
 Options: --camera NAME, --resolution W H, --mode exact|sphere|box, --pixel X Y (repeatable),
 --ray OX OY OZ DX DY DZ (repeatable), --pixels-file F (one "X Y" per line).  Pixels are image
 coordinates: origin top-left, x right, y down, continuous (the centre of pixel i is i + 0.5).
-Output: stdout carries only JSON, one object per query, in the order the options give them.  Bad input: one line on stderr, exit status 2.
+Output: stdout carries only JSON, one object per query, in the order the options give them.
+Bad input: one line on stderr, exit status 2.
 """
 
 import argparse
 import json
 import runpy
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -66,17 +68,13 @@ def read_pixels_file(path):
     return pixels
 
 
-def vec(v):
-    return [float(x) for x in v]
-
-
 def hit_json(hit, passed, query):
     if hit is None:
         return {**query, "hit": False, "object": None, "instance": None, "polygon": None, "triangle": None,
                 "location": None, "normal": None, "distance": None, "barycentric": None, "bounds_passed": passed}
     return {**query, "hit": True, "object": hit.name, "instance": hit.instance_name, "polygon": hit.polygon,
-            "triangle": hit.triangle, "location": vec(hit.location), "normal": vec(hit.normal),
-            "distance": hit.distance, "barycentric": vec(hit.barycentric) if hit.barycentric else None,
+            "triangle": hit.triangle, "location": cli.floats(hit.location), "normal": cli.floats(hit.normal),
+            "distance": hit.distance, "barycentric": cli.floats(hit.barycentric) if hit.barycentric else None,
             "bounds_passed": passed}
 
 
@@ -133,8 +131,7 @@ def main():
         rest = sorted(times[1:])
         out.write(json.dumps({"timing": {
             "load_s": load_s, "first_pick_ms": times[0] * 1e3 if times else None,
-            "pick_median_ms": (rest[len(rest) // 2] if len(rest) % 2 else sum(rest[len(rest) // 2 - 1:len(rest) // 2 + 1]) / 2) * 1e3
-            if rest else None, "picks": len(times)}}) + "\n")
+            "pick_median_ms": statistics.median(rest) * 1e3 if rest else None, "picks": len(times)}}) + "\n")
     out.flush()
 
 

@@ -79,7 +79,7 @@ def build_random_scene(rng, count=24):
     curve.bevel_depth = 0.2
     spline = curve.splines.new("BEZIER")
     spline.bezier_points.add(2)
-    for p, co in zip(spline.bezier_points, [(-1, 0, 0), (0, 1, 0.5), (1, 0, 0)]):
+    for p, co in zip(spline.bezier_points, [(-1, 0, 0), (0, 1, 0.5), (1, 0, 0)], strict=True):
         p.co = co
         p.handle_left_type = p.handle_right_type = "AUTO"
     roles["curve"] = bpy.data.objects.new("curve", curve)

@@ -7,14 +7,18 @@ import json
 import math
 import subprocess
 import sys
+from itertools import pairwise
 from pathlib import Path
 from types import SimpleNamespace
 
 import bpy
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from mathutils import Matrix, Quaternion, Vector
+
+import oracle
 
 REPO = Path(__file__).resolve().parent.parent
 W, H = 640, 480
@@ -23,10 +27,7 @@ W, H = 640, 480
 # --- the oracle: the slides' formulas, written again with mathutils ----------------------------
 
 def slide_vector(x, y, w=W, h=H):
-    qx, qy = 2 * x / w - 1, -2 * y / h + 1
-    if qx * qx + qy * qy > 1:
-        return Vector((qx, qy, 0)).normalized()
-    return Vector((qx, qy, math.sqrt(1 - qx * qx - qy * qy)))
+    return oracle.slide_vector(x, y, w, h)
 
 
 def slide_rotation(points, view_matrix, constraint_world=None):
@@ -34,7 +35,7 @@ def slide_rotation(points, view_matrix, constraint_world=None):
     axis = v_i × v_j, angle = acos(v_i · v_j), into world by the inverse view rotation."""
     inv_view = Matrix(view_matrix).to_3x3().transposed()
     total = Quaternion()
-    for p, q in zip(points, points[1:]):
+    for p, q in pairwise(points):
         vi, vj = slide_vector(*p), slide_vector(*q)
         if constraint_world is not None:
             a = Matrix(view_matrix).to_3x3() @ Vector(constraint_world)
@@ -141,7 +142,7 @@ def test_drag_turns_the_object_as_the_slides_say(pb, camera_view, mode):
     np.testing.assert_allclose(np.linalg.norm(after[:3, :3], axis=0), [1.5, 0.7, 1.1], atol=1e-5)
     assert len(drag.steps) == len(DRAG) - 1
     # steps: each camera axis is v_i × v_j normalised; the object axis is it in object space
-    for (p, r), (axis_c, axis_o, angle) in zip(zip(DRAG, DRAG[1:]), drag.steps):
+    for (p, r), (axis_c, axis_o, angle) in zip(pairwise(DRAG), drag.steps, strict=True):
         vi, vj = slide_vector(*p), slide_vector(*r)
         np.testing.assert_allclose(axis_c, np.array(vi.cross(vj).normalized()), atol=1e-6)
         assert angle == pytest.approx(vi.angle(vj), abs=1e-6)
@@ -403,7 +404,7 @@ def test_arcball_script(pb, camera_view, tmp_path):
     np.testing.assert_allclose(m[:3, :3], np.array(q.to_matrix()) @ before[:3, :3], atol=2e-5)
     expect_q = Quaternion(result["rotation_quaternion"])
     assert abs(expect_q.dot(Matrix(m.tolist()).to_quaternion())) == pytest.approx(1.0, abs=1e-6)
-    for step, (p, r) in zip(result["steps"], zip(DRAG, DRAG[1:])):
+    for step, (p, r) in zip(result["steps"], pairwise(DRAG), strict=True):
         assert step["angle"] == pytest.approx(slide_vector(*p).angle(slide_vector(*r)), abs=1e-6)
         assert set(step) == {"axis_camera", "axis_object", "angle"}
     bpy.ops.wm.open_mainfile(filepath=str(out_blend))

@@ -4,7 +4,8 @@
 import bpy
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from scenes import build_random_scene, random_rays
 
@@ -16,7 +17,7 @@ def test_every_exact_hit_lies_inside_both_volumes(pb, rng):
     items = pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get(), selectable_only=False)
     origins, dirs = random_rays(rng, 600)
     checked = 0
-    for o, d in zip(origins, dirs):
+    for o, d in zip(origins, dirs, strict=True):
         for hit in pb.addon.picking.hits_along(items, o, d)[0]:
             item = hit.item
             g = item.geometry

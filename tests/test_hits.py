@@ -47,7 +47,7 @@ def test_hits_agree_with_scene_ray_cast(pb, random_scene, rng):
     origins, dirs = random_rays(rng, RAYS)
     hits = polygon_ties = object_ties = blender_normal_off = 0
     seen = set()
-    for o, d in zip(origins, dirs):
+    for o, d in zip(origins, dirs, strict=True):
         ours, _ = pb.addon.picking.pick(items, o, d)
         theirs = blender_hit(scene, depsgraph, o, d)
         assert (ours is None) == (theirs is None), (o, d, ours and ours.name, theirs and theirs[0].name)
@@ -98,7 +98,7 @@ def test_object_space_hits_agree_with_object_ray_cast(pb, random_scene, rng):
     items = [i for i in pb.addon.blender.pickables.pickables(depsgraph, selectable_only=False) if not i.is_instance]
     origins, dirs = random_rays(rng, 800)
     checked = 0
-    for o, d in zip(origins, dirs):
+    for o, d in zip(origins, dirs, strict=True):
         for hit in pb.addon.picking.hits_along(items, o, d)[0]:
             item = hit.item
             s, dd = pb.addon.rays.object_ray(o, d, item.inverse_world)

@@ -8,12 +8,15 @@ documented conversions, and a drag's axes and angles are mathutils' between the 
 import json
 import math
 import re
+from itertools import pairwise
 from types import SimpleNamespace
 
 import bpy
 import numpy as np
 import pytest
 from mathutils import Matrix, Quaternion, Vector, geometry
+
+import oracle
 
 W, H = 640, 400
 F3, F4 = np.diag([1.0, 1.0, -1.0]), np.diag([1.0, 1.0, -1.0, 1.0])
@@ -153,7 +156,8 @@ def test_screen_to_camera_as_the_slides_derive_it(pb, lab_scene):
         pr = lec["projection"]
         m11, m22, n, f = pr["m11"], pr["m22"], pr["near"], pr["far"]
         assert m22 == pytest.approx(1 / math.tan(pr["fovy"] / 2)) and m11 == pytest.approx(m22 / pr["aspect"])
-        assert pr["fovy"] == pytest.approx(cam.data.angle_y if W < H else 2 * math.atan(math.tan(cam.data.angle_x / 2) * H / W))
+        fovy = cam.data.angle_y if W < H else 2 * math.atan(math.tan(cam.data.angle_x / 2) * H / W)
+        assert pr["fovy"] == pytest.approx(fovy)
         assert (n, f) == (pytest.approx(0.1), pytest.approx(100.0))
         p_lec = arr(pr["matrix"])
         np.testing.assert_allclose(p_lec, conv.lecture_projection(m11, m22, n, f), atol=1e-12)
@@ -246,7 +250,8 @@ def test_inverse_view_is_r_inverse_t_inverse(pb, lab_scene):
     # the lecture's M_view (row vectors) takes a world point to the lecture's camera space
     p = np.array([0.3, -2.0, 1.7, 1.0])
     np.testing.assert_allclose(p @ arr(lec["view"]["matrix"]), F4 @ (arr(b["view"]["matrix"]) @ p), atol=1e-12)
-    np.testing.assert_allclose(arr(lec["view"]["matrix"]) @ arr(lec["view"]["inverse"]), np.eye(4), atol=1e-8)  # (float32 axes)
+    # (float32 axes)
+    np.testing.assert_allclose(arr(lec["view"]["matrix"]) @ arr(lec["view"]["inverse"]), np.eye(4), atol=1e-8)
 
 
 def test_objects_rays_and_bounding_volumes(pb, lab_scene):
@@ -262,7 +267,7 @@ def test_objects_rays_and_bounding_volumes(pb, lab_scene):
     origin, direction = np.array(b["world_ray"]["origin"]), np.array(b["world_ray"]["direction"])
     assert {o["label"] for o in b["objects"]} == {"Piece", "Sphere", "Wall", "Cone"}
     outcomes = set()
-    for o, ol in zip(b["objects"], lec["objects"]):
+    for o, ol in zip(b["objects"], lec["objects"], strict=True):
         m, inv = arr(o["matrix_world"]), arr(o["inverse_world"])
         np.testing.assert_allclose(m, np.array(bpy.data.objects[o["object"]].matrix_world), atol=1e-6)
         np.testing.assert_allclose(inv @ m, np.eye(4), atol=1e-9)
@@ -325,7 +330,8 @@ def test_cramer_ratios_and_the_hit_point(pb, lab_scene):
             assert tri[key] == pytest.approx(np.linalg.det(m), rel=1e-9, abs=1e-12)
         assert (tri["t"], tri["u"], tri["v"]) == (tri["det_t"] / tri["det"], tri["det_u"] / tri["det"],
                                                  tri["det_v"] / tri["det"])
-        np.testing.assert_allclose(np.linalg.solve(cols(d, A, B), S), [tri["t"], tri["u"], tri["v"]], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(np.linalg.solve(cols(d, A, B), S), [tri["t"], tri["u"], tri["v"]],
+                                   rtol=1e-9, atol=1e-9)
         assert tri["w"] == pytest.approx(1 - tri["u"] - tri["v"]) and tri["inside"]
         assert min(tri["u"], tri["v"], tri["w"]) >= 0
         p = tri["u"] * a + tri["v"] * b + tri["w"] * c
@@ -365,7 +371,7 @@ def test_lecture_form_is_blender_form_converted(pb, lab_scene):
     np.testing.assert_allclose(arr(lec["view"]["R"]), (F3 @ arr(b["view"]["R"])).T)
     for key in ("screen", "world_ray", "triangle", "hit", "hits", "bounds_passed", "mode"):
         assert lec[key] == b[key], key
-    for o, ol in zip(b["objects"], lec["objects"]):
+    for o, ol in zip(b["objects"], lec["objects"], strict=True):
         assert {k: v for k, v in o.items() if k not in ("matrix_world", "inverse_world")} == \
                {k: v for k, v in ol.items() if k not in ("matrix_world", "inverse_world")}
     # the symmetric frustum: the slide's own matrix, and Blender's perspective_fovy
@@ -417,13 +423,6 @@ def test_parallel_slab_and_max_objects(pb, clean_scene):
 
 # --- the drag report ---------------------------------------------------------------------------
 
-def slide_vector(x, y, w, h):
-    qx, qy = 2 * x / w - 1, -2 * y / h + 1
-    if qx * qx + qy * qy > 1:
-        return Vector((qx, qy, 0)).normalized()
-    return Vector((qx, qy, math.sqrt(1 - qx * qx - qy * qy)))
-
-
 DRAG = [(300, 200), (330, 215), (370, 240), (420, 250), (470, 300), (630, 390), (20, 390)]
 
 
@@ -459,9 +458,9 @@ def test_drag_report_is_the_slides_arcball(pb, drag_setup):
     assert r["object"] == obj.name and len(r["pairs"]) == len(DRAG) - 1 and r["steps_consistent"]
     r_view = np.array(view.view_matrix)[:3, :3]
     rot = Matrix(start_rot.tolist()).to_quaternion()  # the object's world rotation before each step
-    for (p, q), pair in zip(zip(DRAG, DRAG[1:]), r["pairs"]):
+    for (p, q), pair in zip(pairwise(DRAG), r["pairs"], strict=True):
         np.testing.assert_allclose(pair["q_i"], [2 * p[0] / W - 1, 1 - 2 * p[1] / H])
-        vi, vj = slide_vector(*p, W, H), slide_vector(*q, W, H)
+        vi, vj = oracle.slide_vector(*p, W, H), oracle.slide_vector(*q, W, H)
         np.testing.assert_allclose(pair["v_i"], vi, atol=1e-6)
         np.testing.assert_allclose(pair["v_j"], vj, atol=1e-6)
         assert pair["rim_i"] == (pair["q_i"][0] ** 2 + pair["q_i"][1] ** 2 > 1)
@@ -501,7 +500,7 @@ def test_drag_lecture_form(pb, drag_setup):
     lec = lecture.report.lecture_form(b)
     assert lecture.report.drag_report(drag, conventions="lecture") == lec
     r_lec = arr(lec["view_rotation"])
-    for pb_, pl in zip(b["pairs"], lec["pairs"]):
+    for pb_, pl in zip(b["pairs"], lec["pairs"], strict=True):
         a_b, a_l = np.array(pb_["axis_camera"]), np.array(pl["axis_camera"])
         np.testing.assert_allclose(a_l, a_b * [-1, -1, 1])
         cross = np.cross(F3 @ pl["v_i"], F3 @ pl["v_j"])
@@ -510,7 +509,9 @@ def test_drag_lecture_form(pb, drag_setup):
         rot_l = np.array(Quaternion(a_l, pl["angle"]).to_matrix())
         np.testing.assert_allclose(rot_l, F3 @ rot_b @ F3, atol=1e-6)
         np.testing.assert_allclose(a_l, -(np.array(pl["axis_world"]) @ r_lec), atol=1e-9)
-        assert {k: v for k, v in pb_.items() if k != "axis_camera"} == {k: v for k, v in pl.items() if k != "axis_camera"}
+        def same(pair):
+            return {k: v for k, v in pair.items() if k != "axis_camera"}
+        assert same(pb_) == same(pl)
     # the total as a quaternion: the same rotation seen in the lecture's frame, F R F
     q_b, q_l = Quaternion(b["total"]["quaternion_camera"]), Quaternion(lec["total"]["quaternion_camera"])
     np.testing.assert_allclose(np.array(q_l.to_matrix()), F3 @ np.array(q_b.to_matrix()) @ F3, atol=1e-6)
@@ -538,7 +539,8 @@ def test_drag_constraint_and_shoemake(pb, drag_setup):
     assert r["constraint"]["axis"] == "Z" and r["steps_consistent"]
     for pair in r["pairs"]:
         assert abs(np.dot(pair["v_i"], axis_c)) < 1e-9 and "v_i_ball" in pair
-        np.testing.assert_allclose(pair["axis_world"], np.sign(pair["axis_world"][2]) * np.array([0, 0, 1.0]), atol=1e-7)
+        z = np.sign(pair["axis_world"][2]) * np.array([0, 0, 1.0])
+        np.testing.assert_allclose(pair["axis_world"], z, atol=1e-7)
     drag.restore()
     bpy.context.view_layer.update()
     geo = pb.addon.blender.meshes.read_geometry(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()))
@@ -663,7 +665,7 @@ def test_panel_draws_the_report_in_both_forms(pb, lab_scene, drag_setup):
 
 
 def test_copy_and_save_operators(pb, lab_scene, tmp_path):
-    panel, reports, lecture = pb.operators.panel, pb.operators.reports, pb.addon.lecture
+    reports, lecture = pb.operators.reports, pb.addon.lecture
     reports.clear()
     target = tmp_path / "report.md"
     # no report yet: both say so and cancel, and write nothing
@@ -691,8 +693,9 @@ def test_copy_and_save_operators(pb, lab_scene, tmp_path):
 def test_pick_operator_fills_the_panel_and_a_file_load_clears_it(pb):
     """The pickball.pick operator on a viewport a live UI drew: the panel's report is the pick's
     (the same ray: its hit is the selected object), and loading a file clears it."""
-    from test_rays import live_views
     from bpy_extras import view3d_utils
+
+    from test_rays import live_views
     reports = pb.operators.reports
     path, data = live_views()
     bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)

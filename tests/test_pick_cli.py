@@ -68,7 +68,8 @@ def test_pixels_and_rays_agree_with_scene_ray_cast(pb, blend, tmp_path):
     depsgraph = bpy.context.evaluated_depsgraph_get()
     w, h = 160, 90  # 320 × 180 at 50 %
     rng = np.random.default_rng(7)
-    pixels = [(float(x), float(y)) for x, y in zip(rng.uniform(-10, w + 10, 40), rng.uniform(-10, h + 10, 40))]
+    xs, ys = rng.uniform(-10, w + 10, 40), rng.uniform(-10, h + 10, 40)
+    pixels = [(float(x), float(y)) for x, y in zip(xs, ys, strict=True)]
     pixels_file = tmp_path / "pixels.txt"
     pixels_file.write_text("".join(f"{x} {y}\n" for x, y in pixels[20:]))
     rays = [(0.0, -10.0, 0.0, 0.1, 1.0, 0.0), (9.0, 0.0, 0.0, -1.0, 0.0, 0.0), (0, 0, 9, 0, 0, 1)]
@@ -84,7 +85,7 @@ def test_pixels_and_rays_agree_with_scene_ray_cast(pb, blend, tmp_path):
     assert len(answers) == len(queries)
     view = pb.addon.blender.views.view_from_camera(scene, scene.camera, w, h)
     hits = 0
-    for (kind, q), answer in zip(queries, answers):
+    for (kind, q), answer in zip(queries, answers, strict=True):
         assert answer[kind] == pytest.approx(list(q))
         for key in ("hit", "object", "polygon", "location", "normal", "distance", "instance",
                     "triangle", "barycentric", "bounds_passed"):
@@ -193,7 +194,7 @@ def test_pick_map_and_timing(pb, blend, tmp_path):
     m = np.load(out)
     assert m["object"].shape == (18, 32) == m["polygon"].shape == m["depth"].shape
     assert list(m["resolution"]) == [32, 18]
-    for (x, y), answer in zip([(16.5, 9.5), (3.5, 2.5)], lines_[:2]):
+    for (x, y), answer in zip([(16.5, 9.5), (3.5, 2.5)], lines_[:2], strict=True):
         row, col = int(y), int(x)
         if answer["hit"]:
             assert m["objects"][m["object"][row, col]] == answer["object"]

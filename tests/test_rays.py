@@ -9,7 +9,8 @@ import bpy
 import numpy as np
 import pytest
 from bpy_extras import view3d_utils
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 CAMERAS = [
     # type, lens, ortho_scale, sensor fit, sensor w/h, shift x/y, clip, resolution, pixel aspect
@@ -177,8 +178,8 @@ def test_screen_to_ray_projects_back(pb, fovy_deg, aspect, near, fx, fy, ortho, 
     w, h = 640.0, 480.0
     top = near * math.tan(math.radians(fovy_deg) / 2)
     right = top * aspect
-    l, r, b, tp = -right + sx * right, right + sx * right, -top + sy * top, top + sy * top
-    p = (proj.orthographic if ortho else proj.perspective)(l, r, b, tp, near, near * 1e4)
+    lf, r, b, tp = -right + sx * right, right + sx * right, -top + sy * top, top + sy * top
+    p = (proj.orthographic if ortho else proj.perspective)(lf, r, b, tp, near, near * 1e4)
     view_matrix = np.array([[0, 0, 1, -3], [1, 0, 0, 2], [0, 1, 0, 0.5], [0, 0, 0, 1.0]])
     view = rays.View(p, view_matrix, w, h)
     x_s, y_s = (fx + 1) * w / 2, (fy + 1) * h / 2

@@ -125,7 +125,8 @@ def test_cache_follows_the_depsgraph(pb, rng):
     bpy.context.view_layer.update()
     gone = {k for k in entries if k not in cache.entries}
     assert gone == {k for k in entries if k[0] == edited.session_uid}
-    scene_items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    scene_items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(depsgraph))
     scene_items.load()
     assert cache.builds == builds + len(gone)
     # a modifier: the same
@@ -164,12 +165,13 @@ def test_first_pick_reads_only_what_the_ray_needs(pb, rng):
     items = pb.addon.blender.pickables.pickables(depsgraph)
     lazy = pb.addon.picking.PickScene(items)
     origins, dirs = random_rays(rng, 40)
-    whole = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(depsgraph, cache=pb.addon.blender.cache.GeometryCache()))
+    fresh = pb.addon.blender.cache.GeometryCache()
+    whole = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(depsgraph, cache=fresh))
     whole.load()
     pb.addon.picking.pick(lazy, origins[0], dirs[0])
     read_for_first = pb.addon.blender.cache.CACHE.builds - before
     assert read_for_first < len({id(i.slot) for i in items}) / 2, read_for_first
-    for o, d in zip(origins, dirs):
+    for o, d in zip(origins, dirs, strict=True):
         a, pa = pb.addon.picking.pick(lazy, o, d)
         b, pb_ = pb.addon.picking.pick(whole, o, d)
         assert pa == pb_

@@ -216,8 +216,10 @@ class ArcballDrag:
         """The camera-space rotation after position i: the lecture's ball composes one rotation
         per successive pair; Shoemake's is the quaternion from the start to position i."""
         if self.ball == "lecture":
-            axis, angle = arcball.rotation_between(self.ball_vector(self.points[i - 1]), self.ball_vector(self.points[i]))
-            return arcball.multiply(arcball.quaternion(axis, angle), self.totals[i - 1]) if axis.any() else self.totals[i - 1]
+            before = self.totals[i - 1]
+            v_i, v_j = self.ball_vector(self.points[i - 1]), self.ball_vector(self.points[i])
+            axis, angle = arcball.rotation_between(v_i, v_j)
+            return arcball.multiply(arcball.quaternion(axis, angle), before) if axis.any() else before
         return arcball.shoemake_quaternion(self.ball_vector(self.points[0]), self.ball_vector(self.points[i]))
 
     def _record_step(self, i):

@@ -29,7 +29,8 @@ import math
 
 import numpy as np
 
-from .. import arcball, bounds, conventions as conv, picking, projection, rays, triangles, vec3
+from .. import arcball, bounds, picking, projection, rays, triangles, vec3
+from .. import conventions as conv
 
 FORMS = ("blender", "lecture")
 KINDS = ("pick", "drag")
