@@ -13,48 +13,41 @@ those); run by hand when the UI changes:
 The click goes where Blender's viewport shows the demo's hit point (``location_3d_to_region_2d``),
 the drag follows the demo's drag (its direction and length scaled to the viewport's camera frame).
 Writes OUT/ui-demo-pick.png, ui-demo-drag.png, ui-demo-after.png (xwd of the whole X screen).
+The steps run from a ``bpy.app.timers`` timer (``tests/ui/uiloop.py``, loaded by its path): a
+Python exception anywhere or the watchdog ends the run with exit code 1.
 """
 
 import json
 import os
-import subprocess
+import runpy
 import sys
-import traceback
+from pathlib import Path
+from types import SimpleNamespace
 
 import addon_utils
 import bpy
 from bpy_extras import view3d_utils
 from mathutils import Vector
 
+ui = SimpleNamespace(**runpy.run_path(str(Path(__file__).resolve().parents[1] / "tests/ui/uiloop.py")))
+
 MODULE = "bl_ext.user_default.pickball"
 args = sys.argv[sys.argv.index("--") + 1:]
 DEMO = json.loads(open(args[0]).read())
 OUT = args[1]
+loop = ui.Loop("ui_screenshots", watchdog=120)
 
 
 def shot(name):
-    os.makedirs(OUT, exist_ok=True)
-    path = os.path.join(OUT, name)
-    subprocess.run(["sh", "-c", 'xwd -root -silent | convert xwd:- "$1"', "sh", path], check=True)
-    print(f"ui_screenshots: wrote {path}", flush=True)
+    loop.screenshot(os.path.join(OUT, name))
 
 
 def steps():
-    for _ in range(4):
-        yield
+    yield from ui.ticks(4)
     win = bpy.context.window_manager.windows[0]
-    mouse = [win.width // 2, win.height // 2]
-
-    def event(type, value):
-        win.event_simulate(type=type, value=value, x=mouse[0], y=mouse[1])
-
-    def move(x, y):
-        mouse[:] = [int(round(x)), int(round(y))]
-        win.event_simulate(type="MOUSEMOVE", value="NOTHING", x=mouse[0], y=mouse[1])
-
-    move(*mouse)
-    event("ESC", "PRESS")
-    event("ESC", "RELEASE")
+    mouse = ui.Mouse(win)
+    event, move = mouse.send, mouse.move
+    ui.close_splash(mouse)
     yield
     addon_utils.enable(MODULE, default_set=True)
     area = next(a for a in win.screen.areas if a.type == "VIEW_3D")
@@ -64,12 +57,10 @@ def steps():
     override = dict(window=win, screen=win.screen, area=area, region=region)
     with bpy.context.temp_override(**override):
         bpy.ops.wm.tool_set_by_id(name="pickball.tool")
-    for _ in range(3):
-        yield
+    yield from ui.ticks(3)
     sidebar.active_panel_category = "Pickball"
     area.tag_redraw()
-    for _ in range(3):
-        yield
+    yield from ui.ticks(3)
     hit = view3d_utils.location_3d_to_region_2d(region, rv3d, Vector(DEMO["hit"]["location"]))
     x, y = region.x + hit.x, region.y + hit.y
     move(x, y)
@@ -77,8 +68,7 @@ def steps():
     event("LEFTMOUSE", "PRESS")
     yield
     event("LEFTMOUSE", "RELEASE")
-    for _ in range(6):
-        yield
+    yield from ui.ticks(6)
     shot("ui-demo-pick.png")
     # the drag: the demo's, in the viewport's pixels (y up here)
     points = DEMO["drag"]["points"]
@@ -93,29 +83,12 @@ def steps():
     n = len(points) - 1
     for k in range(1, n + 1):
         move(x + (x1 - x0) * scale * k / n, y - (y1 - y0) * scale * k / n)
-        yield
-        yield
-    for _ in range(3):
-        yield
+        yield from ui.ticks(2)
+    yield from ui.ticks(3)
     shot("ui-demo-drag.png")
     event("LEFTMOUSE", "RELEASE")
-    for _ in range(6):
-        yield
+    yield from ui.ticks(6)
     shot("ui-demo-after.png")
 
 
-_gen = steps()
-
-
-def tick():
-    try:
-        next(_gen)
-        return 0.05
-    except StopIteration:
-        os._exit(0)
-    except Exception:
-        traceback.print_exc()
-        os._exit(1)
-
-
-bpy.app.timers.register(tick, first_interval=0.5)
+loop.run(steps(), tick=0.05, first_interval=0.5)

@@ -35,43 +35,32 @@ region included) and saves:
                 "projections": [{"point": [x, y, z],
                                  "region_2d": location_3d_to_region_2d(region, rv3d, point) or null}]}]}
 
+The steps run from a ``bpy.app.timers`` timer (``tests/ui/uiloop.py``, shared with drive_tool.py).
 Exit code 0 on success; on any failure (a Python traceback anywhere, an operator that does not
 finish, a matrix that does not match its view's state, a watchdog timeout) it prints
-"make_view_fixtures: ERROR: ..." and exits 1 without writing OUT.json.
+"make_view_fixtures: [t] ERROR: ..." and exits 1 without writing OUT.json.
 """
 
 import json
 import math
 import os
-import subprocess
+import runpy
 import sys
-import threading
-import traceback
+from pathlib import Path
+from types import SimpleNamespace
 
 import bpy
 from bpy_extras import view3d_utils
 from mathutils import Euler, Matrix, Vector
 
+ui = SimpleNamespace(**runpy.run_path(str(Path(__file__).with_name("uiloop.py"))))
+
 WATCHDOG_SECONDS = 120
 TICK = 0.05
 
-
-def fail(msg):
-    print(f"make_view_fixtures: ERROR: {msg}", file=sys.stderr, flush=True)
-    sys.stdout.flush()
-    os._exit(1)
-
-
 # Any traceback Blender prints through Python (timers, operators, draw code) ends the run.
-_orig_excepthook = sys.excepthook
-
-
-def _excepthook(tp, value, tb):
-    _orig_excepthook(tp, value, tb)
-    fail(f"Python exception: {tp.__name__}: {value}")
-
-
-sys.excepthook = _excepthook
+loop = ui.Loop("make_view_fixtures", watchdog=WATCHDOG_SECONDS)
+fail = loop.fail
 
 
 def parse_args():
@@ -95,10 +84,6 @@ if bpy.app.background:
     fail("needs Blender's UI (run it with scripts/xvfb_blender.sh, not --background)")
 if os.path.exists(OUT_JSON):
     os.remove(OUT_JSON)  # never leave a stale oracle beside a new (or failed) .blend
-
-_watchdog = threading.Timer(WATCHDOG_SECONDS, fail, args=(f"timed out after {WATCHDOG_SECONDS}s",))
-_watchdog.daemon = True
-_watchdog.start()
 
 
 # --- the scene -----------------------------------------------------------------------------------
@@ -185,40 +170,27 @@ def vec(v):
 
 
 def close(a, b, tol=1e-4):
-    return all(abs(x - y) <= tol * max(1.0, abs(x), abs(y)) for x, y in zip(a, b))
+    return all(abs(x - y) <= tol * max(1.0, abs(x), abs(y)) for x, y in zip(a, b, strict=True))
 
 
 def mat_close(a, b, tol=1e-4):
-    return all(close(ra, rb, tol) for ra, rb in zip(a, b))
+    return all(close(ra, rb, tol) for ra, rb in zip(a, b, strict=True))
 
 
 def redraw():
     run_op(bpy.ops.wm.redraw_timer, type='DRAW_WIN_SWAP', iterations=1)
 
 
-def screenshot(path):
-    # Blender's own screen.screenshot reads back black under Xvfb + llvmpipe: grab the X root window.
-    cmd = f"xwd -root -silent | convert xwd:- '{path}'"
-    r = subprocess.run(["sh", "-c", cmd], capture_output=True, text=True)
-    if r.returncode != 0 or not os.path.exists(path):
-        fail(f"screenshot failed: {r.stderr.strip()}")
-    print(f"make_view_fixtures: screenshot {path}")
-
-
 # --- the steps, one generator; each bare `yield` lets Blender run its event loop for a tick -------
 
 def steps():
-    for _ in range(4):
-        yield
+    yield from ui.ticks(4)
     win = bpy.context.window_manager.windows[0]
     screen = win.screen
 
     # Factory startup opens the splash: send ESC to it (allowed by --enable-event-simulate).
-    win.event_simulate(type='MOUSEMOVE', value='NOTHING', x=win.width // 2, y=win.height // 2)
-    win.event_simulate(type='ESC', value='PRESS')
-    win.event_simulate(type='ESC', value='RELEASE')
-    for _ in range(2):
-        yield
+    ui.close_splash(ui.Mouse(win))
+    yield from ui.ticks(2)
 
     # Split the one 3D viewport into four and turn the Outliner and the Properties into 3D viewports.
     v3d = [a for a in screen.areas if a.type == 'VIEW_3D']
@@ -298,20 +270,20 @@ def steps():
     # A further redraw must not change anything: the matrices were up to date.
     redraw()
     yield
-    for rec, v in zip(records, VIEWS):
+    for rec, v in zip(records, VIEWS, strict=True):
         again = record(screen, where[v["where"]], v)
         for key in ("window_matrix", "view_matrix", "perspective_matrix"):
             if not mat_close(rec[key], again[key], 1e-6):
                 fail(f"{v['name']}: {key} changed on a second redraw")
 
     if SCREENSHOT:
-        screenshot(SCREENSHOT)
+        loop.screenshot(SCREENSHOT)
 
     # Save without a thumbnail (its offscreen draw must not touch the regions' matrices).
     bpy.context.preferences.filepaths.file_preview_type = 'NONE'
     os.makedirs(os.path.dirname(OUT_BLEND), exist_ok=True)
     run_op(bpy.ops.wm.save_as_mainfile, filepath=OUT_BLEND, check_existing=False)
-    for rec, v in zip(records, VIEWS):
+    for rec, v in zip(records, VIEWS, strict=True):
         after = record(screen, where[v["where"]], v, points=False)
         for key in ("window_matrix", "view_matrix", "perspective_matrix", "region"):
             if after[key] != rec[key]:
@@ -339,9 +311,8 @@ def steps():
     with open(tmp, "w") as f:
         json.dump(doc, f, indent=1)
     os.replace(tmp, OUT_JSON)
-    print(f"make_view_fixtures: wrote {OUT_BLEND} and {OUT_JSON} ({len(records)} views)", flush=True)
-    _watchdog.cancel()
-    bpy.ops.wm.quit_blender()
+    loop.log(f"wrote {OUT_BLEND} and {OUT_JSON} ({len(records)} views)")
+    return 0
 
 
 def grid(width, height):
@@ -427,20 +398,4 @@ def check(view, space, rv3d, region):
         fail(f"{name}: window_matrix is not {'perspective' if want_persp else 'orthographic'}: {mat(wm)}")
 
 
-_steps = steps()
-
-
-def tick():
-    try:
-        next(_steps)
-    except StopIteration:
-        return None
-    except SystemExit:
-        raise
-    except BaseException:
-        traceback.print_exc()
-        fail("exception while making the fixtures")
-    return TICK
-
-
-bpy.app.timers.register(tick, first_interval=0.2)
+loop.run(steps(), tick=TICK)

@@ -1,0 +1,147 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What the scripts that drive Blender's full UI share: ``tests/ui/drive_tool.py``,
+``tests/ui/make_view_fixtures.py`` and ``docs/ui_screenshots.py``, each run by a Blender binary as
+``scripts/xvfb_blender.sh ... --python SCRIPT``.
+
+Blender does not put a script's folder on sys.path (and this project never touches sys.path), so
+each script loads this file by its path, as a namespace of its globals:
+
+    ui = SimpleNamespace(**runpy.run_path(str(Path(__file__).with_name("uiloop.py"))))
+
+- ``Loop(name, watchdog=SECONDS, on_fail=...)``: the run's guard.  From then on any Python
+  exception (the script's steps, an operator, a draw handler: whatever Blender prints through
+  ``sys.excepthook``), ``loop.fail(msg)`` and, once running, the watchdog's timeout print
+  "NAME: [t] ERROR: msg" on stderr, call ``on_fail(msg)`` (e.g. to write a report) and exit 1.
+  ``loop.run(steps, tick=SECONDS)`` (which refuses ``--background``) starts the watchdog and runs
+  the generator ``steps`` from a ``bpy.app.timers`` timer, one step a call: each bare ``yield``
+  lets Blender run its event loop once.  When ``steps`` returns, the process exits with its return
+  value (None: 0).  ``loop.log(msg)`` prints "NAME: [t] msg", ``loop.screenshot(path)`` writes the
+  whole X screen as a PNG.
+- ``exit_now(code)``: leave Blender at once, output flushed.
+- ``Mouse(window)``: events through ``window.event_simulate`` (needs ``--enable-event-simulate``,
+  which xvfb_blender.sh passes), each at the mouse's position.
+- ``ticks(n)``: ``yield`` n times; ``close_splash(mouse)``: factory startup's splash screen away.
+"""
+
+import ctypes
+import os
+import shutil
+import subprocess
+import sys
+import threading
+import time
+import traceback
+
+import bpy
+
+
+def exit_now(code):
+    """Leave Blender at once with code: Python's and C's output flushed (os._exit skips both) and
+    Blender's session temp folder removed (os._exit skips that too).  Not wm.quit_blender: it
+    writes the undo memory to /tmp/quit.blend (the chroot's /tmp is the host's), and its exit code
+    cannot say that something failed."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except Exception:
+        pass
+    shutil.rmtree(bpy.app.tempdir, ignore_errors=True)
+    os._exit(code)
+
+
+class Loop:
+    """One script's run: its log, its failure, its watchdog and the timer that runs its steps."""
+
+    def __init__(self, name, *, watchdog, on_fail=None):
+        self.name = name
+        self.on_fail = on_fail
+        self.t0 = time.monotonic()
+        self.watchdog = watchdog
+        self._watchdog = None
+        self._excepthook = sys.excepthook
+        sys.excepthook = self._on_exception
+
+    def seconds(self):
+        return time.monotonic() - self.t0
+
+    def log(self, msg, file=None):
+        print(f"{self.name}: [{self.seconds():5.1f}s] {msg}", file=file or sys.stdout, flush=True)
+
+    def fail(self, msg):
+        """Print msg, let on_fail record it, exit 1 (from any thread: the watchdog's too)."""
+        self.log(f"ERROR: {msg}", file=sys.stderr)
+        try:
+            if self.on_fail is not None:
+                self.on_fail(msg)
+        finally:
+            exit_now(1)
+
+    def _on_exception(self, tp, value, tb):
+        # Any traceback Blender prints through Python ends the run at once.
+        self._excepthook(tp, value, tb)
+        self.fail(f"Python exception: {tp.__name__}: {value}")
+
+    def run(self, steps, *, tick, first_interval=0.2):
+        """Run the generator steps, one step every tick seconds, then exit with what it returns;
+        from now on the watchdog runs.  Fails at once without Blender's UI."""
+        if bpy.app.background:
+            self.fail("needs Blender's UI: run it with scripts/xvfb_blender.sh, not --background")
+        self._watchdog = threading.Timer(self.watchdog, self.fail, args=(f"timed out after {self.watchdog}s",))
+        self._watchdog.daemon = True
+        self._watchdog.start()
+
+        def timer():
+            try:
+                next(steps)
+            except StopIteration as done:
+                self._watchdog.cancel()
+                exit_now(done.value or 0)
+            except BaseException as ex:
+                traceback.print_exc()
+                self.fail(f"Python exception in the steps: {type(ex).__name__}: {ex}")
+            return tick
+
+        bpy.app.timers.register(timer, first_interval=first_interval)
+
+    def screenshot(self, path):
+        """The whole X screen as a PNG (Blender's own screen.screenshot reads back black under Xvfb
+        and llvmpipe)."""
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        r = subprocess.run(["sh", "-c", 'xwd -root -silent | convert xwd:- "$1"', "sh", path],
+                           capture_output=True, text=True)
+        if r.returncode != 0 or not os.path.exists(path):
+            self.fail(f"screenshot {path} failed: {r.stderr.strip()}")
+        self.log(f"screenshot {path}")
+        return path
+
+
+class Mouse:
+    """The mouse in one window.  event_simulate puts every event's position into the window's
+    event state, so key and button events go at the mouse's position too (x = y = 0 would move
+    the mouse)."""
+
+    def __init__(self, window):
+        self.window = window
+        self.x, self.y = window.width // 2, window.height // 2
+
+    def move(self, x, y, **mods):
+        self.x, self.y = int(round(x)), int(round(y))
+        self.window.event_simulate(type='MOUSEMOVE', value='NOTHING', x=self.x, y=self.y, **mods)
+
+    def send(self, type, value, **mods):
+        """A key or button event (type, value as in bpy.types.Event), modifiers as keywords."""
+        self.window.event_simulate(type=type, value=value, x=self.x, y=self.y, **mods)
+
+
+def ticks(n):
+    """n passes of Blender's event loop (in a generator: ``yield from ticks(n)``)."""
+    for _ in range(n):
+        yield
+
+
+def close_splash(mouse):
+    """Factory startup opens the splash screen: Esc, with the mouse in the middle of the window."""
+    mouse.move(mouse.window.width // 2, mouse.window.height // 2)
+    mouse.send('ESC', 'PRESS')
+    mouse.send('ESC', 'RELEASE')
