@@ -31,22 +31,42 @@ IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
 # --- the lecture's ball ------------------------------------------------------------------------
 
+#: A point this far out (in the square's units) only has a direction: beyond it a point is scaled
+#: back to this distance along its own direction, so no coordinate overflows (it lands on the
+#: rim either way).
+FAR = 1e300
+
+
+def _from_quarter(qx4, qy4):
+    """q from q / 4 (computed without overflow by the callers), scaled back to ``FAR`` along its
+    own direction if it lies farther out than that: a finite q for every finite screen point."""
+    big = max(abs(qx4), abs(qy4))
+    if big > FAR / 4.0:
+        qx4, qy4 = qx4 / big * (FAR / 4.0), qy4 / big * (FAR / 4.0)
+    return np.array([4.0 * qx4, 4.0 * qy4])
+
+
 def normalize_to_square(x, y, w, h):
     """p -> q: "the 2D screen with dimensions w × h is normalized to the 2 × 2 square":
-    x' = 2x/w − 1, y' = −2y/h + 1 (y measured from the top of the screen)."""
-    return np.array([2.0 * x / w - 1.0, 1.0 - 2.0 * y / h])
+    x' = 2x/w − 1, y' = −2y/h + 1 (y measured from the top of the screen).
+
+    Computed as 4 (x/2w − 1/4), the same number (scaling by 4 is exact), so that no finite screen
+    point overflows (2x overflows for |x| > 9e307); a point beyond ``FAR`` keeps its direction."""
+    return _from_quarter(float(x) / (2.0 * w) - 0.25, 0.25 - float(y) / (2.0 * h))
 
 
 def project_to_sphere(q):
     """q -> v: "q is orthographically projected along z onto the surface of the arcball":
     v_x = q_x, v_y = q_y, v_z = √(1 − v_x² − v_y²); "if q_x² + q_y² > 1, v is normalized"
-    (it lands on the rim, v_z = 0)."""
+    (it lands on the rim, v_z = 0).
+
+    |q| is ``math.hypot(q_x, q_y)``, which does not overflow where q_x² + q_y² would (past about
+    1e154): a far point still lands on the rim in its own direction."""
     qx, qy = float(q[0]), float(q[1])
-    r2 = qx * qx + qy * qy
-    if r2 > 1.0:
-        r = math.sqrt(r2)
+    r = math.hypot(qx, qy)
+    if r > 1.0:
         return np.array([qx / r, qy / r, 0.0])
-    return np.array([qx, qy, math.sqrt(1.0 - r2)])
+    return np.array([qx, qy, math.sqrt(max(0.0, (1.0 - r) * (1.0 + r)))])
 
 
 def rotation_between(v_i, v_j):
@@ -76,8 +96,11 @@ def lecture_step(p_i, p_j, w, h):
 
 def ball_point(x, y, centre, radius):
     """A screen point (y from the top) on Shoemake's ball of ``radius`` pixels around ``centre``:
-    ((x − c_x)/r, (c_y − y)/r) projected onto the unit sphere as in ``project_to_sphere``."""
-    return project_to_sphere(np.array([(x - centre[0]) / radius, (centre[1] - y) / radius]))
+    ((x − c_x)/r, (c_y − y)/r) projected onto the unit sphere as in ``project_to_sphere``
+    (computed by quarters, as ``normalize_to_square``, so that no finite point overflows)."""
+    r4 = 4.0 * float(radius)
+    return project_to_sphere(_from_quarter(float(x) / r4 - float(centre[0]) / r4,
+                                           float(centre[1]) / r4 - float(y) / r4))
 
 
 def shoemake_quaternion(v_0, v_1):

@@ -4,8 +4,10 @@
 The same lecture steps as ``picking`` for a single ray, and the same answer for every pixel,
 bit for bit: the rays come from the same functions (steps 1–3 written out element by element,
 so an image of rays rounds as one ray does), the same bounding-volume tests and the same Cramer
-solve, and the nearest hit is chosen by the same rule (smallest t, then the lowest triangle
-index; across objects the smallest world distance, then the first object).
+solve, and the nearest hit is chosen by the same rule (the smallest t, compared as
+``triangles.depth_along``, then the lowest triangle index; across objects the smallest world
+distance, then the first object).  In the bounding-volume modes a pixel's answer is its ray's
+first point on the object's sphere or box, as the single ray's.
 
 What is shared between rays is the culling, done per packet of rays.  Per object: its box is
 projected onto the image, and only the pixels inside that rectangle go on; their rays, in the
@@ -19,10 +21,14 @@ all of them.  (The single ray walks the cluster hierarchy instead: ``clusters``.
 import numpy as np
 
 from . import bounds, rays, triangles
-from .picking import PickScene, barycentric_point, distance
+from .picking import MODES, PickScene, distance
 from .vec3 import dot3
 
 PAIRS_PER_CHUNK = 1_000_000  # (pixel, triangle) pairs held at once
+#: Memory a pick map holds per pixel at its peak: the rays of every pixel (origins, directions and
+#: the pixel coordinates: 64 bytes), the answers (object, polygon, depth: 16) and the grid they are
+#: made from (16); the (pixel, triangle) pairs are bounded by PAIRS_PER_CHUNK instead.
+BYTES_PER_PIXEL = 96
 
 
 def pixel_rays(view):
@@ -81,7 +87,7 @@ def _object_hits(view, item, origins, directions, progress=None):
     """For one object: the pixels it may cover and, for each, the nearest (t, sorted triangle
     index, u, v); t = inf: no hit.  Returns (pixels, t, k, u, v), pixels as flat image indices."""
     geo = item.geometry
-    none = (np.zeros(0, np.int64),) + (np.zeros(0),) * 4
+    none = np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64), np.zeros(0), np.zeros(0)
     # the pixels whose rays may meet the object's box: those inside its projected rectangle
     bx0, bx1, by0, by1 = (int(v[0]) for v in _rectangles(view, item, geo.box_min[None], geo.box_max[None]))
     if bx1 <= bx0 or by1 <= by0:
@@ -94,7 +100,7 @@ def _object_hits(view, item, origins, directions, progress=None):
     ok = np.isfinite(bounds.ray_sphere(s_all, d_all, geo.sphere_centre, geo.sphere_radius)) & \
         np.isfinite(bounds.ray_aabb(s_all, d_all, geo.box_min, geo.box_max))
     n = len(pixels)
-    best_t, best_k = np.full(n, np.inf), np.full(n, -1, dtype=np.int64)
+    best_t, best_k, best_depth = np.full(n, np.inf), np.full(n, -1, dtype=np.int64), np.full(n, np.inf)
     best_u, best_v = np.zeros(n), np.zeros(n)
     if not ok.any():
         return none
@@ -111,19 +117,23 @@ def _object_hits(view, item, origins, directions, progress=None):
         pix, tri = _pairs(x0, x1, y0, y1, rw, chunk)   # local pixel indices, sorted triangle indices
         keep = ok[pix]
         pix, tri = pix[keep], tri[keep]
-        t, u, v = triangles.ray_triangles(s_all[pix], d_all[pix], geo.tri_a[tri], geo.tri_b[tri], geo.tri_c[tri])
+        a, b, c = geo.tri_a[tri], geo.tri_b[tri], geo.tri_c[tri]
+        t, u, v = triangles.ray_triangles(s_all[pix], d_all[pix], a, b, c)
         hit = np.isfinite(t)
         pix, tri, t, u, v = pix[hit], tri[hit], t[hit], u[hit], v[hit]
         if not len(pix):
             continue
-        # per pixel the smallest (t, index), merged with what it had
-        order = np.lexsort((tri, t, pix))
-        pix, tri, t, u, v = pix[order], tri[order], t[order], u[order], v[order]
+        depth = triangles.depth_along(d_all[pix], a[hit], b[hit], c[hit], u, v)
+        # per pixel the smallest (depth, index), as triangles.nearest_hit orders them, merged
+        # with what it had
+        order = np.lexsort((tri, depth, pix))
+        pix, tri, t, u, v, depth = pix[order], tri[order], t[order], u[order], v[order], depth[order]
         first = np.r_[True, pix[1:] != pix[:-1]]
-        pix, tri, t, u, v = pix[first], tri[first], t[first], u[first], v[first]
-        better = (t < best_t[pix]) | ((t == best_t[pix]) & (tri < best_k[pix]))
+        pix, tri, t, u, v, depth = pix[first], tri[first], t[first], u[first], v[first], depth[first]
+        better = (depth < best_depth[pix]) | ((depth == best_depth[pix]) & (tri < best_k[pix]))
         pp = pix[better]
         best_t[pp], best_k[pp], best_u[pp], best_v[pp] = t[better], tri[better], u[better], v[better]
+        best_depth[pp] = depth[better]
         if progress:
             progress(len(chunk), len(tris))
     return pixels, best_t, best_k, best_u, best_v
@@ -164,10 +174,36 @@ def _triangle_rectangles(view, item):
             np.clip(y0, 0, h).astype(np.int64), np.clip(y1, 0, h).astype(np.int64))
 
 
-def pick_map(items, view, progress=None):
+def _volume_hits(view, item, origins, directions, mode):
+    """For one object in a bounding-volume mode ("sphere", "box"): the pixels its volume may cover
+    and, for each, the point (object space) where the ray meets that volume, as the single ray's
+    ``picking.item_hit`` finds it (NaN: no hit)."""
+    geo = item.geometry
+    if mode == "sphere":  # the pixels inside the projection of the sphere's own box
+        lo, hi = geo.sphere_centre - geo.sphere_radius, geo.sphere_centre + geo.sphere_radius
+    else:
+        lo, hi = geo.box_min, geo.box_max
+    bx0, bx1, by0, by1 = (int(v[0]) for v in _rectangles(view, item, lo[None], hi[None]))
+    if bx1 <= bx0 or by1 <= by0:
+        return np.zeros(0, np.int64), np.zeros((0, 3))
+    pixels = (np.arange(by0, by1)[:, None] * int(view.width) + np.arange(bx0, bx1)).ravel()
+    s = rays.transform_points(item.inverse_world, origins[pixels])   # step 3, for those rays
+    d = rays.transform_vectors(item.inverse_world, directions[pixels])
+    if mode == "sphere":
+        t = bounds.ray_sphere(s, d, geo.sphere_centre, geo.sphere_radius)
+    else:
+        t = bounds.ray_aabb(s, d, geo.box_min, geo.box_max)
+    found = np.isfinite(t)
+    return pixels[found], s[found] + t[found, None] * d[found]
+
+
+def pick_map(items, view, progress=None, mode="exact"):
     """One ray through every pixel centre of ``view``: per pixel (row by row from the top) the
     index of the item hit (−1: none), its polygon (−1) and the hit's distance from the ray's start
-    (inf), as the single-ray ``picking.pick`` answers them; and the items, in index order."""
+    (inf), as the single-ray ``picking.pick`` answers them in ``mode`` (``picking.MODES``: the
+    triangles, or a bounding volume only); and the items, in index order."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
     scene = PickScene.of(items)
     scene.load()
     origins, directions, _, _ = pixel_rays(view)
@@ -178,19 +214,25 @@ def pick_map(items, view, progress=None):
     for i, item in enumerate(scene.items):
         if scene.empty[i]:
             continue
-        pixels, t, k, u, v = _object_hits(view, item, origins, directions,
-                                          (lambda done, total, i=i: progress(i, len(scene.items), done, total))
-                                          if progress else None)
-        found = np.isfinite(t)
-        if not found.any():
-            continue
-        hit, kk = pixels[found], k[found]
         geo = item.geometry
-        p = barycentric_point(geo.tri_a[kk].astype(np.float64), geo.tri_b[kk].astype(np.float64),
-                              geo.tri_c[kk].astype(np.float64), u[found], v[found])
+        if mode == "exact":
+            pixels, t, k, u, v = _object_hits(view, item, origins, directions,
+                                              (lambda done, total, i=i: progress(i, len(scene.items), done, total))
+                                              if progress else None)
+            found = np.isfinite(t)
+            hit, kk = pixels[found], k[found]
+            p = triangles.barycentric_point(geo.tri_a[kk], geo.tri_b[kk], geo.tri_c[kk], u[found], v[found])
+            polygons = geo.polygon[kk]
+        else:
+            hit, p = _volume_hits(view, item, origins, directions, mode)
+            polygons = np.full(len(hit), -1, dtype=np.int32)
+            if progress:
+                progress(i, len(scene.items), 1, 1)
+        if not len(hit):
+            continue
         dd = distance(rays.transform_points(item.matrix_world, p), origins[hit])
         closer = dd < dist[hit]
         sel = hit[closer]
-        obj[sel], poly[sel], dist[sel] = i, geo.polygon[kk[closer]], dd[closer]
+        obj[sel], poly[sel], dist[sel] = i, polygons[closer], dd[closer]
     shape = (int(view.height), int(view.width))
     return obj.reshape(shape), poly.reshape(shape), dist.reshape(shape), scene.items

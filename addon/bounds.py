@@ -12,7 +12,7 @@ it leaves.  Tests return t (``inf`` for a miss) so the callers can compare and c
 
 import numpy as np
 
-from .vec3 import dot3, max3, min3
+from .vec3 import cross3, dot3, max3, min3
 
 #: Bounding volumes are padded by this fraction of their size, so a triangle hit on the very rim
 #: (a vertex that defines the sphere, a face lying in a box side) is never culled by round-off.
@@ -99,14 +99,22 @@ def sphere_tightness(points, centre, radius):
 def ray_sphere_quadratic(s, d, centre, radius):
     """The ray x(t) = s + t d put into "(x − C_x)² + (y − C_y)² + (z − C_z)² = r²":
     a t² + b t + c = 0 with a = d·d, b = 2 d·(s − C), c = (s − C)·(s − C) − r².
-    Returns (a, b, c, discriminant b² − 4ac), each with the rays' leading shape."""
+    Returns (a, b, c, discriminant b² − 4ac), each with the rays' leading shape.
+
+    The discriminant is computed as 4(a r² − |(s − C) × d|²), the same number by Lagrange's
+    identity (|x|²|y|² − (x·y)² = |x × y|²), without b² − 4ac's cancellation: from a ray start
+    far from a small sphere b² and 4ac agree in every digit float64 has, and their difference
+    (the sphere's own size) is lost; the cross product keeps it."""
     s = np.asarray(s, dtype=float)
     d = np.asarray(d, dtype=float)
     oc = s - centre
-    a = dot3(d, d)
-    b = 2.0 * dot3(d, oc)
-    c = dot3(oc, oc) - radius * radius
-    return a, b, c, b * b - 4.0 * a * c
+    with np.errstate(over="ignore", invalid="ignore"):
+        a = dot3(d, d)
+        b = 2.0 * dot3(d, oc)
+        c = dot3(oc, oc) - radius * radius
+        perp = cross3(oc, d)
+        disc = 4.0 * (a * (radius * radius) - dot3(perp, perp))
+    return a, b, c, disc
 
 
 def ray_sphere(s, d, centre, radius):
@@ -115,7 +123,7 @@ def ray_sphere(s, d, centre, radius):
     "Three cases determined by the discriminant": < 0 the ray misses, = 0 it touches, > 0 it
     crosses.  A ray starting inside (c < 0) has one negative root: it hits where it leaves."""
     a, b, c, disc = ray_sphere_quadratic(s, d, centre, radius)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         root = np.sqrt(np.where(disc >= 0.0, disc, np.nan))
         # Numerically stable pair: q = −(b + sign(b)√disc)/2, t = q/a and c/q.
         q = -0.5 * (b + np.copysign(root, b))

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import triangles
-from .vec3 import dot3, max3, min3
+from . import bounds, triangles
+from .vec3 import max3, min3
 
 LEAF = 16
 FANOUT = 16
@@ -35,10 +35,10 @@ PAD_REL = 1e-6  # boxes and spheres padded by this much of the object's size: ne
 class Clusters:
     """The levels of boxes, top first; the last is the leaves, which also have spheres."""
 
-    lows: tuple      # per level (N, 3) float32
+    lows: tuple      # per level (N, 3) float32, rounded outward
     highs: tuple
-    centres: np.ndarray  # leaves (C, 3) float32
-    radii: np.ndarray    # leaves (C,) float32
+    centres: np.ndarray  # leaves (C, 3) float64 (a leaf's size squared can underflow float32)
+    radii: np.ndarray    # leaves (C,) float64
 
     @property
     def nbytes(self):
@@ -85,28 +85,27 @@ def _chunks(columns, size, reduce):
 def build(a, b, c, size):
     """The hierarchy over triangles a, b, c (already in Morton order).  ``size`` is the object's
     extent, for the padding.  Worked column by column ((3, N) arrays: contiguous reductions)."""
-    pad = PAD_REL * max(size, 1e-30)
+    pad = PAD_REL * size  # relative to the object: the same at 1e-30 and at 1e30
     at, bt, ct = (np.ascontiguousarray(v.T) for v in (a, b, c))
     lo = _chunks(np.minimum(np.minimum(at, bt), ct), LEAF, np.min)  # (3, C)
     hi = _chunks(np.maximum(np.maximum(at, bt), ct), LEAF, np.max)
     centre = (lo.astype(np.float64) + hi) / 2.0
-    # each leaf's sphere: centred on its box, just reaching its farthest vertex
+    # each leaf's sphere: centred on its box, just reaching its farthest vertex (in float64: the
+    # squared distances of a 1e-30 mesh underflow float32, those of a 1e30 mesh overflow it)
     n, full = at.shape[1], at.shape[1] // LEAF
-    c32 = centre.astype(np.float32)
-    far = np.zeros(lo.shape[1], dtype=np.float32)
+    far = np.zeros(lo.shape[1])
     for vt in (at, bt, ct):
-        d = vt[:, :full * LEAF].reshape(3, full, LEAF) - c32[:, :full, None]
+        d = vt[:, :full * LEAF].reshape(3, full, LEAF) - centre[:, :full, None]
         far[:full] = np.maximum(far[:full], _tree_reduce(d[0] * d[0] + d[1] * d[1] + d[2] * d[2], np.max))
         if full * LEAF < n:
-            d = vt[:, full * LEAF:] - c32[:, full:full + 1]
+            d = vt[:, full * LEAF:] - centre[:, full:full + 1]
             far[full] = max(far[full], float((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).max()))
-    far = far.astype(np.float64)
-    radii = _outward(np.sqrt(far) * (1 + 1e-6) + pad, np.inf)
+    radii = np.sqrt(far) * (1 + 1e-6) + pad
     lows, highs = [_outward(lo.T - pad, -np.inf)], [_outward(hi.T + pad, np.inf)]
     while len(lows[0]) > FANOUT:
         lows.insert(0, _chunks(np.ascontiguousarray(lows[0].T), FANOUT, np.min).T.copy())
         highs.insert(0, _chunks(np.ascontiguousarray(highs[0].T), FANOUT, np.max).T.copy())
-    return Clusters(tuple(lows), tuple(highs), np.ascontiguousarray(centre.T).astype(np.float32), radii)
+    return Clusters(tuple(lows), tuple(highs), np.ascontiguousarray(centre.T), radii)
 
 
 def _outward(values, direction):
@@ -143,31 +142,32 @@ def leaf_candidates(s, d, clusters):
             nodes = (nodes[:, None] * FANOUT + np.arange(FANOUT)).ravel()
             nodes = nodes[nodes < size]
     # the leaves' spheres: the quadratic's discriminant and its far root must allow a hit
-    oc = s - clusters.centres[nodes]
-    a = dot3(d, d)
-    b = 2.0 * dot3(oc, d)
-    cc = dot3(oc, oc) - clusters.radii[nodes].astype(np.float64) ** 2
-    disc = b * b - 4.0 * a * cc
+    a, b, _, disc = bounds.ray_sphere_quadratic(s, d, clusters.centres[nodes], clusters.radii[nodes])
     keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 0.0)
     nodes, t_in = nodes[keep], np.maximum(t_in[keep], 0.0)
     order = np.argsort(t_in, kind="stable")
     return nodes[order], t_in[order]
 
 
+#: The walk stops at a cluster entered farther than the best hit's t by more than this share of
+#: it: where t rounds alike for near and far faces (a tiny mesh far from the ray's start) the
+#: entries round alike too, and a cluster at the "same" t may still hold the nearer face.
+ENTRY_SLACK = 1e-9
+
+
 def nearest(s, d, geometry):
-    """The nearest triangle hit, as ``triangles.nearest_triangle`` would find over all of them, by
-    way of the hierarchy: (sorted index, t, u, v) or None."""
+    """The nearest triangle hit, as ``triangles.nearest_hit`` finds it over all of them, by way of
+    the hierarchy: (sorted index, t, u, v) or None."""
     nodes, entry = leaf_candidates(s, d, geometry.clusters)
     best = None
     n = len(geometry.tri_a)
     for start in range(0, len(nodes), BATCH):
-        if best is not None and entry[start] > best[1]:
+        if best is not None and entry[start] > best[2] * (1.0 + ENTRY_SLACK):
             break
         batch = nodes[start:start + BATCH]
         idx = (batch[:, None] * LEAF + np.arange(LEAF)).ravel()
         idx = idx[idx < n]
-        found = triangles.nearest_triangle(s, d, geometry.tri_a[idx], geometry.tri_b[idx],
-                                           geometry.tri_c[idx], idx)
-        if found is not None and (best is None or (found[1], found[0]) < (best[1], best[0])):
-            best = found  # nearest first; on a tie (an edge two triangles share) the lower index
-    return best
+        found = triangles.nearest_hit(s, d, geometry.tri_a[idx], geometry.tri_b[idx], geometry.tri_c[idx], idx)
+        if found is not None and (best is None or found[:2] < best[:2]):
+            best = found  # the smallest depth first; at the same depth (a shared edge) the lower index
+    return None if best is None else best[1:]

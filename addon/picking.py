@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from . import bounds, clusters, rays
+from . import bounds, clusters, rays, triangles
 from .geometry import Geometry
 from .vec3 import cross3, dot3
 
@@ -150,8 +150,9 @@ class PickScene:
         as ``rays.transform_points`` is, so they round alike)."""
         lin, tr = self.inverse[:, :3, :3], self.inverse[:, :3, 3]
         o, v = origin_w[None, :], direction_w[None, :]
-        s = o[..., 0:1] * lin[:, :, 0] + o[..., 1:2] * lin[:, :, 1] + o[..., 2:3] * lin[:, :, 2] + tr
-        d = v[..., 0:1] * lin[:, :, 0] + v[..., 1:2] * lin[:, :, 1] + v[..., 2:3] * lin[:, :, 2]
+        with np.errstate(over="ignore", invalid="ignore"):  # a ray that does not fit: it hits nothing
+            s = o[..., 0:1] * lin[:, :, 0] + o[..., 1:2] * lin[:, :, 1] + o[..., 2:3] * lin[:, :, 2] + tr
+            d = v[..., 0:1] * lin[:, :, 0] + v[..., 1:2] * lin[:, :, 1] + v[..., 2:3] * lin[:, :, 2]
         return s, d
 
     def bounds_t(self, s, d, mode, rows=slice(None)):
@@ -182,7 +183,7 @@ def item_hit(item, s, d, mode, t_sphere, t_box, origin_w):
         k, t, u, v = found
         w = 1.0 - u - v
         a, b, c = geo.vertices_of(k)
-        p = barycentric_point(a, b, c, u, v)
+        p = triangles.barycentric_point(a, b, c, u, v)
         n_obj = cross3(b - a, c - a)
         polygon, tri, bary = int(geo.polygon[k]), int(geo.triangle[k]), (u, v, w)
     else:
@@ -201,12 +202,6 @@ def item_hit(item, s, d, mode, t_sphere, t_box, origin_w):
     return Hit(item.object, item.name, item.instance, item.instance_name, polygon, tri, location,
                world_normal(n_obj, item.inverse_world), float(distance(location, origin_w)),
                bary, float(t), item=item)
-
-
-def barycentric_point(a, b, c, u, v):
-    """p = u a + v b + w c with w = 1 − u − v (any shapes that broadcast)."""
-    u, v = np.asarray(u, dtype=float)[..., None], np.asarray(v, dtype=float)[..., None]
-    return u * a + v * b + (1.0 - u - v) * c
 
 
 def distance(p, q):

@@ -62,6 +62,26 @@ class CameraParams:
     clip_end: float
 
 
+def check_camera(cam, width, height, pixel_aspect_x=1.0, pixel_aspect_y=1.0):
+    """ValueError, saying which, for a camera whose projection is not a frustum: a near plane at or
+    behind the eye (perspective), a far plane not beyond the near one, a zero lens, sensor or
+    orthographic scale, an empty image or pixel."""
+    checks = [
+        (math.isfinite(cam.clip_start) and math.isfinite(cam.clip_end), "its clip distances are not finite"),
+        (cam.clip_end > cam.clip_start, f"its clip end ({cam.clip_end:g}) is not beyond its clip start "
+                                        f"({cam.clip_start:g})"),
+        (cam.is_ortho or cam.clip_start > 0, f"its clip start ({cam.clip_start:g}) is not in front of it"),
+        (cam.is_ortho or cam.lens > 0, f"its focal length is {cam.lens:g} mm"),
+        (cam.is_ortho or (cam.sensor_width > 0 and cam.sensor_height > 0), "its sensor has no size"),
+        (not cam.is_ortho or cam.ortho_scale > 0, f"its orthographic scale is {cam.ortho_scale:g}"),
+        (width > 0 and height > 0, f"the image is {width:g} × {height:g} pixels"),
+        (pixel_aspect_x > 0 and pixel_aspect_y > 0, "the pixel aspect is not positive"),
+    ]
+    for ok, why in checks:
+        if not ok:
+            raise ValueError(f"the camera has no view: {why}")
+
+
 def camera_projection(cam, width, height, pixel_aspect_x=1.0, pixel_aspect_y=1.0):
     """The projection matrix of camera ``cam`` for an image of width × height pixels.
 
@@ -69,6 +89,7 @@ def camera_projection(cam, width, height, pixel_aspect_x=1.0, pixel_aspect_y=1.0
     at the near plane; orthographic: ortho_scale) fitted to the image width or height (sensor fit;
     AUTO fits the larger side, measured with the pixel aspect), shifted by shift × that side.
     """
+    check_camera(cam, width, height, pixel_aspect_x, pixel_aspect_y)
     ycor = pixel_aspect_y / pixel_aspect_x
     fit = cam.sensor_fit
     if fit == "AUTO":

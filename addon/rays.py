@@ -47,6 +47,9 @@ class View:
         else:  # p22 = −2/(f−n), p23 = −(f+n)/(f−n)
             near, far = (p[2, 3] + 1.0) / p[2, 2], (p[2, 3] - 1.0) / p[2, 2]
             shift = (p[0, 3], p[1, 3])
+        if not (np.isfinite([near, far]).all() and far > near and (near > 0 or not persp)
+                and p[0, 0] != 0 and p[1, 1] != 0):
+            raise ValueError("the projection is not a frustum (near and far planes, or a zero scale)")
         for name, value in (("projection", p), ("view_matrix", v), ("is_perspective", persp),
                             ("near", float(near)), ("far", float(far)), ("m11", float(p[0, 0])),
                             ("m22", float(p[1, 1])), ("shift", (float(shift[0]), float(shift[1])))):
@@ -60,7 +63,10 @@ def normalized_device_xy(x_s, y_s, w, h):
     y = −(2y_s/h − 1) = 1 − 2y_s/h.  (The slide prints "2Y_s/w 1" for y: w where h belongs and
     the minus sign lost.  This is the corrected form.)
     """
-    return 2.0 * np.asarray(x_s, dtype=float) / w - 1.0, 1.0 - 2.0 * np.asarray(y_s, dtype=float) / h
+    # as 4 (x_s/2w − 1/4): the same numbers (scaling by 4 is exact), and no overflow for any
+    # finite x_s (2 x_s overflows past 9e307)
+    return (4.0 * (np.asarray(x_s, dtype=float) / (2.0 * w) - 0.25),
+            4.0 * (0.25 - np.asarray(y_s, dtype=float) / (2.0 * h)))
 
 
 def camera_ray(x_s, y_s, view):

@@ -19,6 +19,8 @@ ray casts the test is two-sided: the sign of |d A B| (which side the ray comes f
 
 import numpy as np
 
+from .vec3 import dot3
+
 #: |d A B| below this fraction of |d|·|A|·|B| means the ray is parallel to the triangle's plane or
 #: the triangle is degenerate (a line or a point): no unique solution, no hit.  Relative, so
 #: triangles of 1e-6 and coordinates of 1e6 are treated alike.
@@ -81,20 +83,47 @@ def ray_triangles(s, d, a, b, c):
     return np.where(inside, t, np.inf), u, v
 
 
-def nearest_triangle(s, d, a, b, c, index=None):
-    """The triangle hit first: (index, t, u, v), or None when the ray hits none.  ``index`` numbers
-    the triangles (default 0, 1, ...); of triangles hit at the same t (an edge two share) the one
-    with the lowest number wins, so the answer does not depend on the order they come in."""
+def barycentric_point(a, b, c, u, v):
+    """"p = ua + vb + wc" with w = 1 − u − v (any shapes that broadcast; float32 vertices are
+    taken exactly, in float64)."""
+    u, v = np.asarray(u, dtype=float)[..., None], np.asarray(v, dtype=float)[..., None]
+    return u * a + v * b + (1.0 - u - v) * c
+
+
+def depth_along(d, a, b, c, u, v):
+    """p · d for hit points p = ua + vb + wc: the order of "the smallest positive t" along the
+    ray s + td (t = (p − s)·d / d·d, and s·d is the same for every triangle), without the rounding
+    that s brings in.  Where a mesh is small beside its distance from the ray's start (a mesh
+    1e-30 across seen from 1 away) the t of its near and far faces round to one float64 number;
+    their p · d do not.  Hits are ordered by it (``nearest_triangle``, ``clusters.nearest``, the
+    pick maps)."""
+    return dot3(barycentric_point(a, b, c, u, v), np.asarray(d, dtype=float))
+
+
+def nearest_hit(s, d, a, b, c, index=None):
+    """The triangle hit first: (depth, index, t, u, v), or None when the ray hits none: of the
+    triangles hit, the smallest ``depth_along`` (the smallest t), and of those at the same depth
+    (an edge two share) the lowest number in ``index`` (default 0, 1, ...), so the answer does not
+    depend on the order the triangles come in."""
     if len(a) == 0:
         return None
     t, u, v = ray_triangles(s, d, a, b, c)
-    t_min = t.min()
-    if not np.isfinite(t_min):
+    hit = np.flatnonzero(np.isfinite(t))
+    if not len(hit):
         return None
-    ties = np.flatnonzero(t == t_min)
-    number = np.arange(len(t)) if index is None else np.asarray(index)
+    depth = depth_along(d, a[hit], b[hit], c[hit], u[hit], v[hit])
+    number = (np.arange(len(t)) if index is None else np.asarray(index))[hit]
+    ties = np.flatnonzero(depth == depth.min())
     k = ties[np.argmin(number[ties])]
-    return int(number[k]), float(t[k]), float(u[k]), float(v[k])
+    i = hit[k]
+    return float(depth[k]), int(number[k]), float(t[i]), float(u[i]), float(v[i])
+
+
+def nearest_triangle(s, d, a, b, c, index=None):
+    """"Choose the point with the smallest positive t": the triangle hit first, as (index, t, u, v),
+    or None when the ray hits none (see ``nearest_hit`` for the order and its ties)."""
+    found = nearest_hit(s, d, a, b, c, index)
+    return None if found is None else found[1:]
 
 
 def triangle_normals(a, b, c):

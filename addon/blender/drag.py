@@ -159,6 +159,7 @@ class ArcballDrag:
         self.centre, self.radius = ball_on_screen(view, obj.matrix_world, geometry)
         self.points = [np.asarray(start, dtype=float)]  # effective positions (precision applied)
         self.raw_last = np.asarray(start, dtype=float)
+        self.offset = np.zeros(2)  # effective minus raw position: what precision motion left
         self.precision = False
         self.snap = False
         self.constraint = None  # None, or (axis index 0..2, "GLOBAL" | "LOCAL")
@@ -170,9 +171,12 @@ class ArcballDrag:
     def move(self, x, y):
         """The mouse is at screen (x, y): extend the drag and turn the object."""
         raw = np.array([x, y], dtype=float)
-        delta = raw - self.raw_last
+        if self.precision:  # a tenth of the motion since the last position
+            point = self.points[-1] + (raw - self.raw_last) * PRECISION
+            self.offset = point - raw
+        else:  # the mouse's own position (after any precision motion, shifted by what it left)
+            point = raw + self.offset if self.offset.any() else raw
         self.raw_last = raw
-        point = self.points[-1] + (delta * PRECISION if self.precision else delta)
         self.points.append(point)
         self.totals.append(self._total_after(len(self.points) - 1))
         self._record_step(len(self.points) - 1)

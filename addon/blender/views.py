@@ -44,7 +44,10 @@ def camera_view_matrix(camera_world):
     """M_view for a camera object: TR, with EYE its location and R the rows u, v, n of its
     normalised axes (Blender, too, ignores the camera object's scale)."""
     m = np.asarray(camera_world, dtype=float)
-    axes = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)
+    lengths = np.linalg.norm(m[:3, :3], axis=0)
+    if not (np.isfinite(m).all() and (lengths > 0).all()):
+        raise ValueError("the camera has no view: its scale is zero (or not finite)")
+    axes = m[:3, :3] / lengths
     eye = m[:3, 3]
     view = np.eye(4)
     view[:3, :3] = axes.T
@@ -60,5 +63,9 @@ def view_from_camera(scene, camera, width=None, height=None):
     if width is None or height is None:
         width, height = render_size(scene)
     r = scene.render
-    proj = camera_projection(camera_params(camera.data), width, height, r.pixel_aspect_x, r.pixel_aspect_y)
-    return View(proj, camera_view_matrix(matrix(camera.matrix_world)), width, height)
+    try:
+        proj = camera_projection(camera_params(camera.data), width, height, r.pixel_aspect_x, r.pixel_aspect_y)
+        view = camera_view_matrix(matrix(camera.matrix_world))
+    except ValueError as exc:
+        raise ValueError(f"camera '{camera.name}': {exc}") from None
+    return View(proj, view, width, height)

@@ -235,7 +235,7 @@ def _triangle(scene, hit, s_all, d_all):
         s, d, a[None], b[None], c[None]))
     t, u, v = det_t / det, det_u / det, det_v / det
     w = 1.0 - u - v
-    p = picking.barycentric_point(a, b, c, u, v)
+    p = triangles.barycentric_point(a, b, c, u, v)
     m = hit.item.matrix_world
     return {
         "label": hit.item.label, "object": hit.name, "polygon": hit.polygon, "triangle": hit.triangle,
