@@ -22,8 +22,11 @@ in its error lines.
 import argparse
 import contextlib
 import importlib.util
+import json
 import math
 import os
+import re
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -37,8 +40,19 @@ class UsageError(Exception):
     """A mistake in what the user asked for: reported in one line, exit status 2."""
 
 
+#: What a negative number looks like on a command line: argparse's own pattern knows -5 and -.5,
+#: not -1e2 or -inf (which it takes for unknown options).
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
 class ArgumentParser(argparse.ArgumentParser):
-    """argparse, but an error is a UsageError (one line), not argparse's usage text + exit."""
+    """argparse, but an error is a UsageError (one line), not argparse's usage text + exit, and
+    "-1e2" is a number (``NEGATIVE_NUMBER``)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        if hasattr(self, "_negative_number_matcher"):  # argparse's own (Python 3.11 to 3.13)
+            self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message):
         raise UsageError(message)
@@ -60,19 +74,32 @@ def finite_float(text):
     return value
 
 
-def positive_int(text):
+#: The largest image side: Blender's own limit for a render resolution.
+MAX_SIDE = 65536
+
+
+def image_side(text):
+    """An argparse type: an image's width or height, 1 to ``MAX_SIDE`` pixels."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
     if value <= 0:
         raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+    if value > MAX_SIDE:
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_SIDE} (Blender's largest image side): {text!r}")
     return value
 
 
 def floats(values):
     """A vector or a row of a matrix as a list of plain floats, for JSON."""
     return [float(x) for x in values]
+
+
+def json_line(value):
+    """One line of JSON: strict JSON, so a NaN or an infinity is an error here (a bug), never a
+    bare ``NaN`` on stdout."""
+    return json.dumps(value, allow_nan=False) + "\n"
 
 
 _json_out = None
@@ -89,9 +116,14 @@ def json_stdout():
     return _json_out
 
 
+def one_line(text):
+    """``text`` on one line: line breaks in it (a path may have them) written as \\n, \\r."""
+    return str(text).replace("\r", "\\r").replace("\n", "\\n")
+
+
 def fail(message, status=USAGE_ERROR):
     """One line on stderr and exit; works alike under the bpy module and a blender binary."""
-    sys.stderr.write(f"{PROG}: error: {message}\n")
+    sys.stderr.write(f"{PROG}: error: {one_line(message)}\n")
     sys.stderr.flush()
     if _json_out is not None:
         _json_out.flush()
@@ -137,42 +169,170 @@ def load_script(name):
     return import_path(f"pickball_{name}", here / name if (here / name).is_dir() else here / f"{name}.py")
 
 
+# --- outputs: checked before any work, written whole or not at all --------------------------------
+
+def check_output(path, what="output"):
+    """The file a script will write, checked before any work starts: not a folder, in a folder
+    that exists and takes a new file (tried, not guessed: a read-only or special file system says
+    no only when asked).  Returns it as an absolute Path; UsageError says why not."""
+    target = Path(path).expanduser().absolute()
+    if target.is_dir():
+        raise UsageError(f"cannot write the {what} {path}: it is a folder")
+    folder = target.parent
+    if not folder.is_dir():
+        raise UsageError(f"cannot write the {what} {path}: no folder {folder}")
+    if target.exists() and not target.is_file():
+        raise UsageError(f"cannot write the {what} {path}: it is not a regular file")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".probe", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UsageError(f"cannot write the {what} {path}: {exc.strerror or exc}") from None
+    return target
+
+
+def write_atomic(path, write, backup=False):
+    """Write ``path`` whole or not at all: ``write(tmp)`` writes a temporary file beside it (same
+    folder, so the rename cannot cross file systems), which then replaces ``path`` in one rename.
+    Nothing is left half-written, and a folder is never moved.  ``backup`` keeps the file it
+    replaces as ``path`` + "1", as Blender's "Save Versions" does for a .blend.  Returns
+    ``path``; an OSError on the way leaves ``path`` as it was."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        if backup and target.is_file():
+            old = target.with_name(target.name + "1")
+            if not old.is_dir():
+                os.replace(target, old)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return target
+
+
+def write_text(path, text):
+    """``write_atomic`` for UTF-8 text."""
+    def write(tmp):
+        with open(tmp, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+    return write_atomic(path, write)
+
+
+def available_memory():
+    """Bytes of memory this machine can give now (Linux's MemAvailable), or None if unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(needed, what):
+    """UsageError, before anything is allocated, if ``what`` needs more memory than is free."""
+    free = available_memory()
+    if free is not None and needed > free:
+        raise UsageError(f"{what} needs about {needed / 2 ** 30:.1f} GiB of memory; "
+                         f"{free / 2 ** 30:.1f} GiB are free")
+
+
+# --- inputs ------------------------------------------------------------------------------------------
+
+def read_text_file(path, what, max_bytes):
+    """A text file a user gave, as str: UTF-8 (with or without a byte-order mark) or UTF-16 with
+    its mark; at most ``max_bytes`` (read no further: /dev/zero is a file too).  UsageError for a
+    file that cannot be read, is too large, or is not text."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read(max_bytes + 1)
+    except OSError as exc:
+        raise UsageError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    if len(data) > max_bytes:
+        raise UsageError(f"{what} {path} is larger than {max_bytes // 2 ** 20} MiB")
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        encoding = "utf-16"
+    elif b"\0" in data:
+        raise UsageError(f"{what} {path} is not a text file (it holds NUL bytes)")
+    else:
+        encoding = "utf-8-sig"
+    try:
+        return data.decode(encoding)
+    except UnicodeDecodeError as exc:
+        raise UsageError(f"{what} {path} is not {'UTF-16' if encoding == 'utf-16' else 'UTF-8'} text "
+                         f"(byte {exc.start})") from None
+
+
+# --- Blender's own messages ----------------------------------------------------------------------------
+
+#: The holder: a child that keeps what it is sent, and writes it to stderr unless the last thing
+#: it got is HELD_BACK (a load that went well).  If the process dies on the way (Blender crashes
+#: on a corrupt file) the pipe closes without it, and the messages reach stderr all the same.
+HELD_BACK = b"\x1b[pickball: held back]\n"
+HOLDER = ("import sys; data = sys.stdin.buffer.read(); "
+          f"sys.stdout.buffer.write(b'' if data.endswith({HELD_BACK!r}) else data); sys.stdout.flush()")
+
+
 @contextlib.contextmanager
 def captured_output(show_on_error=False):
-    """Blender's own messages while loading a file (fd 1 and 2, C code included) go to a
-    temporary file, so a failure is reported in our one line and a success prints nothing.
-    With ``show_on_error`` the messages go to stderr after all if the block raises."""
+    """Blender's own messages while the block runs (fd 1 and 2, C code included) are held back,
+    so a success prints nothing of them; with ``show_on_error`` they reach stderr if the block
+    raises, and they always do if Blender crashes in it (they go to a holder process, which
+    outlives a crash)."""
     sys.stdout.flush()
     sys.stderr.flush()
+    try:
+        holder = subprocess.Popen([sys.executable, "-c", HOLDER], stdin=subprocess.PIPE, stdout=2,
+                                  stderr=subprocess.DEVNULL)
+        sink = holder.stdin
+    except OSError:  # no Python to run it: a temporary file (which a crash takes with it)
+        holder, sink = None, tempfile.TemporaryFile()
     saved = os.dup(1), os.dup(2)
-    with tempfile.TemporaryFile() as sink:
-        os.dup2(sink.fileno(), 1)
-        os.dup2(sink.fileno(), 2)
-        failed = False
-        try:
-            yield
-        except BaseException:
-            failed = True
-            raise
-        finally:
-            sys.stdout.flush()
-            sys.stderr.flush()
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            os.close(saved[0])
-            os.close(saved[1])
-            if failed and show_on_error:
+    os.dup2(sink.fileno(), 1)
+    os.dup2(sink.fileno(), 2)
+    failed = False
+    try:
+        yield
+    except BaseException:
+        failed = True
+        raise
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        os.close(saved[0])
+        os.close(saved[1])
+        show = failed and show_on_error
+        if holder is not None:
+            if not show:
+                sink.write(HELD_BACK)
+            sink.close()
+            holder.wait()
+        else:
+            if show:
                 sink.seek(0)
                 sys.stderr.write(sink.read().decode(errors="replace"))
+            sink.close()
 
 
 def open_blend(bpy, path):
-    """Load a .blend for a script, or raise UsageError saying why it cannot be."""
+    """Load a .blend for a script, or raise UsageError saying why it cannot be (after Blender's
+    own messages, which say more)."""
     p = Path(path)
     if not p.is_file():
         raise UsageError(f"no such .blend file: {path}")
     try:
-        with captured_output():
+        with captured_output(show_on_error=True):
             bpy.ops.wm.open_mainfile(filepath=str(p), load_ui=False)
     except RuntimeError as exc:
         reason = str(exc).strip().splitlines()[-1].removeprefix("Error: ")
@@ -204,7 +364,7 @@ def add_scene_options(parser):
     """The options every Pickball command line shares: the scene and the camera view."""
     parser.add_argument("--blend", help="the .blend to load (with a blender binary: give it to blender)")
     parser.add_argument("--camera", help="camera object (default: the scene camera)")
-    parser.add_argument("--resolution", nargs=2, type=positive_int, metavar=("W", "H"),
+    parser.add_argument("--resolution", nargs=2, type=image_side, metavar=("W", "H"),
                         help="image size (default: the render size × percentage)")
 
 

@@ -12,7 +12,6 @@ Bad input: one line on stderr, exit status 2.
 """
 
 import argparse
-import json
 import runpy
 import statistics
 import sys
@@ -25,7 +24,8 @@ cli = runpy.run_path(str(Path(__file__).with_name("cli.py")))["load"]("pick.py")
 def parse(argv):
     p = cli.ArgumentParser(prog="pick.py", description=__doc__.split("\n")[0])
     cli.add_scene_options(p)
-    p.add_argument("--mode", choices=("exact", "sphere", "box"), default="exact")
+    p.add_argument("--mode", choices=("exact", "sphere", "box"), default="exact",
+                   help="triangles after bounding-volume culling (default), or the bounding volumes only")
     p.add_argument("--pixel", nargs=2, type=cli.finite_float, action=Query, dest="queries", metavar=("X", "Y"))
     p.add_argument("--ray", nargs=6, type=cli.finite_float, action=Query, dest="queries",
                    metavar=("OX", "OY", "OZ", "DX", "DY", "DZ"))
@@ -48,13 +48,15 @@ class Query(argparse.Action):
             namespace.queries = namespace.queries + [(kind, tuple(values))]
 
 
+MAX_PIXELS_FILE = 64 * 2 ** 20  # bytes: a pixels file larger than this is refused before it is read
+
+
 def read_pixels_file(path):
-    try:
-        lines = Path(path).read_text().splitlines()
-    except OSError as exc:
-        raise cli.UsageError(f"cannot read pixels file {path}: {exc.strerror}") from None
+    """The pixels of a --pixels-file: one "X Y" per line ("X, Y" too), blank lines and ``#``
+    comments skipped; UTF-8 (a byte-order mark is fine) or UTF-16 with its mark."""
+    text = cli.read_text_file(path, "pixels file", MAX_PIXELS_FILE)
     pixels = []
-    for number, line in enumerate(lines, 1):
+    for number, line in enumerate(text.splitlines(), 1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         fields = line.replace(",", " ").split()
@@ -63,7 +65,7 @@ def read_pixels_file(path):
         except Exception:
             x = None
         if x is None:
-            raise cli.UsageError(f"{path}:{number}: expected two finite numbers 'X Y', got {line.strip()!r}")
+            raise cli.UsageError(f"{path}:{number}: expected two finite numbers 'X Y', got {line.strip()[:80]!r}")
         pixels.append((x, y))
     return pixels
 
@@ -78,6 +80,34 @@ def hit_json(hit, passed, query):
             "bounds_passed": passed}
 
 
+#: A ray's coordinates must stay within this, so that their squares (a ray's a = d·d, the
+#: distances of the volume tests) stay finite in float64: (1e150)² · 3 < 1.8e308.
+MAX_COORDINATE = 1e150
+
+
+def query_rays(queries, view, rays):
+    """Every query's world ray (origin, direction), computed before the first answer: a pixel by
+    the lecture's steps 1 and 2, a --ray as given (its direction scaled to unit length: only its
+    direction counts).  UsageError for a ray that does not fit in floating point."""
+    import numpy as np
+    out = []
+    for kind, q in queries:
+        with np.errstate(over="ignore", invalid="ignore"):
+            if kind == "pixel":
+                origin, direction = rays.screen_ray(q[0], q[1], view)
+            else:
+                origin, direction = np.array(q[:3]), np.array(q[3:])
+                direction = direction / np.abs(direction).max()
+                direction = direction / np.linalg.norm(direction)
+        ok = all(np.isfinite(v).all() and np.abs(v).max() <= MAX_COORDINATE for v in (origin, direction))
+        if not ok:
+            where = (f"--pixel {q[0]:g} {q[1]:g}: too far outside the {view.width:g} × {view.height:g} image"
+                     if kind == "pixel" else f"--ray {' '.join(f'{x:g}' for x in q)}: too far out")
+            raise cli.UsageError(f"{where}: its ray's coordinates pass ±{MAX_COORDINATE:g}")
+        out.append((origin, direction))
+    return out
+
+
 def main():
     out = cli.json_stdout()
     try:
@@ -86,15 +116,14 @@ def main():
         if not queries and not args.pick_map:
             raise cli.UsageError("nothing to pick: give --pixel X Y, --ray OX OY OZ DX DY DZ, --pixels-file F "
                                  "or --pick-map OUT.npz")
-        if args.pick_map and not Path(args.pick_map).resolve().parent.is_dir():
-            raise cli.UsageError(f"cannot write {args.pick_map}: no such folder")
+        pick_map = cli.check_output(args.pick_map, "pick map") if args.pick_map else None
         for kind, q in queries:
             if kind == "ray" and not any(q[3:]):
                 raise cli.UsageError("a --ray direction must not be zero")
         pixels = any(kind == "pixel" for kind, _ in queries) or bool(args.pick_map)
         import bpy
         cli.load_pickball()
-        from pickball.addon import picking, rays
+        from pickball.addon import batch, picking, rays
         from pickball.addon.blender import pickables, views
 
         started = time.perf_counter()
@@ -108,6 +137,10 @@ def main():
                 view = views.view_from_camera(scene, camera, w, h)
             except ValueError as exc:
                 raise cli.UsageError(str(exc)) from None
+        if pick_map:
+            cli.check_memory(view.width * view.height * batch.BYTES_PER_PIXEL,
+                             f"a pick map of {view.width:g} × {view.height:g} pixels")
+        world_rays = query_rays(queries, view, rays)
     except cli.UsageError as exc:
         cli.fail(str(exc))
 
@@ -116,42 +149,46 @@ def main():
     depsgraph = bpy.context.evaluated_depsgraph_get()
     items = picking.PickScene(pickables.pickables(depsgraph))
     setup = time.perf_counter() - started
-    for kind, q in queries:
+    for (kind, q), (origin, direction) in zip(queries, world_rays, strict=True):
         started = time.perf_counter()
-        if kind == "pixel":
-            origin, direction = rays.screen_ray(q[0], q[1], view)
-        else:
-            origin, direction = q[:3], q[3:]
         hit, passed = picking.pick(items, origin, direction, args.mode)
         times.append(time.perf_counter() - started + (setup if not times else 0.0))
-        out.write(json.dumps(hit_json(hit, passed, {kind: list(q)})) + "\n")
-    if args.pick_map:
-        times.append(write_pick_map(args.pick_map, items, view, out) + (setup if not times else 0.0))
+        out.write(cli.json_line(hit_json(hit, passed, {kind: list(q)})))
+    if pick_map:
+        times.append(write_pick_map(pick_map, items, view, args.mode, out) + (setup if not times else 0.0))
     if args.timing:
         rest = sorted(times[1:])
-        out.write(json.dumps({"timing": {
+        out.write(cli.json_line({"timing": {
             "load_s": load_s, "first_pick_ms": times[0] * 1e3 if times else None,
-            "pick_median_ms": statistics.median(rest) * 1e3 if rest else None, "picks": len(times)}}) + "\n")
+            "pick_median_ms": statistics.median(rest) * 1e3 if rest else None, "picks": len(times)}}))
     out.flush()
 
 
-def write_pick_map(path, items, view, out):
-    """--pick-map: every pixel centre's pick, as arrays (row 0 is the top of the image), and a
-    progress bar on stderr.  Returns the seconds it took."""
+def write_pick_map(path, items, view, mode, out):
+    """--pick-map: every pixel centre's pick, as arrays (row 0 is the top of the image), written
+    whole to ``path`` (checked before any work; exactly that name), and a progress bar on stderr.
+    Returns the seconds it took."""
     import numpy as np
+
     from pickball.addon import batch
     started = time.perf_counter()
     bar = Progress()
-    obj, poly, depth, picked = batch.pick_map(items, view, bar)
+    obj, poly, depth, picked = batch.pick_map(items, view, bar, mode)
     bar.done()
-    np.savez_compressed(
-        path, object=obj, polygon=poly, depth=depth,
-        objects=np.array([i.name for i in picked]), instances=np.array([i.instance_name or "" for i in picked]),
-        resolution=np.array([int(view.width), int(view.height)]))
+
+    def write(tmp):
+        with open(tmp, "wb") as f:  # a file object: numpy appends no ".npz" to the name
+            np.savez_compressed(
+                f, object=obj, polygon=poly, depth=depth, objects=np.array([i.name for i in picked]),
+                instances=np.array([i.instance_name or "" for i in picked]),
+                resolution=np.array([int(view.width), int(view.height)]))
+    try:
+        cli.write_atomic(path, write)
+    except OSError as exc:
+        cli.fail(f"cannot write the pick map {path}: {exc.strerror or exc}", status=1)
     elapsed = time.perf_counter() - started
-    out.write(json.dumps({"pick_map": str(Path(path).resolve()), "width": int(view.width),
-                                 "height": int(view.height), "hits": int((obj >= 0).sum()),
-                                 "objects": len(picked), "seconds": elapsed}) + "\n")
+    out.write(cli.json_line({"pick_map": str(path), "width": int(view.width), "height": int(view.height),
+                             "hits": int((obj >= 0).sum()), "objects": len(picked), "seconds": elapsed}))
     return elapsed
 
 
