@@ -4,21 +4,22 @@
     python3 scripts/demo.py [--out DIR] [--conventions both|lecture|blender] [--no-figures]
     blender --background --factory-startup --python scripts/demo.py -- [the same options]
 
-It builds the lecture's scene: the Utah teapot (Newell's Bézier patches, ``addon/lecture/teapot.py``) and
-a sphere, each with its own world transform (the sphere non-uniformly scaled), a camera, a sun and
-an area light; saves DIR/demo.blend (default ./pickball-demo).  Then, headless, through the code
-paths the viewport tool uses: ONE pick at a pixel on the teapot (where Blender's own
-``world_to_camera_view`` puts the centre of the triangle under a point of its body) and ONE
-arcball drag of the teapot from there
-(``addon.blender.drag.ArcballDrag``, the lecture's ball).  It prints every step of the slides with the
-actual numbers (``addon.lecture``: the report, in the slides' and Blender's conventions) on stdout and
-saves it as DIR/report.md, writes DIR/demo.json (the numbers a program wants) and the figures,
-DIR/figures/*.png (``scripts/figures.py``).
+It builds the lecture's scene: the Utah teapot (Newell's Bézier patches, ``addon/lecture/teapot.py``)
+and a sphere, each with its own world transform (the sphere non-uniformly scaled), a camera, a sun
+and an area light; saves DIR/demo.blend (default ./pickball-demo).  Then, headless, through the
+code paths the viewport tool uses: ONE pick at a pixel on the teapot (where Blender's own
+``world_to_camera_view`` puts the centre of the triangle under a point of its body) and ONE arcball
+drag of the teapot from there (``addon.blender.drag.ArcballDrag``, the lecture's ball).  It prints
+every step of the slides with the actual numbers (``addon.lecture``: the report, in the slides' and
+Blender's conventions) on stdout and saves it as DIR/report.md, writes DIR/demo.json (the numbers a
+program wants) and the figures, DIR/figures/click.png, pick.png, arcball.png (``scripts/figures/``,
+with the lecture's shapes and colours: ``addon.lecture.shapes``, ``addon.lecture.style``).
 
 With no Blender in the Python that runs it (``import bpy`` fails), it first runs
 ``scripts/setup.sh --module`` (Blender as a Python module, bpy 4.2 LTS, in a venv under
-$PICKBALL_CACHE, default ~/.cache/pickball) and runs itself again with that venv's Python.
-Stdout carries the report only; Blender's own messages and progress go to stderr.
+$PICKBALL_CACHE, default ~/.cache/pickball) and runs itself again with that venv's Python: 4.2 LTS
+because a .blend saved by 5.x does not open in 4.x, and this demo.blend opens in every supported
+Blender.  Stdout carries the report only; Blender's own messages and progress go to stderr.
 """
 
 import argparse
@@ -87,10 +88,6 @@ def ensure_bpy(argv):
     os.execv(str(python), [str(python), str(Path(__file__).resolve()), *argv])
 
 
-def srgb_to_linear(c):
-    return tuple(x / 12.92 if x <= 0.04045 else ((x + 0.055) / 1.055) ** 2.4 for x in c)
-
-
 def look_at(location, target):
     """The rotation (Euler) that points a camera at ``target`` with world z up."""
     from mathutils import Vector
@@ -98,6 +95,7 @@ def look_at(location, target):
 
 
 def material(bpy, name, srgb):
+    from pickball.addon.lecture.style import srgb_to_linear
     mat = bpy.data.materials.new(name)
     linear = (*srgb_to_linear(srgb), 1.0)
     mat.diffuse_color = linear  # the viewport's Solid mode
@@ -115,6 +113,7 @@ def material(bpy, name, srgb):
 def teapot_mesh(bpy, teapot, segments=TEAPOT_SEGMENTS):
     """The tessellated teapot as a Blender mesh, by foreach_set (quads, and triangles at the poles)."""
     import numpy as np
+
     from pickball.addon.blender import meshes
     tess = teapot.tessellate(segments)
     start, _total, corners = tess.loops()
@@ -128,6 +127,7 @@ def teapot_mesh(bpy, teapot, segments=TEAPOT_SEGMENTS):
 
 def build_scene(bpy, teapot):
     """The lecture's scene in a fresh file; returns (scene, teapot object, sphere object, camera)."""
+    from pickball.addon.lecture.style import srgb_to_linear
     with quiet():
         bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
@@ -222,8 +222,10 @@ def run(args):
     import bpy
     cli.load_pickball()
     from pickball.addon import picking, rays
-    from pickball.addon.blender import drag as dragging, meshes, pickables, views
-    from pickball.addon.lecture import markdown, report as lecture_report, teapot
+    from pickball.addon.blender import drag as dragging
+    from pickball.addon.blender import meshes, pickables, views
+    from pickball.addon.lecture import markdown, teapot
+    from pickball.addon.lecture import report as lecture_report
 
     figures = cli.load_script("figures")
 
@@ -255,17 +257,18 @@ def run(args):
     pick = lecture_report.pick_report(view, items, x_s, y_s, mode="exact")
 
     # The figures of the scene as it is (before the drag).
-    make_figures = not args.no_figures
-    if make_figures:
+    maker = None
+    if not args.no_figures:
         ok, why = figures.can_render(bpy)
-        if not ok:
+        if ok:
+            maker = figures.Figures(bpy, folder / "figures")
+        else:
             say(f"no figures: {why} (--no-figures skips this check)")
-            make_figures = False
-    written = {}
-    if make_figures:
+    made = {}  # name -> figures.Figure: its path and its layout
+    if maker is not None:
         say("rendering the figures (Workbench) ...")
         with quiet():
-            written.update(figures.before_drag(bpy, scene, cam, view, pick, folder / "figures"))
+            made.update(maker.before_drag(scene, cam, view, pick))
 
     # The drag: from the clicked pixel, the lecture's ball, the operator's code path.
     geometry = meshes.read_geometry(pot.evaluated_get(depsgraph))
@@ -274,9 +277,10 @@ def run(args):
         drag.move(x_s + DRAG_BY[0] * k / DRAG_MOVES, y_s + DRAG_BY[1] * k / DRAG_MOVES)
     bpy.context.view_layer.update()
     turned = lecture_report.drag_report(drag)
-    if make_figures:
+    if maker is not None:
         with quiet():
-            written.update(figures.after_drag(bpy, scene, cam, view, pick, turned, drag, folder / "figures"))
+            made.update(maker.after_drag(scene, cam, view, turned, drag))
+    written = {name: figure.path for name, figure in made.items()}
 
     # The report: stdout and report.md.
     text = markdown.to_markdown([pick, turned], conventions=args.conventions)
@@ -298,7 +302,7 @@ def run(args):
         "drag": {"points": turned["points"], "total": turned["total"],
                  "matrix_world": [list(map(float, row)) for row in pot.matrix_world]},
         "figures": {name: str(p) for name, p in written.items()},
-        "figure_layout": {name: figures.LAYOUT[name] for name in written if name in figures.LAYOUT},
+        "figure_layout": {name: figure.layout for name, figure in made.items()},
     }
     (folder / "demo.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     say(f"wrote {folder / 'report.md'}, {folder / 'demo.json'}"

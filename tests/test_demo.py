@@ -23,12 +23,6 @@ DEMO = REPO / "scripts" / "demo.py"
 BINARY = bool(bpy.app.binary_path) and not getattr(bpy.app, "is_module", False) \
     and Path(bpy.app.binary_path).name.startswith("blender")
 
-# the figures' colours (sRGB, as scripts/figures.py draws them)
-RAY = (0.86, 0.10, 0.12)
-BALL = (0.20, 0.22, 0.30)
-ARC = (0.0, 0.62, 0.90)
-INK = (0.12, 0.12, 0.15)
-
 
 # --- the teapot data and its tessellation ------------------------------------------------------
 
@@ -103,7 +97,7 @@ def test_tessellation_is_closed_enough(pb, n):
     directed = {}
     for f in faces:
         assert len(set(f)) == len(f)
-        for a, b in zip(f, f[1:] + f[:1]):
+        for a, b in zip(f, f[1:] + f[:1], strict=True):
             assert (a, b) not in directed, "an edge crossed twice the same way: inconsistent winding"
             directed[(a, b)] = True
     undirected = {}
@@ -331,9 +325,55 @@ def test_barycentric_weights_are_area_ratios(demo, pb):
         return np.linalg.norm(np.cross(y - x, z - x)) / 2.0
 
     whole = area(a, b, c)
-    np.testing.assert_allclose([area(p, b, c) / whole, area(p, c, a) / whole, area(p, a, b) / whole],
-                               [tri["u"], tri["v"], tri["w"]], atol=1e-6)
+    parts = pb.addon.lecture.shapes.barycentric_triangles(a, b, c, p)  # as the inset draws them
+    np.testing.assert_allclose(parts, [[p, b, c], [p, c, a], [p, a, b]], atol=0)
+    np.testing.assert_allclose([area(*part) / whole for part in parts], [tri["u"], tri["v"], tri["w"]], atol=1e-6)
     np.testing.assert_allclose([tri["u"], tri["v"], tri["w"]], d["hit"]["barycentric"], atol=1e-12)
+
+
+def test_figure_shapes_are_what_they_say(pb, rng):
+    """The shapes the figures draw (``addon/lecture/shapes.py``), checked by what defines them:
+    the sphere's outline touches the sphere where the eye's rays graze it, the box's edges join
+    its corners and the eye sees those of faces turned to it, the near plane is where the
+    corners' rays start, the ball's arc runs on the unit ball from v_0 to v_n."""
+    shapes, rays = pb.addon.lecture.shapes, pb.addon.rays
+    m = np.eye(4)
+    m[:3, :3] = np.array(Matrix.Rotation(0.7, 3, Vector((0.3, -0.5, 0.8)).normalized())) @ np.diag([0.6, 1.3, 0.9])
+    m[:3, 3] = (0.4, -1.2, 2.0)
+    inv = rays.inverse_world(m)
+    centre, radius, eye = np.array([0.2, -0.1, 0.3]), 0.8, np.array([4.0, -6.0, 3.5])
+    outline = shapes.sphere_outline(m, centre, radius, eye)
+    local, eye_o = rays.transform_points(inv, outline), rays.transform_points(inv, eye)
+    np.testing.assert_allclose(np.linalg.norm(local - centre, axis=1), radius, atol=1e-9)
+    np.testing.assert_allclose(np.einsum("ij,ij->i", local - centre, local - eye_o), 0.0, atol=1e-9)  # grazing
+    np.testing.assert_allclose(outline[0], outline[-1], atol=1e-12)
+    assert shapes.sphere_outline(m, centre, radius, rays.transform_points(m, centre)) is None  # eye inside
+    lo, hi = np.array([-0.5, -0.3, 0.0]), np.array([0.7, 0.4, 1.1])
+    edges, seen = shapes.box_edges(m, lo, hi, eye)
+    assert edges.shape == (12, 2, 3) and seen.shape == (12,)
+    ends = rays.transform_points(inv, edges)
+    assert np.all(np.isclose(ends, lo, atol=1e-9) | np.isclose(ends, hi, atol=1e-9))
+    assert (np.isclose(ends[:, 0], ends[:, 1], atol=1e-9).sum(axis=1) == 2).all()  # along one axis each
+    assert seen.sum() in (4, 7, 9)  # from outside: the edges of the one, two or three faces turned to the eye
+    view = rays.View(np.array([[1.2, 0, 0, 0], [0, 2.1, 0, 0], [0, 0, -1.04, -2.04], [0, 0, -1, 0]]),
+                     np.array(Matrix.Translation((0.5, -0.2, -3.0))), 800, 450)
+    corners = shapes.near_plane(view)
+    origins, _ = rays.screen_ray(np.array([0.0, 800, 800, 0]), np.array([0.0, 0, 450, 450]), view)
+    np.testing.assert_allclose(corners, origins, atol=1e-12)
+    np.testing.assert_allclose(rays.project_to_screen(corners, view), [[0, 0], [800, 0], [800, 450], [0, 450]],
+                               atol=1e-6)
+    v = rng.normal(size=(4, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    arc = shapes.ball_arc(list(zip(v[:-1], v[1:], strict=True)), 7)
+    assert arc.shape == (21, 3)
+    np.testing.assert_allclose(np.linalg.norm(arc, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(arc[[0, -1]], v[[0, -1]], atol=1e-9)
+    rim = shapes.ball_rim(41)  # every 9°, round to the start
+    np.testing.assert_allclose(rim[:, 2], 0.0)
+    np.testing.assert_allclose(shapes.ball_to_screen(rim, 800, 450)[[0, 10, 40]], [[800, 225], [400, 0], [800, 225]],
+                               atol=1e-9)
+    np.testing.assert_allclose(shapes.axis_segment(m[:3, 3], [0, 0, 1], forward=2, back=1),
+                               [m[:3, 3] - [0, 0, 1], m[:3, 3] + [0, 0, 2]])
 
 
 def test_demo_drag_turns_the_teapot_about_its_axis(demo):
@@ -352,7 +392,7 @@ def test_demo_drag_turns_the_teapot_about_its_axis(demo):
 
 
 def read_png(path):
-    """RGB (H, W, 3), row 0 at the top, by scripts/figures.py's own reader."""
+    """RGB (H, W, 3), row 0 at the top, by the figures' own reader (scripts/figures/render.py)."""
     cli = runpy.run_path(str(REPO / "scripts" / "cli.py"))["load"]("test_demo.py")
     return cli.load_script("figures").read_png(bpy, path)[..., :3]
 
@@ -383,19 +423,21 @@ def test_figures_are_pictures(figures, demo):
         assert img.std() > 0.05, name
 
 
-def test_click_figure_marks_the_pixel(figures, demo):
+def test_click_figure_marks_the_pixel(figures, demo, pb):
+    style = pb.addon.lecture.style  # the figures' palette (sRGB, as they draw it)
     d = demo["json"]
     s = d["figure_layout"]["click"]["scale"]
     x, y = d["pixel"][0] * s, d["pixel"][1] * s
     img = figures["click"]
     for dx, dy in ((-18, 0), (18, 0), (0, -18), (0, 18)):
-        assert near(img, (x + dx, y + dy), RAY), (dx, dy)
-    assert not near(img, (x + 60, y - 60), RAY, radius=2)
+        assert near(img, (x + dx, y + dy), style.RAY), (dx, dy)
+    assert not near(img, (x + 60, y - 60), style.RAY, radius=2)
 
 
 def test_pick_figure_draws_the_ray_where_it_is(figures, demo, pb):
     """The ray from its start on the near plane to the hit, projected here by the side camera's
     matrices (from demo.json) with Pickball's forward pipeline: red along it."""
+    style = pb.addon.lecture.style
     d = demo["json"]
     lay = d["figure_layout"]["pick"]
     view = pb.addon.rays.View(np.array(lay["projection"]), np.array(lay["view_matrix"]), *lay["size"])
@@ -403,13 +445,14 @@ def test_pick_figure_draws_the_ray_where_it_is(figures, demo, pb):
     hit = np.array(d["hit"]["location"])
     img = figures["pick"]
     along = pb.addon.rays.project_to_screen(start + np.linspace(0.05, 0.95, 40)[:, None] * (hit - start), view)
-    on_ray = [near(img, p, RAY, radius=2) for p in along]
+    on_ray = [near(img, p, style.RAY, radius=2) for p in along]
     assert sum(on_ray) >= 0.85 * len(on_ray), f"{sum(on_ray)} of {len(on_ray)} samples red"
     off = pb.addon.rays.project_to_screen(start + 0.5 * (hit - start), view) + np.array([0.0, 60.0])
-    assert not near(img, off, RAY, radius=2)
+    assert not near(img, off, style.RAY, radius=2)
 
 
-def test_arcball_figure_draws_ball_and_drag(figures, demo):
+def test_arcball_figure_draws_ball_and_drag(figures, demo, pb):
+    style = pb.addon.lecture.style
     d = demo["json"]
     s = d["figure_layout"]["arcball"]["scale"]
     w, h = d["resolution"]
@@ -417,13 +460,13 @@ def test_arcball_figure_draws_ball_and_drag(figures, demo):
     # the lecture's ball: the unit circle of the 2 × 2 square, the ellipse inscribed in the screen
     angles = np.radians([35, 60, 120, 145, 165])
     rim = [((math.cos(a) + 1) * w / 2 * s, (1 - math.sin(a)) * h / 2 * s) for a in angles]
-    hits = [near(img, p, BALL, radius=3, tol=0.1) for p in rim]
+    hits = [near(img, p, style.BALL, radius=3, tol=0.1) for p in rim]
     assert sum(hits) >= 4, hits
     # the drag's points (dots) and the arc through them
     pts = np.array(d["drag"]["points"]) * s
-    assert sum(near(img, p, INK, radius=3, tol=0.1) for p in pts) >= len(pts) - 1
+    assert sum(near(img, p, style.INK, radius=3, tol=0.1) for p in pts) >= len(pts) - 1
     mids = (pts[:-1] + pts[1:]) / 2
-    assert sum(near(img, p, ARC, radius=3, tol=0.1) for p in mids) >= len(mids) - 1
+    assert sum(near(img, p, style.ARC, radius=3, tol=0.1) for p in mids) >= len(mids) - 1
 
 
 def test_demo_sets_up_blender_from_a_plain_python(tmp_path, pb):

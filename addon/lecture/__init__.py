@@ -5,7 +5,13 @@
 report          every number of the slides for one pick or one drag, by the pipeline's own
                 functions, in Blender's conventions or the slides'
 markdown        a report as a Markdown document, one section a step of the lecture
-text            how numbers, vectors and matrices are written (the panel's and Markdown's)
+text            how numbers, vectors and matrices are written (Markdown's, the panel's, the
+                figures')
 teapot          the Utah teapot from Newell's Bézier patches, the lecture's own object
+shapes          the shapes the lecture draws, as numpy points: a bounding sphere's outline and a
+                box's edges as the ray meets them, the near plane, the barycentric triangles,
+                the arcball's rim, arc and axis (world space; the ball's own for the ball)
+style           the colours the figures draw with (sRGB), for the viewport's overlays to share,
+                and sRGB -> linear
 ==============  ===========================================================================
 """

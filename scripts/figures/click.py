@@ -1,0 +1,45 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""click.png: the picking camera's image, the clicked pixel (x_s, y_s) and the screen's axes
+(origin top-left, y down), with step 1's numbers: the NDC point and the ray's start on the near
+plane."""
+
+from pickball.addon.lecture.style import GREY, INK, PAPER, RAY
+from pickball.addon.lecture.text import fmt, vec
+
+from .canvas import SIZE, Canvas
+from .render import compose
+
+
+def draw(bpy, view, pick, background, out):
+    """click.png at ``out``, over ``background`` (the camera's render at ``SIZE``), for ``pick``
+    (the pick's report) in ``view`` (the picking camera's).  Returns its layout: the size and the
+    scale from the picking camera's image."""
+    s = SIZE[0] / view.width
+    sc, cam = pick["screen"], pick["camera"]
+    x, y = sc["x_s"] * s, sc["y_s"] * s
+    c = Canvas(bpy)
+    try:
+        # the screen's axes from the top-left corner
+        c.arrow((6, 6), (250, 6), 6, INK)
+        c.arrow((6, 6), (6, 250), 6, INK)
+        c.text("x_s", 262, 8, 30, valign="CENTER")
+        c.text("y_s", 22, 262, 30, valign="CENTER")
+        c.text("(0, 0)", 26, 40, 24, color=GREY, valign="CENTER")
+        # guides and the cross at the pixel
+        c.line([(6, y), (x - 30, y)], 2, INK, dash=(10, 8))
+        c.line([(x, 6), (x, y - 30)], 2, INK, dash=(10, 8))
+        c.line([(x - 26, y), (x + 26, y)], 4, RAY)
+        c.line([(x, y - 26), (x, y + 26)], 4, RAY)
+        c.disc((x, y), 6, RAY)
+        label = (f"(x_s, y_s) = {vec((sc['x_s'], sc['y_s']))}\n"
+                 f"in a screen of w × h = {fmt(sc['w'])} × {fmt(sc['h'])} pixels")
+        c.text(label, x + 40, y + 60, 30, box=PAPER, border=GREY)
+        start = cam["start"]  # Blender's camera frame: the near plane at z = −n
+        steps = ("The click: step 1 of the lecture\n"
+                 f"NDC: (2x_s/w − 1, 1 − 2y_s/h) = {vec(cam['ndc'], 4)}\n"
+                 f"start on the near plane (x_c, y_c, n) = {vec((start[0], start[1], -start[2]), 4)}")
+        c.text(steps, SIZE[0] - 40, 60, 30, align="RIGHT", box=PAPER, border=GREY)
+        compose(bpy, background, c, out)
+    finally:
+        c.free()
+    return {"size": list(SIZE), "scale": s}
