@@ -21,7 +21,7 @@ Two packages beside them say what else there is:
   and the depsgraph read into numpy, the geometry cache, the arcball drag that writes an
   object's rotation.
 - ``lecture/``: the teaching material, pure like the math: the step-by-step report of a pick
-  and a drag, its Markdown, the Utah teapot.
+  and a drag, its Markdown, the shapes and colours of its figures, the Utah teapot.
 """
 
 from . import arcball, batch, bounds, clusters, conventions, geometry, picking, projection, rays, triangles, vec3

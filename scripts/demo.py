@@ -229,16 +229,16 @@ def run(args):
 
     figures = cli.load_script("figures")
 
-    folder = Path(args.out).resolve()
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise cli.UsageError(f"cannot make {args.out}: {exc.strerror}") from None
-    blend = folder / "demo.blend"
+    folder, outputs = check_outputs(args)
+    blend = outputs["demo.blend"]
 
     scene, pot, ball, cam = build_scene(bpy, teapot)
-    with quiet():
-        bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+
+    def save(tmp):
+        with quiet():
+            bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True)
+    versions = bpy.context.preferences.filepaths.save_version > 0  # Blender's "Save Versions": demo.blend1
+    write_output(blend, lambda: cli.write_atomic(blend, save, backup=versions))
     say(f"saved {blend}")
 
     # The pick: the pixel, its ray, the pipeline, the report.
@@ -292,7 +292,7 @@ def run(args):
               f"(x_s, y_s) = ({x_s}, {y_s}) on the teapot and one arcball drag of it, every step with "
               "its numbers. Files: " + ", ".join(f"`{f}`" for f in files) + ".\n\n")
     pictures = "".join(f"![{name}]({Path(p).relative_to(folder)})\n\n" for name, p in written.items())
-    (folder / "report.md").write_text(header + pictures + text)
+    write_output(outputs["report.md"], lambda: cli.write_text(outputs["report.md"], header + pictures + text))
     summary = {
         "blend": str(blend), "resolution": list(RESOLUTION), "camera": cam.name,
         "pixel": [x_s, y_s], "target": list(target), "ray": {"origin": list(map(float, origin)),
@@ -304,10 +304,41 @@ def run(args):
         "figures": {name: str(p) for name, p in written.items()},
         "figure_layout": {name: figure.layout for name, figure in made.items()},
     }
-    (folder / "demo.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    write_output(outputs["demo.json"], lambda: cli.write_text(outputs["demo.json"],
+                                                              json.dumps(summary, indent=1, allow_nan=False) + "\n"))
     say(f"wrote {folder / 'report.md'}, {folder / 'demo.json'}"
         + (", " + ", ".join(str(p) for p in written.values()) if written else ""))
     return 0
+
+
+#: What the demo writes in its folder (the figures only without --no-figures).
+OUTPUTS = ("demo.blend", "report.md", "demo.json")
+FIGURES = ("figures/click.png", "figures/pick.png", "figures/arcball.png")
+
+
+def check_outputs(args):
+    """The demo's folder (made if missing) and every file it will write, checked before any work
+    (``cli.check_output``: not a folder, in a folder that takes new files).  Returns (folder,
+    {name: path})."""
+    folder = Path(args.out).expanduser().absolute()
+    names = OUTPUTS + (() if args.no_figures else FIGURES)
+    for sub in (folder / "figures", folder, *folder.parents):
+        if sub.exists() and not sub.is_dir():
+            raise cli.UsageError(f"cannot write the demo into {args.out}: {sub} is not a folder")
+    try:
+        (folder / "figures" if not args.no_figures else folder).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise cli.UsageError(f"cannot make {args.out}: {exc.strerror or exc}") from None
+    return folder, {name: cli.check_output(folder / name, name) for name in names}
+
+
+def write_output(path, write):
+    """Write one output (checked before the work began); a failure now is one line, exit 1."""
+    try:
+        write()
+    except (OSError, RuntimeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc).strip().splitlines()[-1]
+        cli.fail(f"cannot write {path}: {reason}", status=1)
 
 
 def main():

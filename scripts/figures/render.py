@@ -8,6 +8,7 @@ bpy and numpy only, nothing of the add-on: ``tests/test_demo.py`` reads the figu
 are scene-linear (``pickball.addon.lecture.style.srgb_to_linear`` makes them).
 """
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -93,9 +94,12 @@ def write_png(bpy, path, rgba):
     try:
         img.colorspace_settings.name = "Non-Color"
         img.pixels.foreach_set(np.ascontiguousarray(rgba[::-1], dtype=np.float32).ravel())
-        img.filepath_raw = str(path)
+        # written whole or not at all: a temporary file beside it, renamed into place
+        tmp = Path(path).with_name(f".{Path(path).name}.{os.getpid()}.tmp.png")
+        img.filepath_raw = str(tmp)
         img.file_format = "PNG"
         img.save()
+        os.replace(tmp, path)
     finally:
         bpy.data.images.remove(img)
 
