@@ -12,7 +12,6 @@ object with "object", "steps" (per pair of successive points "axis_camera", "axi
 world rotation).  Bad input: one line on stderr, exit status 2.
 """
 
-import json
 import runpy
 from pathlib import Path
 
@@ -38,6 +37,7 @@ def main():
     out = cli.json_stdout()
     try:
         args = parse(cli.arguments())
+        save = cli.check_output(args.save, ".blend to save") if args.save else None
         import bpy
         cli.load_pickball()
         from pickball.addon.blender import drag as dragging
@@ -48,8 +48,8 @@ def main():
         obj = bpy.data.objects.get(args.object)
         if obj is None:
             raise cli.UsageError(f"no object named {args.object!r}")
-        if args.save and not Path(args.save).resolve().parent.is_dir():
-            raise cli.UsageError(f"cannot save to {args.save}: no such folder")
+        if obj.library is not None:
+            raise cli.UsageError(f"object {args.object!r} is linked from a library: it cannot be turned")
         w, h = args.resolution or views.render_size(scene)
         try:
             view = views.view_from_camera(scene, camera, w, h)
@@ -78,11 +78,23 @@ def main():
         "matrix_world": [cli.floats(row) for row in obj.matrix_world],
         "rotation_quaternion": cli.floats(obj.matrix_world.to_quaternion()),
     }
-    if args.save:
-        with cli.captured_output():
-            bpy.ops.wm.save_as_mainfile(filepath=str(Path(args.save).resolve()))
-    out.write(json.dumps(result) + "\n")
+    if save:
+        save_blend(bpy, save)
+    out.write(cli.json_line(result))
     out.flush()
+
+
+def save_blend(bpy, path):
+    """--save: the turned scene written whole to ``path`` (checked before any work), the file it
+    replaces kept as ``path``1 when Blender's "Save Versions" asks for one, as Blender saves."""
+    def write(tmp):
+        with cli.captured_output(show_on_error=True):
+            bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True)
+    try:
+        cli.write_atomic(path, write, backup=bpy.context.preferences.filepaths.save_version > 0)
+    except (OSError, RuntimeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc).strip().splitlines()[-1]
+        cli.fail(f"cannot save {path}: {reason}", status=1)
 
 
 if __name__ == "__main__":

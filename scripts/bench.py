@@ -101,6 +101,7 @@ def bench_scene(name, build, args, rng_seed, report):
     import bpy
     import numpy as np
     from mathutils import Vector
+
     from pickball.addon import picking, rays
     from pickball.addon.blender import cache as geometry_cache
     from pickball.addon.blender import pickables, views

@@ -201,6 +201,7 @@ def write_atomic(path, write, backup=False):
     target = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
     os.close(fd)
+    os.unlink(tmp)  # a fresh name for ``write`` (Blender would keep an existing file as a backup)
     try:
         write(tmp)
         if backup and target.is_file():

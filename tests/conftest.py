@@ -88,6 +88,13 @@ def _enable_traceback():
     return ""
 
 
+def pytest_configure(config):
+    """numpy's RuntimeWarnings (overflow, invalid value, division by zero) are errors in every
+    test: Pickball treats IEEE specials as data where it means to, and a warning anywhere else is
+    a defect a user would see on stderr (issue #9)."""
+    config.addinivalue_line("filterwarnings", "error::RuntimeWarning")
+
+
 def pytest_report_header(config):
     where = bpy.app.binary_path or "bpy module"
     return [f"blender: {bpy.app.version_string} ({where}), PICKBALL_SEED={SEED}",
