@@ -71,12 +71,15 @@ def project_to_sphere(q):
 
 def rotation_between(v_i, v_j):
     """"The rotation axis is obtained by taking the cross product of v_i and v_{i+1}"; "the
-    rotation angle ... from the dot product": θ = acos(v_i · v_{i+1}), the dot clamped to [−1, 1]
-    (round-off can push it past 1).  Returns (unit axis, θ); the axis is (0, 0, 0) with θ = 0 when
-    the two points coincide, and any axis perpendicular to both when they are opposite (θ = π)."""
+    rotation angle ... from the dot product": θ = acos(v_i · v_{i+1}) (computed with the cross
+    product's length too, see below: no dot past 1 to clamp).  Returns (unit axis, θ); the axis
+    is (0, 0, 0) with θ = 0 when the two points coincide, and any axis perpendicular to both when
+    they are opposite (θ = π)."""
     axis = np.cross(v_i, v_j)
     length = float(np.linalg.norm(axis))
-    angle = math.acos(max(-1.0, min(1.0, float(np.dot(v_i, v_j)))))
+    # arccos(v_i · v_{i+1}) as atan2(|v_i × v_{i+1}|, v_i · v_{i+1}): the same angle for unit
+    # vectors, and accurate where arccos is not (a step of 1e-9 rad would come out 1.5e-8)
+    angle = math.atan2(length, float(np.dot(v_i, v_j)))
     if length < 1e-12:
         if angle < math.pi / 2:
             return np.zeros(3), 0.0

@@ -21,7 +21,7 @@ all of them.  (The single ray walks the cluster hierarchy instead: ``clusters``.
 import numpy as np
 
 from . import bounds, rays, triangles
-from .picking import MODES, PickScene, distance
+from .picking import IEEE_SPECIALS_ARE_DATA, MODES, PickScene, distance, volume_point
 from .vec3 import dot3
 
 PAIRS_PER_CHUNK = 1_000_000  # (pixel, triangle) pairs held at once
@@ -96,9 +96,11 @@ def _object_hits(view, item, origins, directions, progress=None):
     pixels = (np.arange(by0, by1)[:, None] * width + np.arange(bx0, bx1)).ravel()
     s_all = rays.transform_points(item.inverse_world, origins[pixels])   # step 3, for those rays
     d_all = rays.transform_vectors(item.inverse_world, directions[pixels])
-    # the object's own volumes (step 4)
-    ok = np.isfinite(bounds.ray_sphere(s_all, d_all, geo.sphere_centre, geo.sphere_radius)) & \
-        np.isfinite(bounds.ray_aabb(s_all, d_all, geo.box_min, geo.box_max))
+    # the object's own volumes (step 4), as PickScene.bounds_t tests them for the single ray
+    t_sphere, t_box = bounds.ray_volumes(s_all, d_all, geo.sphere_centre, geo.sphere_radius, geo.box_min, geo.box_max)
+    ok = np.isfinite(t_sphere) & np.isfinite(t_box)
+    # step 5 from a start near the geometry, as clusters.nearest solves it for the single ray
+    t_shift, s_near = rays.start_near(s_all, d_all, geo.sphere_centre)
     n = len(pixels)
     best_t, best_k, best_depth = np.full(n, np.inf), np.full(n, -1, dtype=np.int64), np.full(n, np.inf)
     best_u, best_v = np.zeros(n), np.zeros(n)
@@ -118,7 +120,7 @@ def _object_hits(view, item, origins, directions, progress=None):
         keep = ok[pix]
         pix, tri = pix[keep], tri[keep]
         a, b, c = geo.tri_a[tri], geo.tri_b[tri], geo.tri_c[tri]
-        t, u, v = triangles.ray_triangles(s_all[pix], d_all[pix], a, b, c)
+        t, u, v = triangles.ray_triangles(s_near[pix], d_all[pix], a, b, c, -t_shift[pix])
         hit = np.isfinite(t)
         pix, tri, t, u, v = pix[hit], tri[hit], t[hit], u[hit], v[hit]
         if not len(pix):
@@ -132,7 +134,8 @@ def _object_hits(view, item, origins, directions, progress=None):
         pix, tri, t, u, v, depth = pix[first], tri[first], t[first], u[first], v[first], depth[first]
         better = (depth < best_depth[pix]) | ((depth == best_depth[pix]) & (tri < best_k[pix]))
         pp = pix[better]
-        best_t[pp], best_k[pp], best_u[pp], best_v[pp] = t[better], tri[better], u[better], v[better]
+        best_t[pp], best_k[pp] = t_shift[pp] + t[better], tri[better]
+        best_u[pp], best_v[pp] = u[better], v[better]
         best_depth[pp] = depth[better]
         if progress:
             progress(len(chunk), len(tris))
@@ -189,12 +192,9 @@ def _volume_hits(view, item, origins, directions, mode):
     pixels = (np.arange(by0, by1)[:, None] * int(view.width) + np.arange(bx0, bx1)).ravel()
     s = rays.transform_points(item.inverse_world, origins[pixels])   # step 3, for those rays
     d = rays.transform_vectors(item.inverse_world, directions[pixels])
-    if mode == "sphere":
-        t = bounds.ray_sphere(s, d, geo.sphere_centre, geo.sphere_radius)
-    else:
-        t = bounds.ray_aabb(s, d, geo.box_min, geo.box_max)
+    t, p = volume_point(s, d, geo, mode)
     found = np.isfinite(t)
-    return pixels[found], s[found] + t[found, None] * d[found]
+    return pixels[found], p[found]
 
 
 def pick_map(items, view, progress=None, mode="exact"):
@@ -204,7 +204,11 @@ def pick_map(items, view, progress=None, mode="exact"):
     triangles, or a bounding volume only); and the items, in index order."""
     if mode not in MODES:
         raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
-    scene = PickScene.of(items)
+    with np.errstate(**IEEE_SPECIALS_ARE_DATA):
+        return _pick_map(PickScene.of(items), view, progress, mode)
+
+
+def _pick_map(scene, view, progress, mode):
     scene.load()
     origins, directions, _, _ = pixel_rays(view)
     n = len(origins)

@@ -12,6 +12,7 @@ it leaves.  Tests return t (``inf`` for a miss) so the callers can compare and c
 
 import numpy as np
 
+from . import rays
 from .vec3 import cross3, dot3, max3, min3
 
 #: Bounding volumes are padded by this fraction of their size, so a triangle hit on the very rim
@@ -117,8 +118,9 @@ def ray_sphere_quadratic(s, d, centre, radius):
     return a, b, c, disc
 
 
-def ray_sphere(s, d, centre, radius):
-    """The smallest positive root t = (−b ± √(b² − 4ac)) / 2a, or inf.
+def ray_sphere(s, d, centre, radius, t_min=0.0):
+    """The smallest positive root t = (−b ± √(b² − 4ac)) / 2a, or inf (positive: beyond
+    ``t_min``, 0 unless the ray is written from another start, ``rays.start_near``).
 
     "Three cases determined by the discriminant": < 0 the ray misses, = 0 it touches, > 0 it
     crosses.  A ray starting inside (c < 0) has one negative root: it hits where it leaves."""
@@ -129,7 +131,7 @@ def ray_sphere(s, d, centre, radius):
         q = -0.5 * (b + np.copysign(root, b))
         t1, t2 = q / a, c / q
         t_near, t_far = np.minimum(t1, t2), np.maximum(t1, t2)
-        t = np.where(t_near > 0.0, t_near, np.where(t_far > 0.0, t_far, np.inf))
+        t = np.where(t_near > t_min, t_near, np.where(t_far > t_min, t_far, np.inf))
     return np.where((disc >= 0.0) & (a > 0.0) & np.isfinite(t), t, np.inf)
 
 
@@ -152,11 +154,25 @@ def ray_aabb_slabs(s, d, lo, hi):
     return enter, leave
 
 
-def ray_aabb(s, d, lo, hi):
+def ray_aabb(s, d, lo, hi, t_min=0.0):
     """The smallest positive t where the ray meets the box, or inf: the slabs' intervals
     intersected, [max enter, min exit]; if max enter ≤ 0 < min exit the ray starts inside and hits
-    where it leaves."""
+    where it leaves.  (Positive: beyond ``t_min``, as in ``ray_sphere``.)"""
     enter, leave = ray_aabb_slabs(s, d, lo, hi)
     t_in, t_out = max3(enter), min3(leave)
-    hit = (t_in <= t_out) & (t_out > 0.0)
-    return np.where(hit, np.where(t_in > 0.0, t_in, t_out), np.inf)
+    hit = (t_in <= t_out) & (t_out > t_min)
+    return np.where(hit, np.where(t_in > t_min, t_in, t_out), np.inf)
+
+
+def ray_volumes(s, d, centre, radius, lo, hi, mode="exact"):
+    """Step 4 for rays (s, d) against bounding volumes (the sphere about ``centre``, the box
+    [lo, hi]; any shapes that broadcast): each one's smallest positive t (inf: missed; 0 for the
+    volume a mode does not test: "sphere" and "box" test one, "exact" both).  Solved from the
+    rays' start near the sphere's centre (``rays.start_near``), so that a small volume seen from
+    far keeps its digits; returns t along the rays as given."""
+    t_shift, near = rays.start_near(s, d, centre)
+    zero = np.zeros(np.shape(t_shift))
+    with np.errstate(over="ignore", invalid="ignore"):
+        t_sphere = ray_sphere(near, d, centre, radius, -t_shift) + t_shift if mode != "box" else zero
+        t_box = ray_aabb(near, d, lo, hi, -t_shift) + t_shift if mode != "sphere" else zero
+    return t_sphere, t_box

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import bounds, triangles
+from . import bounds, rays, triangles
 from .vec3 import max3, min3
 
 LEAF = 16
@@ -127,15 +127,15 @@ def _slab(s, inv_d, lo, hi):
     return max3(np.minimum(t0, t1)), min3(np.maximum(t0, t1))
 
 
-def leaf_candidates(s, d, clusters):
-    """The leaf clusters the ray may hit, nearest entry first: (indices, entry t)."""
+def leaf_candidates(s, d, clusters, t_min=0.0):
+    """The leaf clusters the ray may hit beyond ``t_min``, nearest entry first: (indices, entry t)."""
     with np.errstate(divide="ignore"):
         inv_d = 1.0 / d
     nodes = np.arange(len(clusters.lows[0]))
     last = len(clusters.lows) - 1
     for level in range(last + 1):
         t_in, t_out = _slab(s, inv_d, clusters.lows[level][nodes], clusters.highs[level][nodes])
-        keep = (t_in <= t_out) & (t_out > 0.0)
+        keep = (t_in <= t_out) & (t_out > t_min)
         nodes, t_in = nodes[keep], t_in[keep]
         if level < last:
             size = len(clusters.lows[level + 1])
@@ -143,8 +143,8 @@ def leaf_candidates(s, d, clusters):
             nodes = nodes[nodes < size]
     # the leaves' spheres: the quadratic's discriminant and its far root must allow a hit
     a, b, _, disc = bounds.ray_sphere_quadratic(s, d, clusters.centres[nodes], clusters.radii[nodes])
-    keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 0.0)
-    nodes, t_in = nodes[keep], np.maximum(t_in[keep], 0.0)
+    keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 2.0 * a * t_min)  # the far root > t_min
+    nodes, t_in = nodes[keep], np.maximum(t_in[keep], t_min)
     order = np.argsort(t_in, kind="stable")
     return nodes[order], t_in[order]
 
@@ -157,17 +157,24 @@ ENTRY_SLACK = 1e-9
 
 def nearest(s, d, geometry):
     """The nearest triangle hit, as ``triangles.nearest_hit`` finds it over all of them, by way of
-    the hierarchy: (sorted index, t, u, v) or None."""
-    nodes, entry = leaf_candidates(s, d, geometry.clusters)
+    the hierarchy: (sorted index, t, u, v) or None.  Solved from ``rays.start_near`` the
+    geometry's bounding-sphere centre, for t' = t − t_shift (t is returned)."""
+    t_shift, s = rays.start_near(s, d, geometry.sphere_centre)
+    t_shift = float(t_shift)
+    nodes, entry = leaf_candidates(s, d, geometry.clusters, -t_shift)
     best = None
     n = len(geometry.tri_a)
     for start in range(0, len(nodes), BATCH):
-        if best is not None and entry[start] > best[2] * (1.0 + ENTRY_SLACK):
+        if best is not None and entry[start] > best[2] + ENTRY_SLACK * (abs(best[2]) + t_shift):
             break
         batch = nodes[start:start + BATCH]
         idx = (batch[:, None] * LEAF + np.arange(LEAF)).ravel()
         idx = idx[idx < n]
-        found = triangles.nearest_hit(s, d, geometry.tri_a[idx], geometry.tri_b[idx], geometry.tri_c[idx], idx)
+        found = triangles.nearest_hit(s, d, geometry.tri_a[idx], geometry.tri_b[idx], geometry.tri_c[idx], idx,
+                                      -t_shift)
         if found is not None and (best is None or found[:2] < best[:2]):
             best = found  # the smallest depth first; at the same depth (a shared edge) the lower index
-    return None if best is None else best[1:]
+    if best is None:
+        return None
+    _, k, t, u, v = best
+    return k, t_shift + t, u, v

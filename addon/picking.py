@@ -158,9 +158,8 @@ class PickScene:
     def bounds_t(self, s, d, mode, rows=slice(None)):
         """Step 4 for every item (or those ``rows``; s and d are theirs): the sphere's and the
         box's smallest positive t (inf: missed; 0 for a volume the mode does not test)."""
-        n = len(self.radii[rows])
-        t_sphere = bounds.ray_sphere(s, d, self.centres[rows], self.radii[rows]) if mode != "box" else np.zeros(n)
-        t_box = bounds.ray_aabb(s, d, self.box_min[rows], self.box_max[rows]) if mode != "sphere" else np.zeros(n)
+        t_sphere, t_box = bounds.ray_volumes(s, d, self.centres[rows], self.radii[rows], self.box_min[rows],
+                                             self.box_max[rows], mode)
         empty = self.empty[rows]
         return np.where(empty, np.inf, t_sphere), np.where(empty, np.inf, t_box)
 
@@ -173,8 +172,9 @@ def world_normal(normal_object, inverse_world):
     return n / length if length > 0 else n
 
 
-def item_hit(item, s, d, mode, t_sphere, t_box, origin_w):
-    """Step 5 for one item whose bounding volumes the ray passed: its nearest Hit, or None."""
+def item_hit(item, s, d, mode, origin_w):
+    """Step 5 for one item whose bounding volumes the ray passed: its nearest Hit, or None (in a
+    volume mode, the point on that volume)."""
     geo = item.geometry
     if mode == "exact":
         found = clusters.nearest(s, d, geo)
@@ -187,8 +187,7 @@ def item_hit(item, s, d, mode, t_sphere, t_box, origin_w):
         n_obj = cross3(b - a, c - a)
         polygon, tri, bary = int(geo.polygon[k]), int(geo.triangle[k]), (u, v, w)
     else:
-        t = t_sphere if mode == "sphere" else t_box
-        p = s + t * d
+        t, p = volume_point(s, d, geo, mode)
         if mode == "sphere":
             n_obj = p - geo.sphere_centre
         else:  # the box face the point lies on
@@ -204,17 +203,47 @@ def item_hit(item, s, d, mode, t_sphere, t_box, origin_w):
                bary, float(t), item=item)
 
 
+def volume_point(s, d, geo, mode):
+    """Where rays (s, d) (one or many) first meet ``geo``'s bounding sphere ("sphere") or box
+    ("box"): (t, the point in object space; inf and NaN for a miss), solved from the start near
+    the sphere's centre (``rays.start_near``) as ``bounds.ray_volumes`` tests it, the point taken
+    from there too."""
+    t_shift, near = rays.start_near(s, d, geo.sphere_centre)
+    if mode == "sphere":
+        t = bounds.ray_sphere(near, d, geo.sphere_centre, geo.sphere_radius, -t_shift)
+    else:
+        t = bounds.ray_aabb(near, d, geo.box_min, geo.box_max, -t_shift)
+    return t_shift + t, near + t[..., None] * d
+
+
 def distance(p, q):
     """|p − q| over the last axis, written out (see ``vec3``)."""
     diff = np.asarray(p, dtype=float) - q
     return np.sqrt(dot3(diff, diff))
 
 
+#: Infinities and NaNs are data in the pipeline, not accidents: a test whose numbers overflow or
+#: divide by zero (a ray parallel to a slab, a ray too far out to be computed) answers "no hit",
+#: and every result is checked for being finite.  So numpy keeps quiet about them (a warning on a
+#: user's stderr says nothing they can act on): ``np.errstate(**IEEE_SPECIALS_ARE_DATA)``.
+IEEE_SPECIALS_ARE_DATA = {"over": "ignore", "invalid": "ignore", "divide": "ignore", "under": "ignore"}
+
+#: A direction longer or shorter than this (its largest component) is scaled into range by a
+#: power of two, exactly: its volume tests would overflow or underflow (t = 1/d_x).
+DIRECTION_RANGE = (2.0 ** -200, 2.0 ** 200)
+
+
 def check_ray(origin_w, direction_w):
+    """A world ray as two float64 3-vectors: ValueError unless both are finite and the direction
+    is not zero.  A direction out of ``DIRECTION_RANGE`` comes back scaled into it (t then counts
+    along the scaled direction; the ray is the same)."""
     origin_w = np.asarray(origin_w, dtype=float).reshape(3)
     direction_w = np.asarray(direction_w, dtype=float).reshape(3)
     if not (np.isfinite(origin_w).all() and np.isfinite(direction_w).all()) or not direction_w.any():
         raise ValueError("a ray needs a finite origin and a finite, non-zero direction")
+    big = float(np.abs(direction_w).max())
+    if not DIRECTION_RANGE[0] <= big <= DIRECTION_RANGE[1]:
+        direction_w = np.ldexp(direction_w, -np.frexp(big)[1])  # largest component into [0.5, 1)
     return origin_w, direction_w
 
 
@@ -226,7 +255,11 @@ def hits_along(items, origin_w, direction_w, mode="exact"):
     if mode not in MODES:
         raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
     origin_w, direction_w = check_ray(origin_w, direction_w)
-    scene = PickScene.of(items)
+    with np.errstate(**IEEE_SPECIALS_ARE_DATA):
+        return _hits_along(PickScene.of(items), origin_w, direction_w, mode)
+
+
+def _hits_along(scene, origin_w, direction_w, mode):
     if not scene.items:
         return [], []
     s, d = scene.object_rays(origin_w, direction_w)
@@ -242,7 +275,7 @@ def hits_along(items, origin_w, direction_w, mode="exact"):
     passed = [scene.items[k].label for k in passed_idx]
     found = []
     for k in passed_idx:
-        hit = item_hit(scene.items[k], s[k], d[k], mode, t_sphere[k], t_box[k], origin_w)
+        hit = item_hit(scene.items[k], s[k], d[k], mode, origin_w)
         if hit is not None:
             found.append(hit)
     found.sort(key=lambda h: h.distance)

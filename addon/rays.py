@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .vec3 import dot3, two_product, two_sum
+
 
 @dataclass(frozen=True)
 class View:
@@ -171,6 +173,23 @@ def object_ray(origin_w, direction_w, inv_world):
     compared by world distance.)
     """
     return transform_points(inv_world, origin_w), transform_vectors(inv_world, direction_w)
+
+
+def start_near(s, d, centre):
+    """The ray s + t d written from another start: where it passes closest to ``centre`` (an
+    object's bounding-sphere centre), never backwards.  Returns (t_shift, s + t_shift d), the new
+    start computed in twice float64's precision (``vec3.two_product``, ``two_sum``): the same ray
+    to within 1e-32 of its length scale, where plain float64 would move it sideways by 1e-16.
+
+    Steps 4 and 5 are solved from there, for t' = t − t_shift (so t > 0 is t' > −t_shift): from a
+    start 1 away, a mesh 1e-13 across is 13 of float64's 16 digits down, and its volume tests and
+    Cramer's triple products lose them; from a start beside it they keep them all."""
+    s = np.asarray(s, dtype=float)
+    d = np.asarray(d, dtype=float)
+    t_shift = np.maximum(-dot3(s - centre, d) / dot3(d, d), 0.0)
+    p, p_err = two_product(t_shift[..., None], d)
+    q, q_err = two_sum(s, p)
+    return t_shift, q + (q_err + p_err)
 
 
 def transform_vectors(m, v):

@@ -19,6 +19,7 @@ ray casts the test is two-sided: the sign of |d A B| (which side the ray comes f
 
 import numpy as np
 
+from .rays import start_near
 from .vec3 import dot3
 
 #: |d A B| below this fraction of |d|·|A|·|B| means the ray is parallel to the triangle's plane or
@@ -64,13 +65,13 @@ def cramer_determinants(s, d, a, b, c):
     return _cramer(s, d, a, b, c)[:4]
 
 
-def ray_triangles(s, d, a, b, c):
+def ray_triangles(s, d, a, b, c, t_min=0.0):
     """Intersect one ray with every triangle: (t, u, v) per triangle, t = inf where it misses.
 
     s, d: (3,), the ray s + t d (d need not be unit length), or one ray per triangle.
     a, b, c: (T, 3) vertices.  A hit needs a unique solution (see PARALLEL_EPS), u ≥ 0, v ≥ 0,
-    u + v ≤ 1 and t > 0.  Barycentric weights of the hit point p = u a + v b + w c are
-    (u, v, 1 − u − v).
+    u + v ≤ 1 and t > ``t_min`` (0: "the smallest positive t"; −t_shift for ``rays.start_near``).
+    Barycentric weights of the hit point p = u a + v b + w c are (u, v, 1 − u − v).
     """
     det, det_t, det_u, det_v, norms = _cramer(s, d, a, b, c)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -79,7 +80,7 @@ def ray_triangles(s, d, a, b, c):
         t = det_t * inv
         u = det_u * inv
         v = det_v * inv
-        inside = solvable & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t > 0.0) & np.isfinite(t)
+        inside = solvable & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t > t_min) & np.isfinite(t)
     return np.where(inside, t, np.inf), u, v
 
 
@@ -100,14 +101,14 @@ def depth_along(d, a, b, c, u, v):
     return dot3(barycentric_point(a, b, c, u, v), np.asarray(d, dtype=float))
 
 
-def nearest_hit(s, d, a, b, c, index=None):
+def nearest_hit(s, d, a, b, c, index=None, t_min=0.0):
     """The triangle hit first: (depth, index, t, u, v), or None when the ray hits none: of the
     triangles hit, the smallest ``depth_along`` (the smallest t), and of those at the same depth
     (an edge two share) the lowest number in ``index`` (default 0, 1, ...), so the answer does not
     depend on the order the triangles come in."""
     if len(a) == 0:
         return None
-    t, u, v = ray_triangles(s, d, a, b, c)
+    t, u, v = ray_triangles(s, d, a, b, c, t_min)
     hit = np.flatnonzero(np.isfinite(t))
     if not len(hit):
         return None
@@ -119,11 +120,20 @@ def nearest_hit(s, d, a, b, c, index=None):
     return float(depth[k]), int(number[k]), float(t[i]), float(u[i]), float(v[i])
 
 
-def nearest_triangle(s, d, a, b, c, index=None):
+def nearest_triangle(s, d, a, b, c, index=None, centre=None):
     """"Choose the point with the smallest positive t": the triangle hit first, as (index, t, u, v),
-    or None when the ray hits none (see ``nearest_hit`` for the order and its ties)."""
-    found = nearest_hit(s, d, a, b, c, index)
-    return None if found is None else found[1:]
+    or None when the ray hits none (see ``nearest_hit`` for the order and its ties).  With
+    ``centre``, solved from the ray's start near it (``rays.start_near``), as the cluster walk
+    solves it (``clusters.nearest``, from the geometry's sphere centre): the same numbers."""
+    t_shift = 0.0
+    if centre is not None:
+        t_shift, s = start_near(s, d, centre)
+        t_shift = float(t_shift)
+    found = nearest_hit(s, d, a, b, c, index, -t_shift)
+    if found is None:
+        return None
+    _, k, t, u, v = found
+    return k, t_shift + t, u, v
 
 
 def triangle_normals(a, b, c):

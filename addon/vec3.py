@@ -29,3 +29,25 @@ def max3(x):
 
 def min3(x):
     return np.minimum(np.minimum(x[..., 0], x[..., 1]), x[..., 2])
+
+
+def two_sum(a, b):
+    """a + b as (s, e) with s = fl(a + b) and s + e = a + b exactly (Knuth's TwoSum)."""
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+def two_product(a, b):
+    """a · b as (p, e) with p = fl(a b) and p + e = a b exactly (Dekker's product, by splitting
+    each factor into halves of 26 bits)."""
+    p = a * b
+    ah, al = _split(a)
+    bh, bl = _split(b)
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def _split(a):
+    c = 134217729.0 * a  # 2^27 + 1
+    hi = c - (c - a)
+    return hi, a - hi

@@ -285,11 +285,15 @@ class ArcballDrag:
         restore_rotation(self.obj, self.saved)
 
     def keyframe_if_auto(self, scene):
-        """Auto-keying (``tool_settings.use_keyframe_insert_auto``): key the rotation property."""
-        if scene.tool_settings.use_keyframe_insert_auto:
-            self.obj.keyframe_insert(rotation_path(self.obj))
-            return True
-        return False
+        """Auto-keying (``tool_settings.use_keyframe_insert_auto``): key the rotation property as
+        Blender's transforms do, with the scene's keyframe type, and in the Replace mode only
+        where a key already is.  Returns whether auto-keying is on."""
+        settings = scene.tool_settings
+        if not settings.use_keyframe_insert_auto:
+            return False
+        options = {"INSERTKEY_REPLACE"} if settings.auto_keying_mode == "REPLACE_KEYS" else set()
+        self.obj.keyframe_insert(rotation_path(self.obj), options=options, keytype=settings.keyframe_type)
+        return True
 
     def header(self):
         """The header text while dragging: angle and axis, constraint, snapping, precision."""

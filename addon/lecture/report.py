@@ -88,7 +88,12 @@ def pick_report(view, items, x_s, y_s, mode="exact", *, read_all=True, max_objec
         raise ValueError(f"mode must be one of {', '.join(picking.MODES)}, not {mode!r}")
     if conventions not in FORMS:
         raise ValueError(f"conventions must be one of {', '.join(FORMS)}, not {conventions!r}")
-    x_s, y_s = float(x_s), float(y_s)
+    with np.errstate(**picking.IEEE_SPECIALS_ARE_DATA):
+        report = _pick_report(view, items, float(x_s), float(y_s), mode, read_all, max_objects)
+    return lecture_form(report) if conventions == "lecture" else report
+
+
+def _pick_report(view, items, x_s, y_s, mode, read_all, max_objects):
     w, h = float(view.width), float(view.height)
     x_region, y_region = conv.region_from_screen(x_s, y_s, h)
     x_ndc, y_ndc = rays.normalized_device_xy(x_s, y_s, w, h)
@@ -141,7 +146,7 @@ def pick_report(view, items, x_s, y_s, mode="exact", *, read_all=True, max_objec
                        "triangle": x.triangle} for x in found]
     report["bounds_passed"] = list(passed)
     report["agrees"] = _agrees(report, hit)
-    return lecture_form(report) if conventions == "lecture" else report
+    return report
 
 
 def _projection(view):
