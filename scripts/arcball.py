@@ -33,37 +33,46 @@ def parse(argv):
     return args
 
 
+def set_up(args):
+    """Load the scene, find the camera and the object, make the view and the drag:
+    (scene, obj, view, drag).  UsageError for anything wrong, before any turn."""
+    import bpy
+    cli.load_pickball()
+    from pickball.addon.blender import drag as dragging
+    from pickball.addon.blender import meshes, pickables, views
+
+    scene = cli.load_scene(bpy, args.blend)
+    camera = cli.find_camera(bpy, scene, args.camera)
+    obj = bpy.data.objects.get(args.object)
+    if obj is None:
+        raise cli.UsageError(f"no object named {args.object!r}")
+    if obj.library is not None:
+        raise cli.UsageError(f"object {args.object!r} is linked from a library: it cannot be turned")
+    w, h = args.resolution or views.render_size(scene)
+    try:
+        view = views.view_from_camera(scene, camera, w, h)
+    except ValueError as exc:
+        raise cli.UsageError(str(exc)) from None
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    geometry = (meshes.read_geometry(obj.evaluated_get(depsgraph))
+                if obj.type in pickables.GEOMETRY_TYPES else None)
+    try:
+        drag = dragging.ArcballDrag(obj, view, args.points[0], args.ball, geometry)
+    except ValueError as exc:
+        raise cli.UsageError(str(exc)) from None
+    return scene, obj, view, drag
+
+
 def main():
     out = cli.json_stdout()
     try:
         args = parse(cli.arguments())
         save = cli.check_output(args.save, ".blend to save") if args.save else None
-        import bpy
-        cli.load_pickball()
-        from pickball.addon.blender import drag as dragging
-        from pickball.addon.blender import meshes, pickables, views
-
-        scene = cli.load_scene(bpy, args.blend)
-        camera = cli.find_camera(bpy, scene, args.camera)
-        obj = bpy.data.objects.get(args.object)
-        if obj is None:
-            raise cli.UsageError(f"no object named {args.object!r}")
-        if obj.library is not None:
-            raise cli.UsageError(f"object {args.object!r} is linked from a library: it cannot be turned")
-        w, h = args.resolution or views.render_size(scene)
-        try:
-            view = views.view_from_camera(scene, camera, w, h)
-        except ValueError as exc:
-            raise cli.UsageError(str(exc)) from None
-        depsgraph = bpy.context.evaluated_depsgraph_get()
-        geometry = (meshes.read_geometry(obj.evaluated_get(depsgraph))
-                    if obj.type in pickables.GEOMETRY_TYPES else None)
-        try:
-            drag = dragging.ArcballDrag(obj, view, args.points[0], args.ball, geometry)
-        except ValueError as exc:
-            raise cli.UsageError(str(exc)) from None
+        with cli.setup_messages():
+            scene, obj, view, drag = set_up(args)
     except cli.UsageError as exc:
         cli.fail(str(exc))
+    import bpy
 
     for x, y in args.points[1:]:
         drag.move(x, y)
@@ -72,7 +81,7 @@ def main():
     result = {
         "object": obj.name,
         "ball": args.ball,
-        "resolution": [w, h],
+        "resolution": [int(view.width), int(view.height)],
         "steps": [{"axis_camera": cli.floats(a_c), "axis_object": cli.floats(a_o), "angle": float(angle)}
                   for a_c, a_o, angle in drag.steps],
         "matrix_world": [cli.floats(row) for row in obj.matrix_world],

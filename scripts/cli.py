@@ -40,6 +40,17 @@ class UsageError(Exception):
     """A mistake in what the user asked for: reported in one line, exit status 2."""
 
 
+class BlendError(UsageError):
+    """A .blend that cannot be read: Blender's own messages say why, before our one line."""
+
+
+def setup_messages():
+    """Hold back Blender's messages while a script sets up (loads its scene, checks its inputs):
+    a bad input is then one line of ours, and only a .blend that cannot be read (``BlendError``)
+    or a crash shows what Blender said."""
+    return captured_output(show_on_error=lambda exc: isinstance(exc, BlendError))
+
+
 #: What a negative number looks like on a command line: argparse's own pattern knows -5 and -.5,
 #: not -1e2 or -inf (which it takes for unknown options).
 NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
@@ -286,9 +297,10 @@ HOLDER = ("import sys; data = sys.stdin.buffer.read(); "
 @contextlib.contextmanager
 def captured_output(show_on_error=False):
     """Blender's own messages while the block runs (fd 1 and 2, C code included) are held back,
-    so a success prints nothing of them; with ``show_on_error`` they reach stderr if the block
-    raises, and they always do if Blender crashes in it (they go to a holder process, which
-    outlives a crash)."""
+    so a success prints nothing of them; with ``show_on_error`` (True, or a test of the exception)
+    they reach stderr if the block raises, and they always do if Blender crashes in it (they go to
+    a holder process, which outlives a crash).  Blocks nest: an inner one that shows its messages
+    passes them on to the outer one."""
     sys.stdout.flush()
     sys.stderr.flush()
     try:
@@ -303,8 +315,8 @@ def captured_output(show_on_error=False):
     failed = False
     try:
         yield
-    except BaseException:
-        failed = True
+    except BaseException as exc:
+        failed = show_on_error(exc) if callable(show_on_error) else show_on_error
         raise
     finally:
         sys.stdout.flush()
@@ -313,7 +325,7 @@ def captured_output(show_on_error=False):
         os.dup2(saved[1], 2)
         os.close(saved[0])
         os.close(saved[1])
-        show = failed and show_on_error
+        show = failed
         if holder is not None:
             if not show:
                 sink.write(HELD_BACK)
@@ -337,7 +349,7 @@ def open_blend(bpy, path):
             bpy.ops.wm.open_mainfile(filepath=str(p), load_ui=False)
     except RuntimeError as exc:
         reason = str(exc).strip().splitlines()[-1].removeprefix("Error: ")
-        raise UsageError(f"cannot read {path}: {reason}") from None
+        raise BlendError(f"cannot read {path}: {reason}") from None
 
 
 def blend_given_to_blender(argv=None):

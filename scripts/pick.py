@@ -108,6 +108,32 @@ def query_rays(queries, view, rays):
     return out
 
 
+def set_up(args, queries, pick_map):
+    """Load the scene, make the camera's view, check the pick map's size and compute every
+    query's ray: (scene, view or None, rays, seconds the load took).  UsageError for anything
+    wrong, before the first answer."""
+    import bpy
+    cli.load_pickball()
+    from pickball.addon import batch, rays
+    from pickball.addon.blender import views
+
+    started = time.perf_counter()
+    scene = cli.load_scene(bpy, args.blend)
+    load_s = time.perf_counter() - started
+    view = None
+    if any(kind == "pixel" for kind, _ in queries) or pick_map:
+        camera = cli.find_camera(bpy, scene, args.camera)
+        w, h = args.resolution or views.render_size(scene)
+        try:
+            view = views.view_from_camera(scene, camera, w, h)
+        except ValueError as exc:
+            raise cli.UsageError(str(exc)) from None
+    if pick_map:
+        cli.check_memory(view.width * view.height * batch.BYTES_PER_PIXEL,
+                         f"a pick map of {view.width:g} × {view.height:g} pixels")
+    return scene, view, query_rays(queries, view, rays), load_s
+
+
 def main():
     out = cli.json_stdout()
     try:
@@ -120,29 +146,14 @@ def main():
         for kind, q in queries:
             if kind == "ray" and not any(q[3:]):
                 raise cli.UsageError("a --ray direction must not be zero")
-        pixels = any(kind == "pixel" for kind, _ in queries) or bool(args.pick_map)
-        import bpy
-        cli.load_pickball()
-        from pickball.addon import batch, picking, rays
-        from pickball.addon.blender import pickables, views
-
-        started = time.perf_counter()
-        scene = cli.load_scene(bpy, args.blend)
-        load_s = time.perf_counter() - started
-        view = None
-        if pixels:
-            camera = cli.find_camera(bpy, scene, args.camera)
-            w, h = args.resolution or views.render_size(scene)
-            try:
-                view = views.view_from_camera(scene, camera, w, h)
-            except ValueError as exc:
-                raise cli.UsageError(str(exc)) from None
-        if pick_map:
-            cli.check_memory(view.width * view.height * batch.BYTES_PER_PIXEL,
-                             f"a pick map of {view.width:g} × {view.height:g} pixels")
-        world_rays = query_rays(queries, view, rays)
+        with cli.setup_messages():
+            scene, view, world_rays, load_s = set_up(args, queries, pick_map)
     except cli.UsageError as exc:
         cli.fail(str(exc))
+    import bpy
+
+    from pickball.addon import picking
+    from pickball.addon.blender import pickables
 
     times = []
     started = time.perf_counter()
