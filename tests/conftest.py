@@ -48,6 +48,12 @@ else:
         os.environ.pop(var, None)
 
 import bpy  # noqa: E402  (only now: bpy reads the variables above when it starts)
+from hypothesis import settings  # noqa: E402  (after bpy, as above)
+
+# Hypothesis the same on every run and build: a failure reproduces, and nothing is written into the
+# checkout (no example database).
+settings.register_profile("pickball", derandomize=True, deadline=None, database=None)
+settings.load_profile("pickball")
 
 
 def _check_user_dir():

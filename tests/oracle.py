@@ -3,7 +3,9 @@
 tests hold Pickball's answers against where Blender has no function of its own (the arcball)."""
 
 import math
+from fractions import Fraction
 
+import numpy as np
 from mathutils import Vector
 
 
@@ -15,3 +17,62 @@ def slide_vector(x, y, w, h):
     if qx * qx + qy * qy > 1:
         return Vector((qx, qy, 0)).normalized()
     return Vector((qx, qy, math.sqrt(1 - qx * qx - qy * qy)))
+
+
+def slide_vector_exact(x, y, w, h):
+    """``slide_vector`` for any finite x, y, in exact rational arithmetic (no overflow, whatever
+    the size): q = (2x/w − 1, 1 − 2y/h) as fractions, inside or outside the unit circle decided
+    exactly, the rim's direction scaled before it is rounded to floats.  A float64 numpy vector
+    (mathutils' vectors are float32)."""
+    qx = Fraction(2) * Fraction(x) / Fraction(w) - 1
+    qy = 1 - Fraction(2) * Fraction(y) / Fraction(h)
+    if qx * qx + qy * qy <= 1:
+        return np.array([float(qx), float(qy), math.sqrt(float(1 - qx * qx - qy * qy))])
+    big = max(abs(qx), abs(qy))
+    v = np.array([float(qx / big), float(qy / big), 0.0])
+    return v / np.linalg.norm(v)
+
+
+def angle_between(u, v):
+    """The angle between two vectors, in float64 (mathutils' vectors are float32)."""
+    return math.atan2(np.linalg.norm(np.cross(u, v)), float(np.dot(u, v)))
+
+
+def ray_triangle_exact(s, d, a, b, c):
+    """The lecture's ray–triangle system in exact rational arithmetic on the floats given:
+    (t, u, v) as Fractions (Cramer's rule on td + u(c − a) + v(c − b) = c − s), or None when the
+    ray is parallel to the triangle's plane.  A hit is u, v ≥ 0, u + v ≤ 1, t > 0 (``inside``)."""
+    s, d, a, b, c = ([Fraction(float(x)) for x in p] for p in (s, d, a, b, c))
+    A = [ci - ai for ci, ai in zip(c, a, strict=True)]
+    B = [ci - bi for ci, bi in zip(c, b, strict=True)]
+    S = [ci - si for ci, si in zip(c, s, strict=True)]
+
+    def det(x, y, z):
+        return (x[0] * (y[1] * z[2] - y[2] * z[1]) - y[0] * (x[1] * z[2] - x[2] * z[1])
+                + z[0] * (x[1] * y[2] - x[2] * y[1]))
+    den = det(d, A, B)
+    if den == 0:
+        return None
+    return det(S, A, B) / den, det(d, S, B) / den, det(d, A, S) / den
+
+
+def inside(tuv, slack=0):
+    """Whether exact (t, u, v) is a hit: u, v ≥ −slack, u + v ≤ 1 + slack, t > 0."""
+    if tuv is None:
+        return False
+    t, u, v = tuv
+    return u >= -slack and v >= -slack and u + v <= 1 + slack and t > 0
+
+
+def nearest_exact(s, d, a, b, c):
+    """The exact nearest hit of the ray over all triangles: (t, the indices hit at that t), or
+    None.  Several indices: the ray meets an edge or a vertex they share."""
+    hits = {}
+    for k in range(len(a)):
+        tuv = ray_triangle_exact(s, d, a[k], b[k], c[k])
+        if inside(tuv):
+            hits[k] = tuv[0]
+    if not hits:
+        return None
+    t = min(hits.values())
+    return t, sorted(k for k, tk in hits.items() if tk == t)

@@ -5,10 +5,7 @@ driven by stand-in events, and scripts/arcball.py."""
 
 import json
 import math
-import subprocess
-import sys
 from itertools import pairwise
-from pathlib import Path
 from types import SimpleNamespace
 
 import bpy
@@ -18,9 +15,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from mathutils import Matrix, Quaternion, Vector
 
+import commands
 import oracle
 
-REPO = Path(__file__).resolve().parent.parent
 W, H = 640, 480
 
 
@@ -372,17 +369,8 @@ def test_object_gone_mid_drag(pb, session):
 
 # --- scripts/arcball.py ------------------------------------------------------------------------
 
-BINARY = bool(bpy.app.binary_path) and Path(bpy.app.binary_path).name.startswith("blender")
-
-
 def run_arcball(args, blend):
-    if BINARY:
-        cmd = [bpy.app.binary_path, "--background", "--factory-startup", str(blend),
-               "--python", str(REPO / "scripts" / "arcball.py"), "--", *args]
-    else:
-        cmd = [sys.executable, str(REPO / "scripts" / "arcball.py"), "--blend", str(blend), *args]
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    return p.returncode, p.stdout, p.stderr
+    return commands.run("arcball.py", args, blend)
 
 
 def test_arcball_script(pb, camera_view, tmp_path):

@@ -3,8 +3,6 @@
 (``python scripts/pick.py --blend ...``) on the bpy builds, and under a blender binary
 (``blender --background SCENE.blend --python scripts/pick.py -- ...``) on the binary build."""
 
-import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -14,24 +12,12 @@ import numpy as np
 import pytest
 from mathutils import Vector
 
-REPO = Path(__file__).resolve().parent.parent
-PICK = REPO / "scripts" / "pick.py"
-BINARY = bool(bpy.app.binary_path) and not getattr(bpy.app, "is_module", False) \
-    and Path(bpy.app.binary_path).name.startswith("blender")
+import commands
 
 
-def run(args, blend=None, form=None):
+def run(args, blend=None):
     """Run pick.py the way this build runs it; returns (returncode, stdout, stderr)."""
-    if BINARY:
-        cmd = [bpy.app.binary_path, "--background", "--factory-startup"]
-        if blend is not None:
-            cmd.append(str(blend))
-        cmd += ["--python", str(PICK), "--", *args]
-    else:
-        cmd = [sys.executable, str(PICK)] + (["--blend", str(blend)] if blend is not None else []) + args
-    env = dict(os.environ)
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
-    return p.returncode, p.stdout, p.stderr
+    return commands.run("pick.py", args, blend)
 
 
 @pytest.fixture(scope="module")
@@ -57,10 +43,6 @@ def blend(tmp_path_factory, pb):
     return path
 
 
-def lines(stdout):
-    return [json.loads(line) for line in stdout.splitlines()]
-
-
 def test_pixels_and_rays_agree_with_scene_ray_cast(pb, blend, tmp_path):
     """Stdout is JSON only, one object per query in order; each answer is Blender's."""
     bpy.ops.wm.open_mainfile(filepath=str(blend))
@@ -79,7 +61,7 @@ def test_pixels_and_rays_agree_with_scene_ray_cast(pb, blend, tmp_path):
     args += ["--pixels-file", str(pixels_file)]
     code, out, err = run(args, blend)
     assert code == 0, err
-    answers = lines(out)
+    answers = commands.lines(out)
     queries = [("pixel", p) for p in pixels[:10]] + [("ray", r) for r in rays] + \
               [("pixel", p) for p in pixels[10:]]
     assert len(answers) == len(queries)
@@ -111,7 +93,7 @@ def test_modes_and_camera_options(pb, blend):
     code, out, err = run(["--mode", "sphere", "--pixel", "80", "45", "--camera", "Camera",
                           "--resolution", "640", "360"], blend)
     assert code == 0, err
-    (answer,) = lines(out)
+    (answer,) = commands.lines(out)
     assert answer["hit"] and answer["polygon"] is None and answer["bounds_passed"]
 
 
@@ -130,14 +112,7 @@ def test_modes_and_camera_options(pb, blend):
     ([], "nothing to pick"),
 ])
 def test_bad_input_is_one_line_exit_2(pb, blend, args, message):
-    code, out, err = run(args, blend)
-    assert code == 2, (code, err)
-    assert out == ""
-    assert "Traceback" not in err
-    ours = [line for line in err.splitlines() if line.startswith("pick.py: error:")]
-    assert len(ours) == 1 and message in ours[0], err
-    if not BINARY:  # Blender as a module prints nothing else; a binary prints its banner first
-        assert len(err.strip().splitlines()) == 1, err
+    commands.assert_usage_error(run(args, blend), "pick.py", message)
 
 
 def test_no_camera_and_bad_files(pb, blend, tmp_path):
@@ -148,7 +123,7 @@ def test_no_camera_and_bad_files(pb, blend, tmp_path):
     truncated = tmp_path / "truncated.blend"
     truncated.write_bytes(Path(blend).read_bytes()[:20000])
     cases = [(no_cam, ["--pixel", "1", "1"], "has no camera")]
-    if not BINARY:
+    if not commands.BINARY:
         # (under a blender binary a .blend given to blender is read by blender itself before
         # the script starts: it reports an unreadable file on its own and exits 1)
         cases += [(tmp_path / "missing.blend", ["--pixel", "1", "1"], "no such .blend file"),
@@ -160,18 +135,19 @@ def test_no_camera_and_bad_files(pb, blend, tmp_path):
     # world rays need no camera
     code, out, err = run(["--ray", "1.5", "-10", "0.1", "0", "1", "0"], no_cam)
     assert code == 0, err
-    assert lines(out)[0]["hit"]
+    assert commands.lines(out)[0]["hit"]
 
 
 def test_binary_form_with_blend_after_double_dash(pb, blend, tmp_path):
     """Under either form --blend also works (with a binary: ``--python pick.py -- --blend F``),
     and a missing file is one line, exit 2."""
-    if BINARY:
-        cmd = [bpy.app.binary_path, "--background", "--factory-startup", "--python", str(PICK), "--"]
+    pick = str(commands.REPO / "scripts" / "pick.py")
+    if commands.BINARY:
+        cmd = [bpy.app.binary_path, "--background", "--factory-startup", "--python", pick, "--"]
     else:
-        cmd = [sys.executable, str(PICK)]
+        cmd = [sys.executable, pick]
     p = subprocess.run(cmd + ["--blend", str(blend), "--pixel", "80", "45"], capture_output=True, text=True)
-    assert p.returncode == 0 and len(lines(p.stdout)) == 1, p.stderr
+    assert p.returncode == 0 and len(commands.lines(p.stdout)) == 1, p.stderr
     p = subprocess.run(cmd + ["--blend", str(tmp_path / "missing.blend"), "--pixel", "1", "1"],
                        capture_output=True, text=True)
     assert p.returncode == 2 and p.stdout == "" and "no such .blend file" in p.stderr
@@ -184,7 +160,7 @@ def test_pick_map_and_timing(pb, blend, tmp_path):
     code, stdout, err = run(["--pick-map", str(out), "--resolution", "32", "18", "--timing",
                              "--pixel", "16.5", "9.5", "--pixel", "3.5", "2.5"], blend)
     assert code == 0, err
-    lines_ = lines(stdout)
+    lines_ = commands.lines(stdout)
     assert [set(x) >= {"pixel", "hit"} for x in lines_[:2]] == [True, True]
     summary, timing = lines_[2], lines_[3]["timing"]
     assert summary["width"] == 32 and summary["height"] == 18

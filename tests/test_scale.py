@@ -50,7 +50,8 @@ def test_fast_read_is_blenders_loop_triangles(pb, clean_scene, rng, kind, jitter
 
 
 def test_hierarchy_finds_what_every_triangle_finds(pb, rng):
-    """The cluster walk returns the triangle and t a test of every triangle returns."""
+    """The cluster walk returns the triangle and t a test of every triangle returns (from the same
+    start: the ray written from near the geometry's centre, as the walk solves it)."""
     v = rng.normal(size=(3000, 3)) * [3.0, 1.0, 2.0]
     tri = rng.integers(0, 3000, (6000, 3))
     g = pb.addon.geometry.Geometry.from_arrays(v, tri)
@@ -58,7 +59,7 @@ def test_hierarchy_finds_what_every_triangle_finds(pb, rng):
     for _ in range(400):
         s = rng.normal(size=3) * 8
         d = rng.normal(size=3) * [3.0, 1.0, 2.0] - s  # toward the cloud
-        brute = pb.addon.triangles.nearest_triangle(s, d, g.tri_a, g.tri_b, g.tri_c)
+        brute = pb.addon.triangles.nearest_triangle(s, d, g.tri_a, g.tri_b, g.tri_c, centre=g.sphere_centre)
         walked = pb.addon.clusters.nearest(s, d, g)
         assert (brute is None) == (walked is None)
         if brute is not None:
@@ -67,9 +68,11 @@ def test_hierarchy_finds_what_every_triangle_finds(pb, rng):
     assert hits > 100
 
 
-def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng):
+@pytest.mark.parametrize("mode", ["exact", "sphere", "box"])
+def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
     """Every pixel of a 96 × 54 pick map of the random scene: object, polygon and depth as
-    ``picking.pick`` answers that pixel's ray, exactly."""
+    ``picking.pick`` answers that pixel's ray, exactly, in every mode (issue #9: the volume modes
+    once answered with triangles)."""
     build_random_scene(rng)
     scene = bpy.context.scene
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
@@ -78,18 +81,19 @@ def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng):
     bpy.context.view_layer.update()
     view = pb.addon.blender.views.view_from_camera(scene, cam, 96, 54)
     items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
-    obj, poly, depth, picked = pb.addon.batch.pick_map(items, view)
+    obj, poly, depth, picked = pb.addon.batch.pick_map(items, view, mode=mode)
     hits = 0
     for row in range(54):
         for col in range(96):
             o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
-            hit, _ = pb.addon.picking.pick(items, o, d)
+            hit, _ = pb.addon.picking.pick(items, o, d, mode)
             if hit is None:
                 assert obj[row, col] == -1 and poly[row, col] == -1 and depth[row, col] == np.inf
                 continue
             hits += 1
             assert picked[obj[row, col]] is hit.item, (row, col)
-            assert poly[row, col] == hit.polygon and depth[row, col] == hit.distance, (row, col)
+            polygon = -1 if hit.polygon is None else hit.polygon  # the volume modes have none
+            assert poly[row, col] == polygon and depth[row, col] == hit.distance, (row, col)
     assert hits > 500
 
 
