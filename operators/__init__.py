@@ -2,7 +2,7 @@
 """What the user touches, one module each: ``preferences``, the operators ``pick`` and ``rotate``
 (the modal arcball), the toolbar ``tool``, the ``overlay`` drawing, the sidebar ``panel`` and the
 ``reports`` it shows, ``viewports`` (finding and redrawing 3D views).  Registered here in order,
-unregistered in reverse, with the handler that ends a drag when a file loads."""
+unregistered in reverse, with the handlers that end a drag when a file loads or an undo runs."""
 
 import bpy
 from bpy.app.handlers import persistent
@@ -19,20 +19,32 @@ def _on_load_pre(*_args):
     rotate.end_running()
 
 
+@persistent
+def _on_undo_pre(*_args):
+    """An undo or redo is about to run (from a script: the operator swallows the keys): end any
+    drag first, the object restored, so that the step undone is the one before the drag."""
+    rotate.end_session()
+
+
+_HANDLERS = (("load_pre", _on_load_pre), ("undo_pre", _on_undo_pre), ("redo_pre", _on_undo_pre))
+
+
 def register():
     for module in _modules:
         for cls in module.classes:
             bpy.utils.register_class(cls)
     tool.register()
     bpy.types.VIEW3D_MT_object.append(rotate.menu)
-    bpy.app.handlers.load_pre.append(_on_load_pre)
+    for name, handler in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(handler)
     cache.track_updates(True)
 
 
 def unregister():
-    if _on_load_pre in bpy.app.handlers.load_pre:
-        bpy.app.handlers.load_pre.remove(_on_load_pre)
-    rotate.end_running()
+    for name, handler in _HANDLERS:
+        if handler in getattr(bpy.app.handlers, name):
+            getattr(bpy.app.handlers, name).remove(handler)
+    rotate.end_running()  # the object restored before the operator goes (Blender frees it uncancelled)
     cache.track_updates(False)
     bpy.types.VIEW3D_MT_object.remove(rotate.menu)
     tool.unregister()

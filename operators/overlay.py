@@ -5,7 +5,8 @@ during a drag the arcball circle, the arc being dragged and the rotation axis.
 Drawing is kept apart from the operators: they say what to draw (``show_pick`` with a Hit,
 ``show_drag`` with an ``ArcballDrag``); this module owns the draw handlers (``_handlers``: a name
 -> the handle ``SpaceView3D.draw_handler_add`` returned) and removes every one of them on
-``clear`` (confirm, cancel, error, file load, unregister).  Shaders are made on first draw, never in background mode.
+``clear`` (confirm, cancel, error, file load, unregister).  Shaders are made on first draw, never
+in background mode.  A draw callback never raises: one whose object is gone draws nothing.
 """
 
 import math
@@ -170,8 +171,11 @@ def _draw_drag_3d():
     if not axis_c.any():
         return
     axis_w = drag.view_rotation.T @ axis_c
-    origin = np.array(drag.obj.matrix_world.translation)
-    size = max(float(np.abs(np.array(drag.obj.dimensions)).max()), 0.5)
+    try:
+        origin = np.array(drag.obj.matrix_world.translation)
+        size = max(float(np.abs(np.array(drag.obj.dimensions)).max()), 0.5)
+    except ReferenceError:  # the object is gone (deleted, undone): the drag ends at its next tick
+        return
     import gpu
     gpu.state.depth_test_set("NONE")
     _draw("LINES", [origin - axis_w * size, origin + axis_w * size], AXIS_COLOR, width=2.0)

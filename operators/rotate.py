@@ -2,6 +2,12 @@
 """``pickball.arcball_rotate``: press on an object to pick and grab it, drag to turn it with the
 lecture's arcball, release to confirm; Esc or right-click restores it exactly.
 
+A drag ends in one place, ``DragSession.end``, whatever ends it: release, Esc, an error, the
+object deleted (a timer checks for that even while the mouse rests), Blender removing the modal
+handler (``cancel``: a file load, the window closed), or ``end_session`` from outside (a file load,
+an undo run by a script, unregister), which restores the object first.  Undo and redo keys
+(Ctrl+Z, Ctrl+Shift+Z) are swallowed while the operator runs, as Blender's own Rotate does.
+
 The operator is thin: ``DragSession`` turns events into calls on ``addon.drag.ArcballDrag`` (the
 code path ``scripts/arcball.py`` shares) and on the overlay; it is a plain class, so the tests
 drive it with stand-in events.
@@ -18,6 +24,7 @@ from . import overlay, pick, preferences, reports
 NAVIGATION = {"MIDDLEMOUSE", "WHEELUPMOUSE", "WHEELDOWNMOUSE", "WHEELINMOUSE", "WHEELOUTMOUSE",
               "TRACKPADPAN", "TRACKPADZOOM", "NDOF_MOTION", "NDOF_BUTTON_MENU"}
 AXES = {"X": 0, "Y": 1, "Z": 2}
+WATCH_SECONDS = 0.1  # the modal timer: a deleted object ends the drag even while the mouse rests
 STATUS = ("Release LMB: confirm   Esc / RMB: cancel   X Y Z: world axis, twice: local axis   "
           "Ctrl: snap 5°   Shift: precision")
 
@@ -41,6 +48,7 @@ class DragSession:
                                          hit.item.geometry if hit is not None and hit.item else None)
         self.context_area = context.area
         self.workspace = context.workspace
+        self.timer = None  # (window manager, timer) once the operator adds its modal timer
 
     def screen(self, x, y):
         return conventions.screen_from_region(x, y, self.view.height)
@@ -49,6 +57,8 @@ class DragSession:
         """One event: returns the operator's result set."""
         self.obj.name  # noqa: B018 -- raises ReferenceError if the object is gone
         kind, value = event.type, event.value
+        if kind == "TIMER":  # the operator's watch (the line above) or someone else's timer
+            return {"PASS_THROUGH"}
         if kind in {"ESC", "RIGHTMOUSE"} and value == "PRESS":
             self.drag.restore()
             return {"CANCELLED"}
@@ -62,8 +72,11 @@ class DragSession:
         if kind in NAVIGATION and not self.dragging:
             return {"PASS_THROUGH"}
         if kind in AXES and value == "PRESS":
-            self.drag.set_constraint(AXES[kind])
-            self.update(context)
+            # Ctrl+Z, Ctrl+Shift+Z, Ctrl+Y (Cmd on a Mac): undo and redo, swallowed (below) as
+            # Blender's Rotate does, never a constraint; only the bare key constrains
+            if not (event.ctrl or getattr(event, "oskey", False)):
+                self.drag.set_constraint(AXES[kind])
+                self.update(context)
         elif kind in {"LEFT_CTRL", "RIGHT_CTRL", "OSKEY"} and value in {"PRESS", "RELEASE"}:
             self.drag.set_snap(value == "PRESS")
             self.update(context)
@@ -88,10 +101,26 @@ class DragSession:
             self.context_area.header_text_set(self.drag.header())
             self.context_area.tag_redraw()
 
-    def end(self):
-        """Remove everything the session put up: header, status text, overlays."""
-        if self.dragging:
+    def end(self, restore=False, record=True):
+        """Remove everything the session put up: header, status text, overlays, the modal timer;
+        restore: put the object back as it was before the drag (if it is still there); record:
+        keep the drag's report for the panel.  Every way a drag ends comes here, once."""
+        try:
+            self.obj.name  # noqa: B018 -- raises ReferenceError if the object is gone
+            alive = True
+        except ReferenceError:
+            alive = False
+        if restore and alive:
+            self.drag.restore()
+        if record and self.dragging:
             reports.record_drag(self.drag)  # the sidebar's report of the drag
+        if self.timer is not None:
+            wm, timer = self.timer
+            self.timer = None
+            try:
+                wm.event_timer_remove(timer)
+            except (ReferenceError, ValueError):
+                pass
         if self.context_area:
             try:
                 self.context_area.header_text_set(None)
@@ -132,6 +161,7 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
         for name, pref in (("ball", "ball"), ("mode", "pick_mode")):
             if not self.properties.is_property_set(name):
                 setattr(self, name, preferences.default(context, pref, getattr(self, name)))
+        end_session()  # one drag at a time (one may run in another window)
         x, y = event.mouse_region_x, event.mouse_region_y
         held = event.type == "LEFTMOUSE" and event.value == "PRESS"
         if held:  # the tool: pick what is under the mouse, then grab it
@@ -160,7 +190,9 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
         self._session = session
         PICKBALL_OT_arcball_rotate._session = session
         context.workspace.status_text_set(STATUS)
-        context.window_manager.modal_handler_add(self)
+        wm = context.window_manager
+        session.timer = (wm, wm.event_timer_add(WATCH_SECONDS, window=context.window))
+        wm.modal_handler_add(self)
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
@@ -184,21 +216,32 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
             self.finish()
         return result
 
-    def finish(self):
-        if self._session is not None:
-            self._session.end()
-        if PICKBALL_OT_arcball_rotate._session is self._session:
+    def cancel(self, context):
+        """Blender removes the modal handler without an event (a file load, the window closed):
+        the drag ends as if cancelled, the object restored."""
+        self.finish(restore=True)
+
+    def finish(self, restore=False):
+        session, self._session = self._session, None
+        if session is not None and PICKBALL_OT_arcball_rotate._session is session:
             PICKBALL_OT_arcball_rotate._session = None
-        self._session = None
+            session.end(restore=restore)
 
 
-def end_running():
-    """End a running drag from outside (file load, unregister): clean up, restore nothing (the
-    file is going away, or the add-on is)."""
+def end_session():
+    """End a running drag from outside (a file load, an undo, unregister): the object restored
+    exactly, everything the session put up removed; the operator cancels at its next event (or
+    Blender frees it: a file load, unregister).  Safe to call any number of times."""
     session = PICKBALL_OT_arcball_rotate._session
     PICKBALL_OT_arcball_rotate._session = None
     if session is not None:
-        session.end()
+        session.end(restore=True, record=False)
+
+
+def end_running():
+    """End any drag (``end_session``) and forget every overlay and report: a file load,
+    unregister."""
+    end_session()
     overlay.clear()
     reports.clear()
 

@@ -29,11 +29,26 @@ far) and has one method per scenario, each a generator that ``uiloop.Loop`` runs
     undo_redo             Ctrl+Z, one step per drag; Ctrl+Shift+Z
     drag_from_same_spot   a drag from the spot of the previous press, an object behind: the one
                           under the mouse turns
+    file_load_mid_drag    a file (a copy saved before the drag) opened from a timer mid-drag: no
+                          session, no modal operator, no draw handler; header, tool header and
+                          status bar as before; the file's objects bit for bit; a click works
+    delete_mid_drag       the dragged object removed from a timer, the mouse at rest: the drag
+                          ends by itself with a warning, the other objects bit for bit
+    undo_mid_drag         Ctrl+Z mid-drag swallowed (no undo, no Z constraint) as Blender's Rotate
+                          does: Esc restores bit for bit, a release is one undo step; an undo run
+                          from a timer mid-drag: the object as after that one undo step
+    disable_mid_drag      the extension disabled from a timer mid-drag: the object as before, every
+                          draw handle already removed, no traceback; enabled again, it works
+    autokey_esc           auto-keying: Esc keeps rotation and F-curves bit for bit (an animated
+                          object; a key the last drag inserted; a first key's new action); one undo
+                          takes a key and its rotation together; the key type and the Replace mode
 
-All events go through ``window.event_simulate``.  Screenshots of the X screen (xwd) are checked
-where the overlays must be (hit point and triangle; the ball's rim, the arc and its end points,
-the axis, at the positions the lecture's formulas give) and that the header and the status bar are
-as before once a drag ends.  They go to $PICKBALL_TEST_OUT (default /tmp/pickball-ui), with
+All events go through ``window.event_simulate``; what a script would do mid-drag (load a file,
+delete, undo, disable) runs from a ``bpy.app.timers`` callback of its own.  Screenshots of the X
+screen (xwd) are checked where the overlays must be (hit point and triangle; the ball's rim, the
+arc and its end points, the axis, at the positions the lecture's formulas give) and that the
+header, the tool header (where the header text shows) and the status bar are as before once a
+drag ends.  They go to $PICKBALL_TEST_OUT (default /tmp/pickball-ui), with
 report.json:
 
     {"ok": bool, "blender_version", "window": [w, h], "region": {...},
@@ -67,7 +82,7 @@ ui = SimpleNamespace(**runpy.run_path(str(Path(__file__).with_name("uiloop.py"))
 MODULE = "bl_ext.user_default.pickball"
 TOOL_ID = "pickball.tool"
 OUT = os.path.abspath(os.environ.get("PICKBALL_TEST_OUT") or "/tmp/pickball-ui")
-WATCHDOG_SECONDS = 150
+WATCHDOG_SECONDS = 300
 TICK = 0.03
 TOL = 1e-4  # predicted vs actual rotation (matrix entries, quaternion components)
 
@@ -107,6 +122,27 @@ def rotation_of(snap):
 
 def selected():
     return sorted(ob.name for ob in bpy.context.view_layer.objects if ob.select_get())
+
+
+def fcurves_of(obj):
+    """The object's F-curves as exact tuples, (data path, index, keyframe points) sorted, or None
+    when it has no action: each point's co, handles, interpolation, handle types, key type."""
+    action = obj.animation_data.action if obj.animation_data else None
+    if action is None:
+        return None
+    curves = getattr(action, "fcurves", None)
+    if curves is None:  # layered actions (Blender 4.4 and newer)
+        curves = [fc for layer in action.layers for strip in layer.strips
+                  for bag in strip.channelbags for fc in bag.fcurves]
+    return tuple(sorted((fc.data_path, fc.array_index,
+                         tuple((tuple(k.co), tuple(k.handle_left), tuple(k.handle_right), k.interpolation,
+                                k.handle_left_type, k.handle_right_type, k.type) for k in fc.keyframe_points))
+                        for fc in curves))
+
+
+def key_frames(curves):
+    """The frames of each F-curve's keys (for the report)."""
+    return [[k[0][0] for k in points] for _, _, points in curves] if curves else curves
 
 
 def world_rotation(obj):
@@ -192,7 +228,8 @@ class Driver:
 
     SCENARIOS = ("enable_extension", "setup_scene", "click_picks_sphere", "drag_turns_cube",
                  "burst_of_moves", "esc_restores", "constraint_x", "ctrl_snaps", "nothing_left_behind",
-                 "undo_redo", "drag_from_same_spot")
+                 "undo_redo", "drag_from_same_spot", "file_load_mid_drag", "delete_mid_drag", "undo_mid_drag",
+                 "disable_mid_drag", "autokey_esc")
 
     def __init__(self):
         self.checks = []
@@ -307,6 +344,50 @@ class Driver:
         yield from ui.ticks(2)
 
     # --- the viewport -----------------------------------------------------------------------------
+
+    def find_viewport(self):
+        """The window, the Layout workspace's one 3D viewport, its region and view (found again
+        after a file load: the old ones are freed).  Returns a temp_override's keywords."""
+        self.win = bpy.context.window_manager.windows[0]
+        self.mouse.window = self.win
+        areas = [a for a in self.win.screen.areas if a.type == 'VIEW_3D']
+        if len(areas) != 1:
+            self.fail(f"expected the Layout workspace's one 3D viewport, found {len(areas)}")
+        self.area = areas[0]
+        self.region = next(r for r in self.area.regions if r.type == 'WINDOW')
+        self.rv3d = self.area.spaces.active.region_3d
+        return dict(window=self.win, screen=self.win.screen, area=self.area, region=self.region)
+
+    def redraw(self, n=2):
+        """Draw the window n times (every draw handler runs: one that raises ends the run)."""
+        for _ in range(n):
+            yield
+            with bpy.context.temp_override(window=self.win, screen=self.win.screen, area=self.area,
+                                           region=self.region):
+                bpy.ops.wm.redraw_timer(type='DRAW_WIN_SWAP', iterations=1)
+        yield
+
+    def pickball_modal(self):
+        """The Pickball operators running modal in the window, from Blender's own list."""
+        return [op.bl_idname for op in self.win.modal_operators if op.bl_idname.startswith("PICKBALL_OT")]
+
+    def from_timer(self, fn, wait=200):
+        """Run fn from a bpy.app.timers callback of its own, as a script would, while the driver
+        waits (an exception there is a traceback: it ends the run)."""
+        done = []
+
+        def callback():
+            try:
+                fn()
+            finally:
+                done.append(True)
+            return None
+        bpy.app.timers.register(callback, first_interval=0.0)
+        for _ in range(wait):
+            yield
+            if done:
+                return
+        self.fail(f"the timer running {fn} did not run")
 
     @property
     def cube(self):
@@ -498,15 +579,9 @@ class Driver:
     def setup_scene(self):
         """The startup cube, turned and non-uniformly scaled, and a UV sphere beside it, at a fixed
         perspective view of the Layout workspace's one 3D viewport; the Pickball tool active."""
-        win, screen = self.win, self.win.screen
-        areas = [a for a in screen.areas if a.type == 'VIEW_3D']
-        if len(areas) != 1:
-            self.fail(f"expected the Layout workspace's one 3D viewport, found {len(areas)}")
-        self.area = area = areas[0]
-        self.region = region = next(r for r in area.regions if r.type == 'WINDOW')
+        override = self.find_viewport()
+        win, area, region, rv3d = self.win, self.area, self.region, self.rv3d
         space = area.spaces.active
-        self.rv3d = rv3d = space.region_3d
-        override = dict(window=win, screen=screen, area=area, region=region)
 
         scene = bpy.context.scene
         cube = scene.objects["Cube"]
@@ -710,10 +785,7 @@ class Driver:
         pixels."""
         self.check("end: no overlay handlers, no running session", overlay_handlers() == [] and session() is None,
                    f"handlers {overlay_handlers()}")
-        header = next(r for r in self.area.regions if r.type == 'HEADER')
-        boxes = {"3D viewport header": (header.x, header.y, header.width, header.height),
-                 "status bar": (0, 0, self.win.width, max(1, min(a.y for a in self.win.screen.areas) - 1))}
-        for label, box in boxes.items():
+        for label, box in self.ui_boxes(status_part=1.0).items():
             base = self.crop(self.screenshots["before-pick"], box)
             mid = pixels_differing(base, self.crop(self.screenshots["drag"], box))
             ends = {k: pixels_differing(base, self.crop(self.screenshots[k], box))
@@ -762,6 +834,343 @@ class Driver:
                    turned == ["Cube"],
                    f"under the mouse {under and under.name} (selected {names}), the Backdrop behind it; "
                    f"turned {turned}")
+
+    # --- the drag ended from outside (issue #9, part 7) ---------------------------------------------
+
+    def click(self, px):
+        """A click (press, release) at region point px."""
+        self.move(*self.to_window(px))
+        yield from ui.ticks(1)
+        self.send('LEFTMOUSE', 'PRESS')
+        yield from ui.ticks(1)
+        self.send('LEFTMOUSE', 'RELEASE')
+        yield from ui.ticks(2)
+
+    def check_nothing_running(self, name):
+        """No session, no Pickball operator in the window's modal handlers, no overlay handler."""
+        s, ops, hs = session(), self.pickball_modal(), overlay_handlers()
+        return self.check(f"{name}: no session, no Pickball modal operator, no overlay draw handler",
+                          s is None and ops == [] and hs == [],
+                          f"session {s}, modal operators {ops}, overlay handlers {hs}")
+
+    def ui_boxes(self, status_part=0.35):
+        """Window boxes of the 3D viewport's header, its tool header (where a header text shows)
+        and the status bar's left part (its keys, or a status text; reports show in the middle,
+        and come and go)."""
+        header, tool_header = (next(r for r in self.area.regions if r.type == kind)
+                               for kind in ('HEADER', 'TOOL_HEADER'))
+        status_h = max(1, min(a.y for a in self.win.screen.areas) - 1)
+        return {"3D viewport header": (header.x, header.y, header.width, header.height),
+                "tool header (the header text)": (tool_header.x, tool_header.y, tool_header.width,
+                                                  tool_header.height),
+                ("status bar" if status_part == 1.0 else "status bar's left part"):
+                    (0, 0, round(self.win.width * status_part), status_h)}
+
+    def check_ui_restored(self, name, mid, after):
+        """Screenshot after shows the header and the status bar as before the first pick (their
+        own text, no header text or status text left), where screenshot mid (mid-drag) did not."""
+        base = self.screenshots["before-pick"]
+        for label, box in self.ui_boxes().items():
+            b = self.crop(base, box)
+            n_mid = pixels_differing(b, self.crop(self.screenshots[mid], box))
+            n_after = pixels_differing(b, self.crop(self.screenshots[after], box))
+            self.check(f"{name}: the {label} as before the first pick (pixels)",
+                       n_mid > 0 and n_after == 0,
+                       f"box {box}: {n_mid} pixels differ mid-drag ({mid}), {n_after} after ({after})")
+
+    def recent_reports(self):
+        """Blender's reports (the Info editor's lines), newest last: the timeline turned into an
+        Info editor for a moment, its reports copied to the clipboard."""
+        area = next(a for a in self.win.screen.areas if a.ui_type == 'TIMELINE')
+        area.type = 'INFO'
+        try:
+            region = next(r for r in area.regions if r.type == 'WINDOW')
+            with bpy.context.temp_override(window=self.win, screen=self.win.screen, area=area, region=region):
+                bpy.ops.info.select_all(action='SELECT')
+                bpy.ops.info.report_copy()
+                bpy.ops.info.select_all(action='DESELECT')
+        finally:
+            area.type = 'DOPESHEET_EDITOR'
+            area.ui_type = 'TIMELINE'
+        return bpy.context.window_manager.clipboard.splitlines()
+
+    def file_load_mid_drag(self):
+        """A drag in progress, then a file opened from a timer (a copy saved just before the
+        drag): the drag ends with the old file; nothing left behind; the tool works in the new."""
+        blend = os.path.join(bpy.app.tempdir, "before-drag.blend")
+        with bpy.context.temp_override(window=self.win, area=self.area, region=self.region):
+            bpy.ops.wm.save_as_mainfile(filepath=blend, copy=True, check_existing=False)
+        before = {ob.name: snapshot(ob) for ob in bpy.context.scene.objects}
+        o = self.cube_px
+        path = [o + Vector(d) for d in ((25, 15), (60, 35), (95, 40))]
+        d = yield from self.drag("load-mid", o, path, shot=len(path) - 1, release=False)
+        self.check("load: mid-drag, the cube has turned", d.dragging and snapshot(self.cube) != before["Cube"],
+                   f"dragging {d.dragging}, overlay handlers {d.handlers}")
+        yield from self.from_timer(lambda: bpy.ops.wm.open_mainfile(filepath=blend))
+        yield from ui.ticks(3)
+        self.find_viewport()
+        yield from self.redraw(2)
+        self.check_nothing_running("load")
+        now = {ob.name: snapshot(ob) for ob in bpy.context.scene.objects}
+        self.check("load: every object is the saved file's, bit for bit (the cube as before the drag)",
+                   now == before and bpy.data.filepath == blend,
+                   f"objects {sorted(now)}, file {bpy.data.filepath}"
+                   + ("" if now.get("Cube") == before["Cube"] else f"; cube {now.get('Cube')}"))
+        same_view = (self.rv3d.view_matrix == self.view_matrix
+                     and (self.region.width, self.region.height) == (self.w, self.h))
+        if not self.check("load: the saved view and region again (the objects under the same pixels)",
+                          same_view, f"region {self.region.width}x{self.region.height}"):
+            self.fail("the loaded file's view is not the one saved: the positions do not hold")
+        self.screenshot("after-load")
+        self.check_ui_restored("load", "load-mid", "after-load")
+        yield from self.click(self.sphere_px)
+        names, active = selected(), bpy.context.view_layer.objects.active
+        self.check("load: a click afterwards picks the sphere (the tool works in the loaded file)",
+                   names == ["Sphere"] and active == self.sphere and session() is None,
+                   f"selected {names}, active {active and active.name}, session {session()}")
+
+    def delete_mid_drag(self):
+        """A drag in progress, then the dragged object deleted from a timer
+        (bpy.data.objects.remove), the mouse at rest: the drag ends by itself with a warning;
+        nothing left behind; the other objects untouched."""
+        scene = bpy.context.scene
+        px = Vector((round((self.cube_px.x + self.sphere_px.x) / 2),
+                     round(min(self.cube_px.y, self.sphere_px.y) - 110)))
+        doomed = bpy.data.objects.new("Doomed", self.cube.data.copy())
+        scene.collection.objects.link(doomed)
+        doomed.location = view3d_utils.region_2d_to_location_3d(self.region, self.rv3d, px, self.rv3d.view_location)
+        doomed.scale = (0.3, 0.3, 0.3)
+        yield from ui.ticks(2)
+        if not (60 < px.y and self.hit_at(px) == doomed):
+            self.fail(f"the object to delete is not under region {tuple(px)}: {getattr(self.hit_at(px), 'name', None)}")
+        others = {ob.name: snapshot(ob) for ob in scene.objects if ob != doomed}
+        meshes = {ob.name: ob.data.name for ob in scene.objects if ob != doomed}
+        path = [px + Vector(d) for d in ((-20, 20), (-50, 45), (-80, 60))]
+        d = yield from self.drag("delete-mid", px, path, shot=len(path) - 1, release=False)
+        self.check("delete: mid-drag on the object to delete",
+                   d.dragging and session() is not None and session().obj.name == "Doomed", f"handlers {d.handlers}")
+        yield from self.from_timer(lambda: bpy.data.objects.remove(bpy.data.objects["Doomed"]))
+        for _ in range(40):  # no event: the operator's own timer must notice
+            yield
+            if session() is None and not self.pickball_modal():
+                break
+        yield from self.redraw(1)
+        self.check_nothing_running("delete (the mouse at rest)")
+        now = {ob.name: snapshot(ob) for ob in scene.objects}
+        self.check("delete: the object is gone, every other object bit for bit as before",
+                   "Doomed" not in bpy.data.objects and now == others
+                   and {n: bpy.data.objects[n].data.name for n in now} == meshes,
+                   f"objects {sorted(now)}")
+        reports = self.recent_reports()
+        self.check("delete: the operator said so (a warning), no error",
+                   any("The object being rotated is gone" in line for line in reports[-3:])
+                   and not any("Error" in line for line in reports[-3:]), f"last reports {reports[-3:]}")
+        self.screenshot("after-delete")
+        self.check_ui_restored("delete", "delete-mid", "after-delete")
+
+    def undo_mid_drag(self):
+        """Ctrl+Z mid-drag is swallowed, as Blender's Rotate does (no undo, no Z constraint): the
+        drag goes on, Esc restores it exactly, a release confirms it as one undo step.  An undo
+        run from a timer mid-drag ends the drag first: the object as after that one undo step."""
+        o = self.cube_px
+        s0 = snapshot(self.cube)
+        yield from self.drag("undo-d1", o, [o + Vector(d) for d in ((20, -15), (50, -30))])
+        s1 = snapshot(self.cube)
+        # Ctrl+Z, then Esc
+        yield from self.drag("undo-mid", o, [o + Vector(d) for d in ((-25, 10), (-60, 25))], shot=1, release=False)
+        mid = snapshot(self.cube)
+        yield from self.undo()
+        s = session()
+        after_keys = snapshot(self.cube)
+        self.check("undo key mid-drag: swallowed (the drag goes on, no Z constraint, nothing undone)",
+                   s is not None and s.dragging and s.drag.constraint is None and after_keys == mid
+                   and mid != s1, f"session {s and s.dragging}, constraint {s and s.drag.constraint}, "
+                   f"rotation {'as before the keys' if after_keys == mid else after_keys['rotation_euler']}")
+        self.move(*self.to_window(o + Vector((-90, 40))))
+        yield from ui.ticks(1)
+        moved = snapshot(self.cube) != mid
+        yield from self.press_esc()
+        self.check("undo key mid-drag, then Esc: bit for bit as before the drag",
+                   moved and snapshot(self.cube) == s1, f"moved after the keys: {moved}")
+        self.check_nothing_running("undo key, Esc")
+        # Ctrl+Z, then more motion and a release
+        path = [o + Vector(d) for d in ((15, 25), (35, 60), (45, 95), (40, 130))]
+        ctrl_z = [('LEFT_CTRL', 'PRESS', {'ctrl': True}), ('Z', 'PRESS', {'ctrl': True}),
+                  ('Z', 'RELEASE', {'ctrl': True}), ('LEFT_CTRL', 'RELEASE', {})]
+        d = yield from self.drag("undo-release", o, path, keys={2: ctrl_z})
+        want = self.expect_points("undo key, release", o, path, d.points)
+        self.compare_rotation("undo key, release", self.cube, s1, self.predict(self.screen_points(want)))
+        s3 = snapshot(self.cube)
+        yield from self.undo()
+        after_1 = snapshot(self.cube)
+        yield from self.undo()
+        after_2 = snapshot(self.cube)
+        self.check("undo key mid-drag: the confirmed drag is one undo step, the cancelled one none",
+                   rotation_of(after_1) == rotation_of(s1) and rotation_of(after_2) == rotation_of(s0)
+                   and s3 != s1,
+                   f"undo 1 {'= before that drag' if after_1 == s1 else after_1['rotation_euler']}, "
+                   f"undo 2 {'= before the first' if after_2 == s0 else after_2['rotation_euler']}")
+        # an undo from a timer (a script) mid-drag
+        yield from self.drag("undo-d5", o, [o + Vector(d) for d in ((-20, -25), (-45, -60))])
+        s5 = snapshot(self.cube)
+
+        def undo():
+            with bpy.context.temp_override(window=self.win, screen=self.win.screen, area=self.area,
+                                           region=self.region):
+                return bpy.ops.ed.undo()
+        yield from self.drag("undo-script", o, [o + Vector(d) for d in ((30, -10), (70, -20))], release=False)
+        turned = snapshot(self.cube) != s5
+        yield from self.from_timer(undo)
+        for _ in range(20):
+            yield
+            if not self.pickball_modal():
+                break
+        yield from self.redraw(1)
+        self.check_nothing_running("undo from a timer mid-drag")
+        now = snapshot(self.cube)
+        self.check("undo from a timer mid-drag: the cube as after one undo step (before the last confirmed drag)",
+                   turned and rotation_of(now) == rotation_of(s0),
+                   f"rotation_euler {now['rotation_euler']}, before the last drag {s0['rotation_euler']}")
+        self.screenshot("after-undo-mid-drag")
+
+    def disable_mid_drag(self):
+        """The extension disabled from a timer mid-drag: the object back as before the drag, every
+        draw handler gone (Blender's: removing each handle again fails), the header and the status
+        bar their own, no traceback; enabled again, the tool works."""
+        o = self.cube_px
+        before = snapshot(self.cube)
+        errors = []
+        d = yield from self.drag("disable-mid", o, [o + Vector(d) for d in ((30, 30), (70, 55), (100, 60))],
+                                 shot=2, release=False)
+        handles = dict(overlay_module()._handlers)  # name -> the handle draw_handler_add returned
+        self.check("disable: mid-drag, the cube turned, its draw handlers in place",
+                   d.dragging and snapshot(self.cube) != before and sorted(handles) == ['drag_2d', 'drag_3d'],
+                   f"handlers {sorted(handles)}")
+        ov, rot = overlay_module(), rotate_module()
+        yield from self.from_timer(lambda: addon_utils.disable(MODULE, default_set=True, handle_error=errors.append))
+        yield from self.redraw(2)
+        left = []
+        for name, handle in handles.items():
+            try:
+                bpy.types.SpaceView3D.draw_handler_remove(handle, 'WINDOW')
+                left.append(name)  # it was still there
+            except ValueError:
+                pass  # "already removed"
+        self.check("disable: no error, the extension off, no session, no Pickball modal operator",
+                   not errors and MODULE not in bpy.context.preferences.addons
+                   and rot.PICKBALL_OT_arcball_rotate._session is None and not self.pickball_modal(),
+                   f"errors {errors}, modal operators {self.pickball_modal()}")
+        self.check("disable: every draw handler removed (Blender's list, and the overlay's own)",
+                   not left and ov.handlers() == [], f"handlers still drawing: {left}, the overlay's {ov.handlers()}")
+        now = snapshot(self.cube)
+        self.check("disable: the cube bit for bit as before the drag", now == before,
+                   "" if now == before else f"{now['rotation_euler']} != {before['rotation_euler']}")
+        self.screenshot("after-disable")
+
+        def raise_(ex):
+            raise ex
+        addon_utils.enable(MODULE, default_set=True, handle_error=raise_)
+        with bpy.context.temp_override(**self.find_viewport()):
+            tool = bpy.ops.wm.tool_set_by_id(name=TOOL_ID)
+        yield from self.redraw(1)
+        self.screenshot("after-enable")
+        self.check_ui_restored("disable", "disable-mid", "after-enable")
+        yield from self.click(self.sphere_px)
+        names = selected()
+        self.check("disable: enabled again, the tool is back and a click picks the sphere",
+                   tool == {'FINISHED'} and names == ["Sphere"] and session() is None,
+                   f"tool_set_by_id -> {tool}, selected {names}")
+        path = [o + Vector(d) for d in ((-20, -30), (-45, -70))]
+        yield from self.drag("enabled-again", o, path)
+        self.check("disable: enabled again, a drag turns the cube and ends cleanly",
+                   snapshot(self.cube) != before and overlay_handlers() == [] and session() is None, "")
+
+    def autokey_esc(self):
+        """Auto-keying on.  An animated cube: Esc leaves its rotation and its F-curves exactly as
+        they were; a confirmed drag inserts a key; Esc on the next drag keeps that key exactly;
+        one undo takes the key and the rotation back together, redo both again.  A sphere with no
+        animation: its first key makes an action, Esc keeps it, undo removes it."""
+        scene, o = bpy.context.scene, self.cube_px
+        cube = self.cube
+        for frame, rot in ((1, (0.3, -0.2, 0.5)), (40, (0.9, 0.4, -0.3))):
+            cube.rotation_euler = rot
+            cube.keyframe_insert("rotation_euler", frame=frame)
+        scene.frame_set(20)
+        scene.tool_settings.use_keyframe_insert_auto = True
+        with bpy.context.temp_override(window=self.win, screen=self.win.screen, area=self.area, region=self.region):
+            bpy.ops.ed.undo_push(message="Pickball test: the cube animated")
+        yield from ui.ticks(2)
+        s_a, f_a = snapshot(self.cube), fcurves_of(self.cube)
+        # Esc on an animated object
+        yield from self.drag("autokey-esc", o, [o + Vector(d) for d in ((25, 20), (60, 40))], release=False)
+        moved = snapshot(self.cube) != s_a
+        yield from self.press_esc()
+        yield from ui.ticks(1)
+        self.check("autokey: Esc on an animated cube: rotation and F-curves exactly as before",
+                   moved and snapshot(self.cube) == s_a and fcurves_of(self.cube) == f_a,
+                   f"keys {key_frames(f_a)}")
+        # a confirmed drag keys frame 20
+        yield from self.drag("autokey-confirm", o, [o + Vector(d) for d in ((-30, 20), (-70, 45))])
+        yield from ui.ticks(1)
+        s_b, f_b = snapshot(self.cube), fcurves_of(self.cube)
+        keyed = bool(f_b) and all(any(k[0] == (20.0, self.cube.rotation_euler[i]) for k in points)
+                                  for _, i, points in f_b)
+        self.check("autokey: a confirmed drag inserts a key at frame 20 holding the new rotation",
+                   s_b != s_a and len(f_b or ()) == 3 and keyed and key_frames(f_b) == [[1.0, 20.0, 40.0]] * 3,
+                   f"keys {key_frames(f_b)}")
+        # Esc on the next drag: the key stays as it is
+        yield from self.drag("autokey-esc-2", o, [o + Vector(d) for d in ((20, -25), (45, -60))], release=False)
+        moved = snapshot(self.cube) != s_b
+        yield from self.press_esc()
+        yield from ui.ticks(1)
+        self.check("autokey: Esc after a drag inserted a key: rotation and F-curves exactly as after that drag",
+                   moved and snapshot(self.cube) == s_b and fcurves_of(self.cube) == f_b, "")
+        # one undo: the key and the rotation together; redo: both again
+        yield from self.undo()
+        yield from ui.ticks(1)
+        u = snapshot(self.cube), fcurves_of(self.cube)
+        self.check("autokey: one undo removes the key and the rotation together",
+                   rotation_of(u[0]) == rotation_of(s_a) and u[1] == f_a, f"keys {key_frames(u[1])}")
+        yield from self.undo(redo=True)
+        yield from ui.ticks(1)
+        r = snapshot(self.cube), fcurves_of(self.cube)
+        self.check("autokey: redo brings both back", rotation_of(r[0]) == rotation_of(s_b) and r[1] == f_b,
+                   f"keys {key_frames(r[1])}")
+        # an object with no animation: the first key makes its action (of the scene's key type)
+        p = self.sphere_px
+        s_0 = snapshot(self.sphere)
+        bpy.context.scene.tool_settings.keyframe_type = 'BREAKDOWN'
+        yield from self.drag("autokey-first", p, [p + Vector(d) for d in ((25, 25), (55, 50))])
+        bpy.context.scene.tool_settings.keyframe_type = 'KEYFRAME'
+        s_1, f_1 = snapshot(self.sphere), fcurves_of(self.sphere)
+        types = sorted({k[6] for _, _, points in f_1 or () for k in points})
+        self.check("autokey: the key has the scene's keyframe type (Breakdown)", types == ['BREAKDOWN'], f"{types}")
+        yield from self.drag("autokey-first-esc", p, [p + Vector(d) for d in ((-25, 20), (-50, 45))], release=False)
+        yield from self.press_esc()
+        yield from ui.ticks(1)
+        self.check("autokey: the first key makes an action; Esc on the next drag keeps it exactly",
+                   s_0 != s_1 and key_frames(f_1) == [[20.0]] * 3 and snapshot(self.sphere) == s_1
+                   and fcurves_of(self.sphere) == f_1, f"keys {key_frames(f_1)}")
+        yield from self.undo()
+        yield from ui.ticks(1)
+        now = snapshot(self.sphere)
+        self.check("autokey: undo removes the first key's action and the rotation together",
+                   rotation_of(now) == rotation_of(s_0) and fcurves_of(self.sphere) is None,
+                   f"F-curves {key_frames(fcurves_of(self.sphere))}")
+        # the Replace mode: a frame with no key gets none
+        settings = bpy.context.scene.tool_settings  # (undo made a new scene)
+        settings.auto_keying_mode = 'REPLACE_KEYS'
+        bpy.context.scene.frame_set(30)
+        yield from ui.ticks(1)
+        s_c, f_c = snapshot(self.cube), fcurves_of(self.cube)
+        yield from self.drag("autokey-replace", o, [o + Vector(d) for d in ((30, 20), (65, 30))])
+        self.check("autokey: in the Replace mode a drag at a frame with no key inserts none",
+                   snapshot(self.cube) != s_c and fcurves_of(self.cube) == f_c,
+                   f"keys {key_frames(fcurves_of(self.cube))}")
+        settings.auto_keying_mode = 'ADD_REPLACE_KEYS'
+        settings.use_keyframe_insert_auto = False
+        self.screenshot("after-autokey")
+        self.check_nothing_running("autokey")
 
 
 driver = Driver()

@@ -14,9 +14,9 @@ each script loads this file by its path, as a namespace of its globals:
   "NAME: [t] ERROR: msg" on stderr, call ``on_fail(msg)`` (e.g. to write a report) and exit 1.
   ``loop.run(steps, tick=SECONDS)`` (which refuses ``--background``) starts the watchdog and runs
   the generator ``steps`` from a ``bpy.app.timers`` timer, one step a call: each bare ``yield``
-  lets Blender run its event loop once.  When ``steps`` returns, the process exits with its return
-  value (None: 0).  ``loop.log(msg)`` prints "NAME: [t] msg", ``loop.screenshot(path)`` writes the
-  whole X screen as a PNG.
+  lets Blender run its event loop once (the timer is persistent: a step may load a file).  When
+  ``steps`` returns, the process exits with its return value (None: 0).  ``loop.log(msg)`` prints
+  "NAME: [t] msg", ``loop.screenshot(path)`` writes the whole X screen as a PNG.
 - ``exit_now(code)``: leave Blender at once, output flushed.
 - ``Mouse(window)``: events through ``window.event_simulate`` (needs ``--enable-event-simulate``,
   which xvfb_blender.sh passes), each at the mouse's position.
@@ -102,7 +102,7 @@ class Loop:
                 self.fail(f"Python exception in the steps: {type(ex).__name__}: {ex}")
             return tick
 
-        bpy.app.timers.register(timer, first_interval=first_interval)
+        bpy.app.timers.register(timer, first_interval=first_interval, persistent=True)  # steps may load files
 
     def screenshot(self, path):
         """The whole X screen as a PNG (Blender's own screen.screenshot reads back black under Xvfb
