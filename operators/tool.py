@@ -1,12 +1,19 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The Pickball tool in the 3D viewport's toolbar (Object Mode): left press picks and grabs,
-dragging turns the object with the arcball.  Its header shows the operator's options."""
+dragging turns the object with the arcball.  Its header shows the operator's options.
+
+Its icon is its own, ``icons/pickball.tool.dat`` (the arcball with a hit point and a pointer), in
+Blender's toolbar icon format, made from geometry by ``scripts/make_icon.py``.  ``bl_icon`` takes a
+path for an add-on's icon: Blender's toolbar adds ``.dat`` to it (``space_toolsystem_common``)."""
+
+import os
 
 import bpy
 
 from . import rotate
 
 TOOL_ID = "pickball.tool"
+ICON = os.path.join(os.path.dirname(__file__), "icons", "pickball.tool")  # + ".dat"
 
 
 class PICKBALL_WT_tool(bpy.types.WorkSpaceTool):
@@ -15,9 +22,9 @@ class PICKBALL_WT_tool(bpy.types.WorkSpaceTool):
     bl_idname = TOOL_ID
     bl_label = "Pickball"
     bl_description = ("Click to pick an object (the lecture's picking ray); drag to turn it with the "
-                      "arcball.  Shift toggles, Ctrl deselects; while dragging X/Y/Z constrain, Ctrl "
-                      "snaps, Shift for precision")
-    bl_icon = "ops.transform.rotate"
+                      "arcball.  Shift+click toggles, Ctrl+click deselects; while dragging X/Y/Z "
+                      "constrain, Ctrl snaps, Shift for precision, digits type the angle")
+    bl_icon = ICON
     bl_widget = None
     bl_keymap = (
         (rotate.PICKBALL_OT_arcball_rotate.bl_idname, {"type": "LEFTMOUSE", "value": "PRESS"}, None),
