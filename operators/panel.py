@@ -277,7 +277,8 @@ class PICKBALL_OT_report_copy(bpy.types.Operator):
     bl_label = "Copy Pickball Report"
     bl_options = {"REGISTER"}
 
-    conventions: bpy.props.EnumProperty(name="Conventions", items=CONVENTION_ITEMS, default="both")
+    conventions: bpy.props.EnumProperty(name="Conventions", description="Which form the report's numbers take",
+                                        items=CONVENTION_ITEMS, default="both")
 
     def execute(self, context):
         text = reports.report_markdown(self.conventions)
@@ -304,8 +305,10 @@ class PICKBALL_OT_report_save(bpy.types.Operator, ExportHelper):
     bl_options = {"REGISTER"}
 
     filename_ext = ".md"
-    filter_glob: bpy.props.StringProperty(default="*.md", options={"HIDDEN"})
-    conventions: bpy.props.EnumProperty(name="Conventions", items=CONVENTION_ITEMS, default="both")
+    filter_glob: bpy.props.StringProperty(default="*.md", options={"HIDDEN"},
+                                          description="The files the file browser lists: Markdown")
+    conventions: bpy.props.EnumProperty(name="Conventions", description="Which form the report's numbers take",
+                                        items=CONVENTION_ITEMS, default="both")
 
     def invoke(self, context, event):
         if not reports.reports():
