@@ -12,6 +12,8 @@ geometry        an object's triangles in its own space, with its volumes (built 
 picking         the pipeline over many objects: the one entry point of every pick
 batch           the same pipeline for a ray through every pixel (pick maps)
 arcball         the arcball slides (and Shoemake's ball)
+numinput        a typed angle during a drag, key by key as Blender's transforms take it
+clipping        a viewport's clipping region (Alt+B) against the ray: the segment inside it
 vec3            dot and cross products written out (the same rounding for one ray and many)
 ==============  ===========================================================================
 

@@ -1,13 +1,15 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""``pickball.pick``: select the object under the mouse with the lecture's pipeline, the way
-Blender's click-select does (plain click, Shift toggles, Ctrl deselects, a click on nothing
-deselects all, clicking again at the same spot cycles to the next object behind)."""
+"""``pickball.pick``: select the object under the mouse with the lecture's pipeline, the way the
+Tweak tool's click-select does (a click selects only it, Shift+click toggles, a click on nothing
+deselects all, clicking again at the same spot cycles to the next object behind), and only what
+click-select could select in that viewport (``selectable``: its Selectable and Visibility toggles,
+local view, the clipping region).  Ctrl+click deselecting is Pickball's own."""
 
 import bpy
 import numpy as np
 
 from ..addon import conventions, picking, rays
-from ..addon.blender import pickables, views
+from ..addon.blender import pickables, selectable, views
 from . import overlay, preferences, reports
 
 MODE_ITEMS = preferences.MODE_ITEMS
@@ -39,18 +41,73 @@ def ray_at(view, x, y):
     return rays.screen_ray(*conventions.screen_from_region(x, y, view.height), view)
 
 
+#: What a click does to the selection, as ``pickball.arcball_rotate`` records it for its execute():
+#: the press's pick again, on the object it picked, without a view.
+SELECTION_ITEMS = [
+    ("KEEP", "Keep", "Leave the selection as it is (a script's call, the menu)"),
+    ("SET", "Select", "Select only the object and make it active (a click)"),
+    ("ADD", "Extend", "Add the object to the selection and make it active (Shift+click)"),
+    ("REMOVE", "Deselect", "Remove the object from the selection (Ctrl+click; Shift+click on the active object)"),
+    ("CLEAR", "Deselect All", "Deselect everything (a click on nothing)"),
+]
+
+
+class Pick:
+    """A pick's outcome: ``obj`` (the object selected by it, or None), ``hit``, and what it did to the
+    selection: ``action`` (a ``SELECTION_ITEMS`` key) on ``target`` (the object clicked, or None)."""
+
+    __slots__ = ("obj", "hit", "action", "target")
+
+    def __init__(self, obj, hit, action, target):
+        self.obj, self.hit, self.action, self.target = obj, hit, action, target
+
+    def __iter__(self):  # obj, hit = pick_at(...)
+        return iter((self.obj, self.hit))
+
+
+def apply_selection(context, action, obj):
+    """Change the selection as a click does (``SELECTION_ITEMS``): the one place a click selects."""
+    view_layer = context.view_layer
+    if action == "CLEAR":
+        for other in context.selected_objects:
+            other.select_set(False)
+    elif action == "REMOVE":
+        obj.select_set(False)
+    elif action in ("SET", "ADD"):
+        if action == "SET":
+            for other in context.selected_objects:
+                if other != obj:
+                    other.select_set(False)
+        obj.select_set(True)
+        view_layer.objects.active = obj
+
+
+def selectable_hits(context, view, x, y, mode):
+    """The hits at region point (x, y) that Blender's click-select could select in this viewport
+    (``selectable.ClickSelect``: its toggles, local view, the clipping region), nearest first, and
+    the items picked from."""
+    depsgraph = context.evaluated_depsgraph_get()
+    items = pickables.pickables(depsgraph, context.view_layer)
+    origin, direction = ray_at(view, x, y)
+    rules = selectable.ClickSelect.of(context)
+    clipped = rules.clip_ray(origin, direction)
+    if clipped is None:  # the ray misses the clipping region: nothing there is drawn
+        return [], items
+    start, planes = clipped
+    hits, _ = picking.hits_along(items, start, direction, mode)
+    return rules.filter(hits, planes, target=selection_target), items
+
+
 def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle="next"):
     """Pick at region point (x, y) and change the selection as Blender's click-select does.
     At the spot of the last pick, with the active object under the mouse, ``cycle="next"`` picks
     the object behind it (a click) and ``cycle="keep"`` keeps it (a press that may start a drag:
-    the release cycles, if there was no drag).  Returns (selected object or None, its Hit)."""
+    the release cycles, if there was no drag).  Returns a ``Pick`` (it unpacks as (selected
+    object or None, its Hit))."""
     view = view_of(context)
     if view is None:
         raise RuntimeError("picking needs a 3D viewport region")
-    depsgraph = context.evaluated_depsgraph_get()
-    items = pickables.pickables(depsgraph, context.view_layer)
-    origin, direction = ray_at(view, x, y)
-    hits, _ = picking.hits_along(items, origin, direction, mode)
+    hits, items = selectable_hits(context, view, x, y, mode)
     reports.record_pick(view, items, *conventions.screen_from_region(x, y, view.height), mode)
     targets, target_hits = [], []
     for hit in hits:  # one entry per selectable object, nearest first
@@ -60,15 +117,13 @@ def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle=
             target_hits.append(hit)
     here = (context.region.as_pointer(), x, y)
     last, PickState.last = PickState.last, here
-    view_layer = context.view_layer
-    active = view_layer.objects.active
+    active = context.view_layer.objects.active
     if not targets:
         PickState.same_spot = False
-        if not (extend or deselect):
-            for obj in context.selected_objects:
-                obj.select_set(False)
+        action = "KEEP" if (extend or deselect) else "CLEAR"
+        apply_selection(context, action, None)
         overlay.show_pick(context, None)
-        return None, None
+        return Pick(None, None, action, None)
     k = 0
     same_spot = (last is not None and last[0] == here[0]
                  and max(abs(last[1] - x), abs(last[2] - y)) <= CYCLE_RADIUS)
@@ -78,21 +133,14 @@ def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle=
         k %= len(targets)
     obj, hit = targets[k], target_hits[k]
     if deselect:
-        obj.select_set(False)
+        action = "REMOVE"
     elif extend:
-        if obj.select_get() and obj == active:
-            obj.select_set(False)
-        else:
-            obj.select_set(True)
-            view_layer.objects.active = obj
+        action = "REMOVE" if obj.select_get() and obj == active else "ADD"
     else:
-        for other in context.selected_objects:
-            if other != obj:
-                other.select_set(False)
-        obj.select_set(True)
-        view_layer.objects.active = obj
+        action = "SET"
+    apply_selection(context, action, obj)
     overlay.show_pick(context, hit)
-    return (obj if obj.select_get() else None), hit
+    return Pick(obj if obj.select_get() else None, hit, action, obj)
 
 
 class PICKBALL_OT_pick(bpy.types.Operator):
@@ -103,11 +151,13 @@ class PICKBALL_OT_pick(bpy.types.Operator):
     bl_label = "Pickball Pick"
     bl_options = {"REGISTER", "UNDO"}
 
-    x: bpy.props.IntProperty(name="X", description="Region x, from the left")
-    y: bpy.props.IntProperty(name="Y", description="Region y, from the bottom")
-    extend: bpy.props.BoolProperty(name="Extend", description="Toggle the object in the selection")
-    deselect: bpy.props.BoolProperty(name="Deselect", description="Remove the object from the selection")
-    mode: bpy.props.EnumProperty(name="Mode", items=MODE_ITEMS, default="exact")
+    x: bpy.props.IntProperty(name="X", description="Region x of the click, in pixels from the region's left")
+    y: bpy.props.IntProperty(name="Y", description="Region y of the click, in pixels from the region's bottom")
+    extend: bpy.props.BoolProperty(name="Extend", description="Toggle the object in the selection (Shift+click)")
+    deselect: bpy.props.BoolProperty(name="Deselect",
+                                     description="Remove the object from the selection (Ctrl+click)")
+    mode: bpy.props.EnumProperty(name="Mode", description="How the picking ray is tested against each object",
+                                 items=MODE_ITEMS, default="exact")
 
     @classmethod
     def poll(cls, context):

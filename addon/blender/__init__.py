@@ -7,6 +7,7 @@ meshes          evaluated meshes into numpy by ``foreach_get`` (and ``new_mesh``
 pickables       the depsgraph's instances as ``picking.Pickable`` items, Blender's visibility
 cache           the object-space geometry kept between picks, and the handlers that keep it
 drag            one arcball drag on one object: the state the operator and arcball.py share
+selectable      what click-select selects in a viewport: its toggles, local view, clipping
 ==============  ===========================================================================
 
 A pick walks down only: operator -> here (view, pickables) -> the math (``addon/``) -> a hit.
