@@ -2,11 +2,20 @@
 """Viewport overlays with the ``gpu`` module: after a pick the hit point and the hit triangle;
 during a drag the arcball circle, the arc being dragged and the rotation axis.
 
+Every part is drawn where it belongs.  The 2D parts (the ball's rim, the dragged arc and its end
+points, the hit point) are pixels of the region the action happens in: they are drawn there
+only, never in the other quadrants of a quad view, another 3D view or another window.  The 3D
+parts (the hit triangle, the axis) are in the scene: they are drawn in every 3D view of the
+window the action happens in, each in its own view.  A ``SpaceView3D`` draw callback runs for
+every WINDOW region of every 3D view; each one asks ``bpy.context`` which region it draws
+(``_where``) and compares it with the region and window the operator ran in.
+
 Drawing is kept apart from the operators: they say what to draw (``show_pick`` with a Hit,
 ``show_drag`` with an ``ArcballDrag``); this module owns the draw handlers (``_handlers``: a name
 -> the handle ``SpaceView3D.draw_handler_add`` returned) and removes every one of them on
 ``clear`` (confirm, cancel, error, file load, unregister).  Shaders are made on first draw, never
 in background mode.  A draw callback never raises: one whose object is gone draws nothing.
+``drawn`` records which regions drew which part since the last ``show_*`` (for the tests).
 """
 
 import math
@@ -25,8 +34,29 @@ ARC_COLOR = (0.2, 0.8, 1.0, 1.0)
 AXIS_COLOR = (1.0, 0.3, 0.3, 1.0)
 
 _handlers = {}   # name -> the handle of a SpaceView3D draw handler
+#: pick: {"point", "triangle", "where"}; drag: {"drag", "height", "where"}; where: (window, region)
+#: pointers of the region the action happens in
 _state = {"pick": None, "drag": None}
 _shader = None
+drawn = {}  # part name -> the (window, region) pointers that drew it since the last show_*
+
+
+def where(context):
+    """(window, region) pointers of the context's region (None for what it lacks)."""
+    window, region = getattr(context, "window", None), getattr(context, "region", None)
+    return (window.as_pointer() if window is not None else None,
+            region.as_pointer() if region is not None else None)
+
+
+def _here(part, state, region_only):
+    """Whether the region drawing now is where ``part`` of ``state`` goes: the action's region
+    (2D parts) or any 3D view region of its window (3D parts); recorded in ``drawn``."""
+    here = where(bpy.context)
+    want = state.get("where") or (None, None)
+    ok = here == want if region_only else here[0] == want[0]
+    if ok:
+        drawn.setdefault(part, set()).add(here)
+    return ok
 
 
 def _uniform_shader():
@@ -69,18 +99,23 @@ def _remove(name):
 # --- pick markers ------------------------------------------------------------------------------
 
 def show_pick(context, hit):
-    """Mark the hit point and the hit triangle (world space) for a few seconds; None clears."""
+    """Mark the hit point (in the context's region) and the hit triangle (in every 3D view of its
+    window) for a few seconds; None clears."""
     _state["pick"] = None
+    for part in ("hit point", "hit triangle"):
+        drawn.pop(part, None)
     if hit is not None and hit.triangle is not None:
         g, m = hit.item.geometry, hit.item.matrix_world
         tri = [m[:3, :3] @ v + m[:3, 3] for v in g.vertices_of(g.index_of_triangle(hit.triangle))]
-        _state["pick"] = {"point": hit.location.copy(), "triangle": tri}
+        _state["pick"] = {"point": hit.location.copy(), "triangle": tri, "where": where(context)}
     elif hit is not None:
-        _state["pick"] = {"point": hit.location.copy(), "triangle": None}
+        _state["pick"] = {"point": hit.location.copy(), "triangle": None, "where": where(context)}
     if _state["pick"] is None:
         _remove("pick")
+        _remove("pick_2d")
     else:
         _add("pick", _draw_pick, "POST_VIEW")
+        _add("pick_2d", _draw_pick_2d, "POST_PIXEL")
         if not bpy.app.background:
             if bpy.app.timers.is_registered(_expire_pick):
                 bpy.app.timers.unregister(_expire_pick)
@@ -91,19 +126,30 @@ def show_pick(context, hit):
 def _expire_pick():
     _state["pick"] = None
     _remove("pick")
+    _remove("pick_2d")
     viewports.tag_redraw()
 
 
 def _draw_pick():
+    """The hit triangle (3D): in every 3D view of the pick's window."""
     pick = _state["pick"]
-    if not pick:
+    if not pick or pick["triangle"] is None or not _here("hit triangle", pick, region_only=False):
         return
     import gpu
     gpu.state.depth_test_set("NONE")
-    if pick["triangle"] is not None:
-        _draw("TRIS", pick["triangle"], TRIANGLE_COLOR)
-        _draw("LINES", _loop(pick["triangle"]), HIT_COLOR, width=2.0)
-    _draw("POINTS", [pick["point"]], HIT_COLOR, point_size=8.0)
+    _draw("TRIS", pick["triangle"], TRIANGLE_COLOR)
+    _draw("LINES", _loop(pick["triangle"]), HIT_COLOR, width=2.0)
+
+
+def _draw_pick_2d():
+    """The hit point (2D): in the region clicked, where its view puts the point now."""
+    pick = _state["pick"]
+    if not pick or not _here("hit point", pick, region_only=True):
+        return
+    from bpy_extras.view3d_utils import location_3d_to_region_2d
+    xy = location_3d_to_region_2d(bpy.context.region, bpy.context.region_data, pick["point"])
+    if xy is not None:
+        _draw("POINTS", [xy], HIT_COLOR, point_size=8.0)
 
 
 def _loop(points):
@@ -112,9 +158,12 @@ def _loop(points):
 
 # --- the drag ----------------------------------------------------------------------------------
 
-def show_drag(drag, region_height):
-    """Draw ``drag`` (an ArcballDrag) until ``clear``: its ball, arc and axis."""
-    _state["drag"] = (drag, region_height)
+def show_drag(context, drag, region_height):
+    """Draw ``drag`` (an ArcballDrag) until ``clear``: its ball and arc in the context's region,
+    its axis in every 3D view of its window."""
+    _state["drag"] = {"drag": drag, "height": region_height, "where": where(context)}
+    for part in ("ball", "axis"):
+        drawn.pop(part, None)
     _add("drag_2d", _draw_drag_2d, "POST_PIXEL")
     _add("drag_3d", _draw_drag_3d, "POST_VIEW")
 
@@ -153,9 +202,11 @@ def ball_to_screen(drag, v):
 
 
 def _draw_drag_2d():
-    if not _state["drag"]:
+    """The ball's rim, the arc and its end points (2D): in the region dragged in only."""
+    state = _state["drag"]
+    if not state or not _here("ball", state, region_only=True):
         return
-    drag, height = _state["drag"]
+    drag, height = state["drag"], state["height"]
     _draw("LINE_STRIP", _region_xy(np.vstack([ball_outline(drag), ball_outline(drag)[:1]]), height), BALL_COLOR)
     arc = arc_points(drag)
     if len(arc) > 1:
@@ -164,9 +215,11 @@ def _draw_drag_2d():
 
 
 def _draw_drag_3d():
-    if not _state["drag"]:
+    """The rotation axis through the object's origin (3D): in every 3D view of the drag's window."""
+    state = _state["drag"]
+    if not state:
         return
-    drag, _ = _state["drag"]
+    drag = state["drag"]
     axis_c, angle = arcball.axis_angle(drag.total_camera())
     if not axis_c.any():
         return
@@ -175,6 +228,8 @@ def _draw_drag_3d():
         origin = np.array(drag.obj.matrix_world.translation)
         size = max(float(np.abs(np.array(drag.obj.dimensions)).max()), 0.5)
     except ReferenceError:  # the object is gone (deleted, undone): the drag ends at its next tick
+        return
+    if not _here("axis", state, region_only=False):
         return
     import gpu
     gpu.state.depth_test_set("NONE")
@@ -193,6 +248,7 @@ def clear():
     """Remove every draw handler and forget what was drawn (safe to call any number of times)."""
     _state["pick"] = None
     _state["drag"] = None
+    drawn.clear()
     for name in list(_handlers):
         _remove(name)
     if bpy.app.timers.is_registered(_expire_pick):

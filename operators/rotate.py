@@ -1,6 +1,14 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """``pickball.arcball_rotate``: press on an object to pick and grab it, drag to turn it with the
-lecture's arcball, release to confirm; Esc or right-click restores it exactly.
+lecture's arcball, release to confirm; Esc or right-click restores it exactly.  Typed digits set
+the angle (degrees) about the current or constrained axis, as in Blender's Rotate.
+
+The turn is recorded as the operator's properties (the world axis and the angle, the constraint
+and its orientation, the ball, the object and what the press did to the selection), and
+``execute()`` applies them: so Adjust Last Operation (F9) shows and edits the turn, Repeat Last
+(Shift+R) repeats it, and scripts call ``bpy.ops.pickball.arcball_rotate(axis=..., angle=...)`` as
+they call ``transform.rotate``.  A confirmed drag ends with the same code that execute() runs, on
+the recorded (float32) values: execute() with them gives the drag's result bit for bit.
 
 A drag ends in one place, ``DragSession.end``, whatever ends it: release, Esc, an error, the
 object deleted (a timer checks for that even while the mouse rests), Blender removing the modal
@@ -13,9 +21,11 @@ code path ``scripts/arcball.py`` shares) and on the overlay; it is a plain class
 drive it with stand-in events.
 """
 
+import math
 import traceback
 
 import bpy
+import numpy as np
 
 from ..addon import conventions
 from ..addon.blender import drag as dragging
@@ -25,8 +35,26 @@ NAVIGATION = {"MIDDLEMOUSE", "WHEELUPMOUSE", "WHEELDOWNMOUSE", "WHEELINMOUSE", "
               "TRACKPADPAN", "TRACKPADZOOM", "NDOF_MOTION", "NDOF_BUTTON_MENU"}
 AXES = {"X": 0, "Y": 1, "Z": 2}
 WATCH_SECONDS = 0.1  # the modal timer: a deleted object ends the drag even while the mouse rests
-STATUS = ("Release LMB: confirm   Esc / RMB: cancel   X Y Z: world axis, twice: local axis   "
-          "Ctrl: snap 5°   Shift: precision")
+#: The status bar while dragging, as Blender's transforms draw it: (key icons, what they do).
+STATUS_KEYS = (
+    (("MOUSE_LMB", "EVENT_RETURN"), "Confirm"),
+    (("EVENT_ESC", "MOUSE_RMB"), "Cancel"),
+    (("EVENT_X", "EVENT_Y", "EVENT_Z"), "Axis (again: local, again: free)"),
+    (("EVENT_CTRL",), "Snap 5°"),
+    (("EVENT_SHIFT",), "Precision"),
+    (("EVENT_ZEROKEY", "EVENT_NINEKEY", "EVENT_MINUS"), "Type the angle"),
+    (("EVENT_BACKSPACE",), "Edit it"),
+)
+CONSTRAINT_ITEMS = [
+    ("NONE", "None", "Turn about Axis"),
+    ("X", "X", "Turn about the orientation's X axis (Axis is not used)"),
+    ("Y", "Y", "Turn about the orientation's Y axis (Axis is not used)"),
+    ("Z", "Z", "Turn about the orientation's Z axis (Axis is not used)"),
+]
+ORIENT_ITEMS = [
+    ("GLOBAL", "Global", "The world's axes"),
+    ("LOCAL", "Local", "The object's own axes, as they were before the turn"),
+]
 
 
 class DragSession:
@@ -44,10 +72,14 @@ class DragSession:
         # a press at the spot of the last click keeps the active object (it may be dragged); if
         # it is released without a drag, the click cycles to the object behind (pick mode given)
         self.cycle_mode = cycle_mode
+        self.cycled = None  # the release's pick.Pick, when it cycled
+        self.recorded = None  # the confirmed turn, as the operator's properties (``confirm``)
         self.drag = dragging.ArcballDrag(obj, view, self.screen(*press_xy), ball,
                                          hit.item.geometry if hit is not None and hit.item else None)
         self.context_area = context.area
         self.workspace = context.workspace
+        window = getattr(context, "window", None)
+        self.window = window.as_pointer() if window is not None else None
         self.timer = None  # (window manager, timer) once the operator adds its modal timer
 
     def screen(self, x, y):
@@ -65,12 +97,18 @@ class DragSession:
         if (kind == "LEFTMOUSE" and value == ("RELEASE" if self.held else "PRESS")) or \
                 (kind in {"RET", "NUMPAD_ENTER"} and value == "PRESS"):
             if self.dragging:
-                self.drag.keyframe_if_auto(context.scene)
+                self.confirm(context)
             elif self.cycle_mode:
-                pick.pick_at(context, *self.press, mode=self.cycle_mode, cycle="next")
+                self.cycled = pick.pick_at(context, *self.press, mode=self.cycle_mode, cycle="next")
             return {"FINISHED"}
         if kind in NAVIGATION and not self.dragging:
             return {"PASS_THROUGH"}
+        if value == "PRESS" and self.drag.type_key(kind, getattr(event, "unicode", "") or "", event.ctrl,
+                                                   event.shift):
+            if not self.dragging:  # a number typed before any motion: the drag starts here
+                self.start(context)
+            self.update(context)
+            return {"RUNNING_MODAL"}
         if kind in AXES and value == "PRESS":
             # Ctrl+Z, Ctrl+Shift+Z, Ctrl+Y (Cmd on a Mac): undo and redo, swallowed (below) as
             # Blender's Rotate does, never a constraint; only the bare key constrains
@@ -88,18 +126,35 @@ class DragSession:
             if not self.dragging:
                 if max(abs(x - self.press[0]), abs(y - self.press[1])) < self.threshold:
                     return {"RUNNING_MODAL"}
-                self.dragging = True
-                overlay.show_pick(context, None)  # the press's markers would not turn with it
-                overlay.show_drag(self.drag, self.view.height)
+                self.start(context)
             self.drag.snap = bool(event.ctrl)
             self.drag.move(*self.screen(x, y))
             self.update(context)
         return {"RUNNING_MODAL"}
 
+    def start(self, context):
+        """The press becomes a drag: the ball, the arc and the axis drawn."""
+        self.dragging = True
+        overlay.show_pick(context, None)  # the press's markers would not turn with it
+        overlay.show_drag(context, self.drag, self.view.height)
+
     def update(self, context):
         if self.dragging and self.context_area:
             self.context_area.header_text_set(self.drag.header())
             self.context_area.tag_redraw()
+
+    def confirm(self, context):
+        """A confirmed drag: the turn as the operator records it (``recorded``: its properties,
+        float32 as Blender stores them), and the object turned by exactly those values from its
+        state before the drag, as execute() turns it; then auto-keying."""
+        axis, angle = self.drag.turn_world()
+        constraint = self.drag.constraint
+        self.recorded = {"axis": tuple(float(np.float32(a)) for a in axis), "angle": float(np.float32(angle)),
+                         "constraint": "XYZ"[constraint[0]] if constraint else "NONE",
+                         "orient_type": constraint[1] if constraint else "GLOBAL"}
+        self.drag.restore()
+        apply_turn(self.drag.turn, **self.recorded)
+        self.drag.turn.keyframe_if_auto(context.scene)
 
     def end(self, restore=False, record=True):
         """Remove everything the session put up: header, status text, overlays, the modal timer;
@@ -137,22 +192,115 @@ class DragSession:
             overlay.end_drag()
 
 
+def draw_status(header, context):
+    """The status bar while dragging (``WorkSpace.status_text_set`` with a function, as Blender's
+    transforms show it): each key's icon and what it does.  Other windows keep their own."""
+    session = PICKBALL_OT_arcball_rotate._session
+    window = getattr(context, "window", None)
+    original = getattr(bpy.types.STATUSBAR_HT_header, "_draw_orig", None)
+    if session is None or (window is not None and session.window not in (None, window.as_pointer())):
+        if original is not None:
+            original(header, context)
+        return
+    row = header.layout.row(align=True)
+    for icons, text in STATUS_KEYS:
+        for icon in icons[:-1]:
+            row.label(text="", icon=icon)
+        row.label(text=text, icon=icons[-1])
+        row.separator(factor=2.0)
+
+
+def apply_turn(turn, axis, angle, constraint="NONE", orient_type="GLOBAL"):
+    """Turn ``turn``'s object as the operator's properties say (``drag.turn_axis``); an angle of 0
+    leaves the rotation as it is.  ValueError for an axis or angle that is no turn."""
+    if not math.isfinite(angle):
+        raise ValueError("the angle must be a finite number")
+    axis_w = dragging.turn_axis(turn, axis, constraint, orient_type)
+    if angle != 0.0:
+        turn.apply_world(axis_w, angle)
+
+
 class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
     """Pick the object under the mouse and turn it with the lecture's arcball while dragging
-    (X/Y/Z constrain, Ctrl snaps, Shift for precision; Esc restores)"""
+    (X/Y/Z constrain, Ctrl snaps, Shift for precision, digits type the angle; Esc restores).
+    With values (axis, angle), turn the object about its origin as Adjust Last Operation and
+    Repeat Last do"""
 
     bl_idname = "pickball.arcball_rotate"
     bl_label = "Pickball Arcball Rotate"
     bl_options = {"REGISTER", "UNDO", "BLOCKING"}
 
-    ball: bpy.props.EnumProperty(name="Arcball", items=preferences.BALL_ITEMS, default="lecture")
-    mode: bpy.props.EnumProperty(name="Pick Mode", items=preferences.MODE_ITEMS, default="exact")
+    ball: bpy.props.EnumProperty(name="Arcball", description="Which arcball a drag turns with",
+                                 items=preferences.BALL_ITEMS, default="lecture")
+    mode: bpy.props.EnumProperty(name="Pick Mode", description="How the press's picking ray is tested "
+                                 "against each object", items=preferences.MODE_ITEMS, default="exact")
+    axis: bpy.props.FloatVectorProperty(
+        name="Axis", description="The turn's axis in world space, through the object's origin (without a "
+        "constraint)", size=3, subtype="XYZ", default=(0.0, 0.0, 1.0), options={"SKIP_SAVE"})
+    angle: bpy.props.FloatProperty(
+        name="Angle", description="The turn's angle about the axis (counterclockwise looking down the axis)",
+        subtype="ANGLE", default=0.0, options={"SKIP_SAVE"})
+    constraint: bpy.props.EnumProperty(
+        name="Constraint", description="Turn about one axis of the orientation instead of Axis",
+        items=CONSTRAINT_ITEMS, default="NONE", options={"SKIP_SAVE"})
+    orient_type: bpy.props.EnumProperty(
+        name="Orientation", description="The axes a constraint takes", items=ORIENT_ITEMS, default="GLOBAL",
+        options={"SKIP_SAVE"})
+    object: bpy.props.StringProperty(
+        name="Object", description="The object to turn (empty: the active object)", options={"SKIP_SAVE"})
+    selection: bpy.props.EnumProperty(
+        name="Selection", description="What the press did to the selection, done again before the turn",
+        items=pick.SELECTION_ITEMS, default="KEEP", options={"SKIP_SAVE"})
 
     _session = None  # the running session, if any (file load and unregister end it)
 
     @classmethod
     def poll(cls, context):
         return context.mode == "OBJECT"
+
+    def draw(self, context):
+        """Adjust Last Operation: the turn (the ball and pick mode are the tool's settings)."""
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        col = layout.column()
+        col.prop(self, "angle")
+        sub = col.column()
+        sub.active = self.constraint == "NONE"
+        sub.prop(self, "axis")
+        col.prop(self, "constraint")
+        sub = col.column()
+        sub.active = self.constraint != "NONE"
+        sub.prop(self, "orient_type")
+        col.prop_search(self, "object", context.view_layer, "objects")
+        col.prop(self, "selection")
+
+    def execute(self, context):
+        """The turn the properties describe: the selection as the press changed it, then the object
+        (``object``, else the active one) turned by ``angle`` about its origin."""
+        obj = context.view_layer.objects.get(self.object) if self.object else context.view_layer.objects.active
+        if obj is None and (self.object or self.selection not in ("KEEP", "CLEAR")):
+            self.report({"ERROR"}, f"No object '{self.object}' in the view layer" if self.object else
+                        "No active object to rotate")
+            return {"CANCELLED"}
+        try:
+            turn = None
+            if obj is not None and self.angle != 0.0:
+                if obj.library is not None:
+                    raise ValueError(f"'{obj.name}' is linked from a library: it cannot be rotated")
+                context.evaluated_depsgraph_get()  # matrix_world up to date
+                turn = dragging.Turn(obj)
+                dragging.turn_axis(turn, self.axis, self.constraint, self.orient_type)  # checked first
+            if not math.isfinite(self.angle):
+                raise ValueError("the angle must be a finite number")
+        except ValueError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        pick.apply_selection(context, self.selection, obj)
+        if turn is not None:
+            apply_turn(turn, self.axis, self.angle, self.constraint, self.orient_type)
+            turn.keyframe_if_auto(context.scene)
+        return {"FINISHED"}
 
     def invoke(self, context, event):
         if pick.view_of(context) is None:
@@ -164,9 +312,12 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
         end_session()  # one drag at a time (one may run in another window)
         x, y = event.mouse_region_x, event.mouse_region_y
         held = event.type == "LEFTMOUSE" and event.value == "PRESS"
+        self.angle = 0.0
         if held:  # the tool: pick what is under the mouse, then grab it
-            obj, hit = pick.pick_at(context, x, y, extend=event.shift, deselect=event.ctrl, mode=self.mode,
-                                    cycle="keep")
+            picked = pick.pick_at(context, x, y, extend=event.shift, deselect=event.ctrl, mode=self.mode,
+                                  cycle="keep")
+            self.record_pick(picked)
+            obj, hit = picked
             if obj is None or event.ctrl:
                 return {"FINISHED"}  # a click on nothing, or a deselect: the pick was all
         else:  # the menu or F3 search: turn the active object
@@ -174,6 +325,7 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
             if obj is None or not obj.select_get():
                 self.report({"ERROR"}, "Select an object to rotate (or use the Pickball tool)")
                 return {"CANCELLED"}
+            self.object, self.selection = obj.name, "KEEP"
         if obj.library is not None:
             self.report({"WARNING"}, f"'{obj.name}' is linked from a library: it cannot be rotated")
             return {"FINISHED"} if held else {"CANCELLED"}
@@ -186,14 +338,19 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
             self.report({"WARNING"}, str(exc))
             return {"FINISHED"} if held else {"CANCELLED"}
         if not held:
-            overlay.show_drag(session.drag, session.view.height)
+            overlay.show_drag(context, session.drag, session.view.height)
         self._session = session
         PICKBALL_OT_arcball_rotate._session = session
-        context.workspace.status_text_set(STATUS)
+        context.workspace.status_text_set(draw_status)
         wm = context.window_manager
         session.timer = (wm, wm.event_timer_add(WATCH_SECONDS, window=context.window))
         wm.modal_handler_add(self)
         return {"RUNNING_MODAL"}
+
+    def record_pick(self, picked):
+        """What a press's (or a release's) pick did to the selection, for execute()."""
+        self.object = picked.target.name if picked.target is not None else ""
+        self.selection = picked.action
 
     def modal(self, context, event):
         session = self._session
@@ -201,6 +358,11 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
             return {"CANCELLED"}  # ended from outside (file load, unregister)
         try:
             result = session.handle(context, event)
+            if session.recorded is not None:
+                for name, value in session.recorded.items():
+                    setattr(self, name, value)
+            elif session.cycled is not None:
+                self.record_pick(session.cycled)
         except ReferenceError:
             self.report({"WARNING"}, "The object being rotated is gone: drag cancelled")
             result = {"CANCELLED"}

@@ -121,7 +121,7 @@ def test_undo_redo_and_load_end_the_drag_first(pb, running, name):
 def test_object_deleted_mid_drag(pb, running):
     s, context, obj, _ = running
     overlay = pb.operators.overlay
-    overlay._state["drag"] = (s.drag, H)
+    overlay._state["drag"] = {"drag": s.drag, "height": H, "where": (None, None)}
     bpy.data.objects.remove(obj)
     overlay._draw_drag_3d()  # draws nothing, raises nothing: the object is gone
     with pytest.raises(ReferenceError):

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """One arcball drag on one Blender object: the state the modal operator and scripts/arcball.py
-share (one code path), on top of the pure math in ``arcball``.
+share (one code path), on top of the pure math in ``arcball``; and ``Turn``, what a drag and the
+operator's execute() share: a world-space turn about the object's origin written into its
+rotation property.
 
 Frames, as the lecture's "Object-space Rotation Axis" slide takes them: the arcball's axis is in
 view (camera) space; the inverse view rotation takes it to world space, and the inverse of the
@@ -24,7 +26,7 @@ import math
 import numpy as np
 from mathutils import Euler, Quaternion
 
-from .. import arcball, rays
+from .. import arcball, numinput, rays
 
 SNAP_STEP = math.radians(5.0)
 PRECISION = 0.1  # Shift: mouse motion counts a tenth, as in Blender's transforms
@@ -113,6 +115,80 @@ def _locked(quat, locks, saved, order):
     return euler.to_quaternion()
 
 
+class Turn:
+    """One object's frame at the start of a turn, and what a world-space rotation about the
+    object's own origin writes into its rotation property: the code path of a drag
+    (``ArcballDrag``) and of the operator's execute() with an axis and an angle.  ValueError for a
+    zero scale (nothing to turn)."""
+
+    def __init__(self, obj):
+        self.obj = obj
+        self.saved = save_rotation(obj)
+        self.start_property = property_quaternion(self.saved)
+        self.start_basis = arcball.multiply(delta_quaternion(obj), self.start_property)  # D · R
+        world = np.array(obj.matrix_world, dtype=float)[:3, :3]
+        basis = np.array(obj.matrix_basis, dtype=float)[:3, :3]
+        if abs(np.linalg.det(basis)) < 1e-12 or abs(np.linalg.det(world)) < 1e-12:
+            raise ValueError(f"'{obj.name}' has a zero scale: it cannot be rotated")
+        self.parent_linear = world @ np.linalg.inv(basis)  # P's 3 × 3 part
+        self.parent_inverse = np.linalg.inv(self.parent_linear)
+        self.local_axes = world / np.linalg.norm(world, axis=0)  # the object's axes in world space
+
+    def axis(self, k, space="GLOBAL"):
+        """The world axis k (0, 1, 2) of an orientation: the world's ("GLOBAL") or the object's
+        own at the start ("LOCAL")."""
+        return self.local_axes[:, k].copy() if space == "LOCAL" else np.eye(3)[k]
+
+    def world_to_parent(self, axis_w, angle):
+        """A world rotation in the frame of the object's own transform B: the axis by P⁻¹ (a
+        mirroring P turns the rotation's sense)."""
+        if not np.any(axis_w):
+            return np.zeros(3), 0.0
+        axis_p = self.parent_inverse @ axis_w
+        axis_p /= np.linalg.norm(axis_p)
+        return axis_p, (angle if np.linalg.det(self.parent_linear) > 0 else -angle)
+
+    def object_rotation(self, axis_w, angle):
+        """A world rotation (unit axis, angle) in the object's space at the start: (axis, angle)."""
+        axis_p, angle_p = self.world_to_parent(axis_w, angle)
+        return arcball.rotate_vector(conjugate(self.start_basis), axis_p), angle_p
+
+    def apply_world(self, axis_w, angle):
+        """Object rotation = its rotation at the start, then the turn by ``angle`` about the world
+        axis ``axis_w`` through its origin (applied before the world transform, in its space)."""
+        axis_o, angle_o = self.object_rotation(np.asarray(axis_w, dtype=float), float(angle))
+        q_obj = arcball.quaternion(axis_o, angle_o) if axis_o.any() else arcball.IDENTITY
+        write_rotation(self.obj, arcball.multiply(self.start_property, q_obj), self.saved)
+
+    def restore(self):
+        """Cancel: the object's rotation exactly as it was, bit for bit."""
+        restore_rotation(self.obj, self.saved)
+
+    def keyframe_if_auto(self, scene):
+        """Auto-keying (``tool_settings.use_keyframe_insert_auto``): key the rotation property as
+        Blender's transforms do, with the scene's keyframe type, and in the Replace mode only
+        where a key already is.  Returns whether auto-keying is on."""
+        settings = scene.tool_settings
+        if not settings.use_keyframe_insert_auto:
+            return False
+        options = {"INSERTKEY_REPLACE"} if settings.auto_keying_mode == "REPLACE_KEYS" else set()
+        self.obj.keyframe_insert(rotation_path(self.obj), options=options, keytype=settings.keyframe_type)
+        return True
+
+
+def turn_axis(turn, axis, constraint="NONE", orient_type="GLOBAL"):
+    """The world axis of a turn as the operator's properties give it: ``axis`` (normalised) with
+    no constraint, else the constraint's axis ("X", "Y", "Z") of the orientation.  ValueError for
+    a zero or non-finite axis."""
+    if constraint != "NONE":
+        return turn.axis("XYZ".index(constraint), orient_type)
+    a = np.asarray(axis, dtype=float)
+    length = float(np.linalg.norm(a)) if np.isfinite(a).all() else 0.0
+    if not length > 0.0:
+        raise ValueError("the axis must be a finite, non-zero vector")
+    return a / length
+
+
 def ball_on_screen(view, matrix_world, geometry):
     """Shoemake's ball: centred on the object's projected origin, with the radius (pixels) of its
     projected bounding sphere (the sphere's centre and a point r away along the view's up axis)."""
@@ -145,16 +221,10 @@ class ArcballDrag:
         self.obj = obj
         self.view = view
         self.ball = ball
-        self.saved = save_rotation(obj)
-        self.start_property = property_quaternion(self.saved)
-        self.start_basis = arcball.multiply(delta_quaternion(obj), self.start_property)  # D · R
-        world = np.array(obj.matrix_world, dtype=float)[:3, :3]
-        basis = np.array(obj.matrix_basis, dtype=float)[:3, :3]
-        if abs(np.linalg.det(basis)) < 1e-12 or abs(np.linalg.det(world)) < 1e-12:
-            raise ValueError(f"'{obj.name}' has a zero scale: it cannot be rotated")
-        self.parent_linear = world @ np.linalg.inv(basis)  # P's 3 × 3 part
-        self.parent_inverse = np.linalg.inv(self.parent_linear)
-        self.local_axes = world / np.linalg.norm(world, axis=0)  # the object's axes in world space
+        self.turn = Turn(obj)
+        t = self.turn
+        self.saved, self.start_property, self.start_basis = t.saved, t.start_property, t.start_basis
+        self.parent_linear, self.parent_inverse, self.local_axes = t.parent_linear, t.parent_inverse, t.local_axes
         self.view_rotation = np.asarray(view.view_matrix, dtype=float)[:3, :3]  # R: world -> camera
         self.centre, self.radius = ball_on_screen(view, obj.matrix_world, geometry)
         self.points = [np.asarray(start, dtype=float)]  # effective positions (precision applied)
@@ -163,6 +233,8 @@ class ArcballDrag:
         self.precision = False
         self.snap = False
         self.constraint = None  # None, or (axis index 0..2, "GLOBAL" | "LOCAL")
+        self.numeric = None     # a numinput.NumInput once a number is typed
+        self.typed_free_axis = None  # the world axis a typed angle turns about, unconstrained
         self.totals = [arcball.IDENTITY.copy()]  # camera-space rotation after each position
         self.steps = []
 
@@ -195,15 +267,47 @@ class ArcballDrag:
         self.snap = bool(on)
         self.apply()
 
+    def type_key(self, kind, char="", ctrl=False, shift=False):
+        """A key pressed during the drag, for a typed angle (``numinput``: digits, '.', '-',
+        Backspace... as Blender's Rotate takes them): the angle in degrees about the constraint
+        axis, or without one about the drag's axis when typing started (the view axis, toward
+        the viewer, before any motion).  Returns whether the key was taken."""
+        if self.numeric is None or not self.numeric.active:
+            if self.numeric is None and not numinput.is_number_key(kind):
+                return False
+            _, angle = self.turn_world(typed=False)
+            free_axis, _ = self.turn_world(typed=False, constrained=False)
+            if self.numeric is None:
+                self.numeric = numinput.NumInput(math.degrees(angle))
+            else:  # typing again after Backspace gave the angle back to the mouse
+                self.numeric.original = math.degrees(angle)
+            self.typed_free_axis = free_axis
+        taken = self.numeric.key(kind, char, ctrl, shift)
+        if taken:
+            self.apply()
+        return taken
+
+    @property
+    def typed(self):
+        """Whether a typed angle sets the rotation now (not the mouse)."""
+        return self.numeric is not None and self.numeric.active
+
     # --- the rotation -----------------------------------------------------------------------
+
+    def constraint_axis_world(self):
+        """The constraint axis in world space, or None."""
+        if self.constraint is None:
+            return None
+        return self.turn.axis(*self.constraint)
 
     def constraint_axis_camera(self):
         """The constraint axis in camera space (R · a_world), or None."""
-        if self.constraint is None:
-            return None
-        k, space = self.constraint
-        axis_w = self.local_axes[:, k] if space == "LOCAL" else np.eye(3)[k]
-        return self.view_rotation @ axis_w
+        axis_w = self.constraint_axis_world()
+        return None if axis_w is None else self.view_rotation @ axis_w
+
+    def view_axis_world(self):
+        """The view's axis toward the viewer, in world space (what Rotate turns about, unconstrained)."""
+        return self.view_rotation.T @ np.array([0.0, 0.0, 1.0])
 
     def ball_vector(self, p):
         """Screen point p (y down) -> v on the drag's ball (the lecture's or Shoemake's), projected
@@ -250,57 +354,74 @@ class ArcballDrag:
         return arcball.quaternion(self.view_rotation.T @ axis_c, angle)
 
     def world_to_parent(self, axis_w, angle):
-        """A world rotation in the frame of the object's own transform B: the axis by P⁻¹ (a
-        mirroring P turns the rotation's sense)."""
-        if not np.any(axis_w):
-            return np.zeros(3), 0.0
-        axis_p = self.parent_inverse @ axis_w
-        axis_p /= np.linalg.norm(axis_p)
-        return axis_p, (angle if np.linalg.det(self.parent_linear) > 0 else -angle)
+        """A world rotation in the frame of the object's own transform B (``Turn.world_to_parent``)."""
+        return self.turn.world_to_parent(axis_w, angle)
 
     def parent_rotation(self, q_camera):
         axis_c, angle = arcball.axis_angle(q_camera)
         axis_p, angle_p = self.world_to_parent(self.view_rotation.T @ axis_c, angle)
         return arcball.quaternion(axis_p, angle_p) if axis_p.any() else arcball.IDENTITY.copy()
 
+    def typed_axis_world(self):
+        """The world axis a typed angle turns about: the constraint's, else the one fixed when
+        typing started."""
+        axis_w = self.constraint_axis_world()
+        return self.typed_free_axis if axis_w is None else axis_w
+
     def total_camera(self):
+        """The whole drag's rotation in camera space: the typed angle about its axis, else the
+        mouse's rotation (snapped with Ctrl)."""
+        if self.typed:
+            return arcball.quaternion(self.view_rotation @ self.typed_axis_world(),
+                                      math.radians(self.numeric.value))
         q = self.totals[-1]
         return arcball.snap(q, SNAP_STEP) if self.snap else q
+
+    def turn_world(self, typed=True, constrained=True):
+        """The whole drag as one world-space turn (unit axis, angle in radians): about the
+        constraint axis with a signed angle when there is one, about the typed angle's axis when
+        typed, else the rotation's own axis (the view axis for no rotation yet); what the
+        operator records and its execute() applies."""
+        if typed and self.typed:
+            return self.typed_axis_world().copy(), math.radians(self.numeric.value)
+        q = self.totals[-1]
+        q = arcball.snap(q, SNAP_STEP) if self.snap else q
+        axis_c, angle = arcball.axis_angle(q)
+        along = self.constraint_axis_world() if constrained else None
+        if along is not None:
+            if not axis_c.any():
+                return along, 0.0
+            return along, (angle if float(np.dot(self.view_rotation.T @ axis_c, along)) >= 0 else -angle)
+        if not axis_c.any():
+            return self.view_axis_world(), 0.0
+        axis_w = self.view_rotation.T @ axis_c
+        return axis_w / np.linalg.norm(axis_w), angle
 
     def total_object(self):
         """The whole drag's rotation in the object's space (at the drag's start): (axis, angle)."""
         axis_c, angle = arcball.axis_angle(self.total_camera())
-        axis_p, angle_p = self.world_to_parent(self.view_rotation.T @ axis_c, angle)
-        return arcball.rotate_vector(conjugate(self.start_basis), axis_p), angle_p
+        return self.turn.object_rotation(self.view_rotation.T @ axis_c, angle)
 
     def apply(self):
         """Object rotation = its rotation at the start, then the drag's rotation about the
         object-space axis (applied before the world transform)."""
-        axis_o, angle = self.total_object()
-        q_obj = arcball.quaternion(axis_o, angle) if axis_o.any() else arcball.IDENTITY
-        write_rotation(self.obj, arcball.multiply(self.start_property, q_obj), self.saved)
+        axis_c, angle = arcball.axis_angle(self.total_camera())
+        self.turn.apply_world(self.view_rotation.T @ axis_c, angle)
 
     def restore(self):
         """Cancel: the object's rotation exactly as it was, bit for bit."""
-        restore_rotation(self.obj, self.saved)
+        self.turn.restore()
 
     def keyframe_if_auto(self, scene):
-        """Auto-keying (``tool_settings.use_keyframe_insert_auto``): key the rotation property as
-        Blender's transforms do, with the scene's keyframe type, and in the Replace mode only
-        where a key already is.  Returns whether auto-keying is on."""
-        settings = scene.tool_settings
-        if not settings.use_keyframe_insert_auto:
-            return False
-        options = {"INSERTKEY_REPLACE"} if settings.auto_keying_mode == "REPLACE_KEYS" else set()
-        self.obj.keyframe_insert(rotation_path(self.obj), options=options, keytype=settings.keyframe_type)
-        return True
+        """Auto-keying as Blender's transforms do it (``Turn.keyframe_if_auto``)."""
+        return self.turn.keyframe_if_auto(scene)
 
     def header(self):
-        """The header text while dragging: angle and axis, constraint, snapping, precision."""
-        axis_o, angle = self.total_object()
-        axis_w, _ = arcball.axis_angle(self.camera_to_world(self.total_camera()))
-        parts = [f"Arcball ({self.ball}): {math.degrees(angle):.2f}°",
-                 "about world ({:.3f}, {:.3f}, {:.3f})".format(*axis_w)]
+        """The header text while dragging: angle and axis (a typed number as Blender shows it:
+        ``[45|] = 45°``), constraint, snapping, precision."""
+        axis_w, angle = self.turn_world()
+        value = self.numeric.text_form() if self.typed else f"{math.degrees(angle):.2f}°"
+        parts = [f"Arcball ({self.ball}): {value}", "about world ({:.3f}, {:.3f}, {:.3f})".format(*axis_w)]
         if self.constraint:
             parts.append(f"along {'XYZ'[self.constraint[0]]} ({self.constraint[1].lower()})")
         if self.snap:

@@ -676,7 +676,7 @@ class Driver:
         self.screenshot("pick-released")
         _, fill = self.pick_marker_pixels("pick-released", click)
         self.check("click: the pick markers (hit point, triangle) stay after the release",
-                   handlers_after_click == ['pick'] and fill >= 30,
+                   handlers_after_click == ['pick', 'pick_2d'] and fill >= 30,
                    f"overlay handlers after the release: {handlers_after_click}; {fill} pixels of the "
                    f"triangle around the hit point")
         self.check("click: the sphere did not turn (a click is no drag)", snapshot(sphere) == sphere_before,
