@@ -176,7 +176,7 @@ def main(argv=None):
     p.add_argument("--out", default=str(OUT), help=f"the icon to write (default {OUT.relative_to(cli.ROOT)})")
     p.add_argument("--png", metavar="PREVIEW.png", help="also write a 256 × 256 preview")
     p.add_argument("--check", action="store_true", help="write nothing: exit 1 if --out is not this icon")
-    args = p.parse_args(argv)
+    args = p.parse_args(cli.arguments(argv))
     data = icon_bytes(drawing())
     try:
         if args.check:
