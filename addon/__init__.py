@@ -9,6 +9,7 @@ bounds          step 4: bounding sphere and AABB, the ray's quadratic and slab t
 triangles       step 5: ray–triangle by Cramer's rule, barycentric (u, v, w)
 clusters        the "multiple bounding volume test": a hierarchy of cluster volumes
 geometry        an object's triangles in its own space, with its volumes (built once)
+instances       the scene's objects and instances as rows, and the hierarchy over their world boxes
 picking         the pipeline over many objects: the one entry point of every pick
 batch           the same pipeline for a ray through every pixel (pick maps)
 arcball         the arcball slides (and Shoemake's ball)
@@ -26,7 +27,20 @@ Two packages beside them say what else there is:
   and a drag, its Markdown, the shapes and colours of its figures, the Utah teapot.
 """
 
-from . import arcball, batch, bounds, clusters, conventions, geometry, picking, projection, rays, triangles, vec3
+from . import (
+           arcball,
+           batch,
+           bounds,
+           clusters,
+           conventions,
+           geometry,
+           instances,
+           picking,
+           projection,
+           rays,
+           triangles,
+           vec3,
+)
 
-__all__ = ["arcball", "batch", "bounds", "clusters", "conventions", "geometry", "picking", "projection",
+__all__ = ["arcball", "batch", "bounds", "clusters", "conventions", "geometry", "instances", "picking", "projection",
            "rays", "triangles", "vec3"]

@@ -215,8 +215,9 @@ def _pick_map(scene, view, progress, mode):
     obj = np.full(n, -1, dtype=np.int32)
     poly = np.full(n, -1, dtype=np.int32)
     dist = np.full(n, np.inf)
+    empty = scene.empty
     for i, item in enumerate(scene.items):
-        if scene.empty[i]:
+        if empty[i]:
             continue
         geo = item.geometry
         if mode == "exact":

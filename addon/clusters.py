@@ -71,7 +71,7 @@ def _tree_reduce(x, reduce):
     return reduce(x, axis=-1) if x.shape[-1] > 1 else x[..., 0]
 
 
-def _chunks(columns, size, reduce):
+def chunk_reduce(columns, size, reduce):
     """``reduce`` over consecutive chunks of ``size`` values of each row of ``columns`` (3, N)
     (the last chunk shorter): (3, ceil(N / size))."""
     n = columns.shape[1]
@@ -87,8 +87,8 @@ def build(a, b, c, size):
     extent, for the padding.  Worked column by column ((3, N) arrays: contiguous reductions)."""
     pad = PAD_REL * size  # relative to the object: the same at 1e-30 and at 1e30
     at, bt, ct = (np.ascontiguousarray(v.T) for v in (a, b, c))
-    lo = _chunks(np.minimum(np.minimum(at, bt), ct), LEAF, np.min)  # (3, C)
-    hi = _chunks(np.maximum(np.maximum(at, bt), ct), LEAF, np.max)
+    lo = chunk_reduce(np.minimum(np.minimum(at, bt), ct), LEAF, np.min)  # (3, C)
+    hi = chunk_reduce(np.maximum(np.maximum(at, bt), ct), LEAF, np.max)
     centre = (lo.astype(np.float64) + hi) / 2.0
     # each leaf's sphere: centred on its box, just reaching its farthest vertex (in float64: the
     # squared distances of a 1e-30 mesh underflow float32, those of a 1e30 mesh overflow it)
@@ -101,14 +101,21 @@ def build(a, b, c, size):
             d = vt[:, full * LEAF:] - centre[:, full:full + 1]
             far[full] = max(far[full], float((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).max()))
     radii = np.sqrt(far) * (1 + 1e-6) + pad
-    lows, highs = [_outward(lo.T - pad, -np.inf)], [_outward(hi.T + pad, np.inf)]
-    while len(lows[0]) > FANOUT:
-        lows.insert(0, _chunks(np.ascontiguousarray(lows[0].T), FANOUT, np.min).T.copy())
-        highs.insert(0, _chunks(np.ascontiguousarray(highs[0].T), FANOUT, np.max).T.copy())
-    return Clusters(tuple(lows), tuple(highs), np.ascontiguousarray(centre.T), radii)
+    lows, highs = box_levels(outward(lo.T - pad, -np.inf), outward(hi.T + pad, np.inf), FANOUT)
+    return Clusters(lows, highs, np.ascontiguousarray(centre.T), radii)
 
 
-def _outward(values, direction):
+def box_levels(lo, hi, fanout):
+    """Leaf boxes (C, 3) and the levels above them, ``fanout`` boxes to a box, until a level has
+    at most ``fanout``: (lows, highs), each a tuple of (N, 3) arrays, top first."""
+    lows, highs = [lo], [hi]
+    while len(lows[0]) > fanout:
+        lows.insert(0, chunk_reduce(np.ascontiguousarray(lows[0].T), fanout, np.min).T.copy())
+        highs.insert(0, chunk_reduce(np.ascontiguousarray(highs[0].T), fanout, np.max).T.copy())
+    return tuple(lows), tuple(highs)
+
+
+def outward(values, direction):
     """float64 values stored as float32, rounded away from the volume's inside (toward
     ``direction``), so the stored volume still contains what it bounds."""
     f = values.astype(np.float32)
@@ -116,31 +123,47 @@ def _outward(values, direction):
                     np.nextafter(f, np.float32(direction)), f).astype(np.float32)
 
 
-def _slab(s, inv_d, lo, hi):
+def slab(s, inv_d, lo, hi, pad=0.0):
     """The slab test of one ray against boxes: (t_enter, t_exit) per box (inv_d = 1/d, with ±inf
-    for a zero component; a start on a slab plane of a parallel axis is inside)."""
+    for a zero component; a start on a slab plane of a parallel axis is inside).  ``pad`` widens
+    every box by that much on every side (``rounding_pad``)."""
     with np.errstate(invalid="ignore"):
-        t0 = (lo - s) * inv_d
-        t1 = (hi - s) * inv_d
+        t0 = (lo - pad - s) * inv_d
+        t1 = (hi + pad - s) * inv_d
     t0 = np.where(np.isnan(t0), -np.inf, t0)
     t1 = np.where(np.isnan(t1), np.inf, t1)
     return max3(np.minimum(t0, t1)), min3(np.maximum(t0, t1))
+
+
+def rounding_pad(s):
+    """How far a box plane may seem to move in a slab test from the start s: lo − s rounds by up
+    to half a unit in the last place of |s| (a box 1e-17 across seen from 1 away is all
+    round-off), so the walks widen their boxes by a few of those, and lose no hit to it."""
+    return 8.0 * np.finfo(float).eps * float(np.abs(s).max())
+
+
+def walk(s, inv_d, lows, highs, fanout, t_min=0.0):
+    """A ray's walk down levels of boxes (``box_levels``), keeping the boxes whose slab test it
+    passes beyond ``t_min``: the leaf boxes it reaches and its entry t of each (unsorted)."""
+    nodes = np.arange(len(lows[0]))
+    last = len(lows) - 1
+    pad = rounding_pad(s)
+    for level in range(last + 1):
+        t_in, t_out = slab(s, inv_d, lows[level][nodes], highs[level][nodes], pad)
+        keep = (t_in <= t_out) & (t_out > t_min)
+        nodes, t_in = nodes[keep], t_in[keep]
+        if level < last:
+            size = len(lows[level + 1])
+            nodes = (nodes[:, None] * fanout + np.arange(fanout)).ravel()
+            nodes = nodes[nodes < size]
+    return nodes, t_in
 
 
 def leaf_candidates(s, d, clusters, t_min=0.0):
     """The leaf clusters the ray may hit beyond ``t_min``, nearest entry first: (indices, entry t)."""
     with np.errstate(divide="ignore"):
         inv_d = 1.0 / d
-    nodes = np.arange(len(clusters.lows[0]))
-    last = len(clusters.lows) - 1
-    for level in range(last + 1):
-        t_in, t_out = _slab(s, inv_d, clusters.lows[level][nodes], clusters.highs[level][nodes])
-        keep = (t_in <= t_out) & (t_out > t_min)
-        nodes, t_in = nodes[keep], t_in[keep]
-        if level < last:
-            size = len(clusters.lows[level + 1])
-            nodes = (nodes[:, None] * FANOUT + np.arange(FANOUT)).ravel()
-            nodes = nodes[nodes < size]
+    nodes, t_in = walk(s, inv_d, clusters.lows, clusters.highs, FANOUT, t_min)
     # the leaves' spheres: the quadratic's discriminant and its far root must allow a hit
     a, b, _, disc = bounds.ray_sphere_quadratic(s, d, clusters.centres[nodes], clusters.radii[nodes])
     keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 2.0 * a * t_min)  # the far root > t_min

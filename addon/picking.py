@@ -2,12 +2,14 @@
 """The picking pipeline: one world-space ray against every pickable instance, nearest hit first.
 
 This is the one entry point the operators, the scripts and the teaching report share.  It knows
-nothing of Blender: the scene adapter (``scene.py``) hands it ``Pickable`` items.
+nothing of Blender: the scene adapter (``addon/blender/pickables``) hands it the scene's rows, an
+``instances.InstanceTable`` (or ``Pickable`` items).
 
 Per item, as the lecture orders it: the ray into the object's space (step 3), the bounding
 volumes (step 4), the triangles (step 5); then the nearest hit across objects by world distance.
-Steps 3 and 4 run for all items at once (their inverse world matrices and bounds stacked); step 5
-only for the items whose volumes the ray passes, through each geometry's cluster hierarchy.
+Steps 3 and 4 run at once for the items whose world boxes the ray reaches (``instances``: a
+hierarchy over the objects, as ``clusters`` is over an object's triangles); step 5 only for the
+items whose volumes the ray passes, front to back, through each geometry's cluster hierarchy.
 """
 
 import functools
@@ -16,8 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from . import bounds, clusters, rays, triangles
+from . import bounds, clusters, instances, rays, triangles
 from .geometry import Geometry
+from .instances import InstanceTable
 from .vec3 import cross3, dot3
 
 #: ``exact``: bounding sphere and box cull, then triangles.  ``sphere`` / ``box``: bounds only.
@@ -90,6 +93,7 @@ class Hit:
     t: float                      # the ray parameter (the same in world and object space)
     bounds_passed: list = field(default_factory=list)
     item: Any = None              # the Pickable hit (its geometry, matrices)
+    index: int | None = None      # its row in the PickScene (``scene.items[index]``)
 
 
 #: A geometry not read yet stands in the object-level test by volumes that surely contain its own:
@@ -99,69 +103,181 @@ STAND_IN_SPHERE = 2.2
 
 
 class PickScene:
-    """Pickable items with their per-object arrays stacked once, for steps 3 and 4 over all of
-    them at a time.  Build one per scene state and pick through it as often as needed."""
+    """A scene's rows (``instances.InstanceTable``, or ``Pickable`` items) ready for picking: the
+    rows that can be hit (invertible world matrices, geometry not known to be empty), the
+    volumes of their shared geometries, their world boxes and the hierarchy over those.  Build one
+    per scene state and pick through it as often as needed (``addon/blender/live`` keeps one
+    between clicks).
+
+    Indices k below count the rows that can be hit (``items[k]``); ``rows[k]`` is that row in
+    the table.  Per-row arrays (``centres``, ``inverse``...) are made for all rows only when asked
+    for: a click computes them for the rows its ray reaches."""
 
     def __init__(self, items):
-        items = list(items)
-        pending = [i for i in items if "inverse_world" not in i.__dict__]
-        if pending:  # step 3's matrices, all at once
-            inverse, ok = rays.inverse_world_many([i.matrix_world for i in pending])
-            for item, inv, good in zip(pending, inverse, ok, strict=True):
-                item.__dict__["inverse_world"] = inv if good else None
-        self.items = [i for i in items if i.inverse_world is not None
-                      and not (i.slot.loaded and i.geometry.empty)]
-        n = len(self.items)
-        self.inverse = np.array([i.inverse_world for i in self.items]).reshape(n, 4, 4)
-        self.centres, self.radii = np.zeros((n, 3)), np.zeros(n)
-        self.box_min, self.box_max = np.zeros((n, 3)), np.zeros((n, 3))
-        self.loaded = np.zeros(n, dtype=bool)
-        self.empty = np.zeros(n, dtype=bool)  # read, and nothing in it: never hit
-        for k, item in enumerate(self.items):
-            if item.slot.loaded:
-                self._fill(k)
-            else:
-                lo, hi = (np.asarray(x, dtype=float) for x in item.slot.box)
-                pad = 1e-6 * max(float(np.abs(hi - lo).max()), float(np.abs(lo).max()), float(np.abs(hi).max()), 1e-30)
-                self.box_min[k], self.box_max[k] = lo - pad, hi + pad
-                self.centres[k] = (lo + hi) / 2.0
-                self.radii[k] = STAND_IN_SPHERE * np.linalg.norm(hi - lo) / 2.0 + pad
-
-    def _fill(self, k):
-        geo = self.items[k].geometry
-        self.centres[k], self.radii[k] = geo.sphere_centre, geo.sphere_radius
-        self.box_min[k], self.box_max[k] = geo.box_min, geo.box_max
-        self.loaded[k] = True
-        self.empty[k] = geo.empty
-
-    def load(self, indices=None):
-        """Read the geometry of these items (default: all) if it is not read yet."""
-        todo = np.flatnonzero(~self.loaded) if indices is None else [k for k in indices if not self.loaded[k]]
-        for k in todo:
-            self._fill(k)
-        return len(todo)
+        if isinstance(items, PickScene):
+            items = items.table
+        table = items if isinstance(items, InstanceTable) else InstanceTable.from_pickables(items)
+        self.table = table
+        self._slot_volumes()
+        invertible = rays.invertible_many(table.matrices)
+        self.rows = np.flatnonzero(invertible & ~(self.slot_loaded & self.slot_empty)[table.slot])
+        self.slot_of = table.slot[self.rows]
+        self.items = _Items(self)
+        # the world boxes hold both volumes (the sphere mode tests the sphere alone, which may
+        # reach past the box)
+        r = self.slot_radius[:, None]
+        lo = np.minimum(self.slot_lo, self.slot_centre - r)[self.slot_of]
+        hi = np.maximum(self.slot_hi, self.slot_centre + r)[self.slot_of]
+        box_lo, box_hi = instances.world_boxes(table.matrices[self.rows], lo, hi)
+        self.tree = instances.InstanceTree.build(box_lo, box_hi)
+        self._inverse = None
 
     @classmethod
     def of(cls, items):
         return items if isinstance(items, cls) else cls(items)
 
-    def object_rays(self, origin_w, direction_w):
-        """Step 3 for every item: (s, d), each (N, 3), by the inverse world matrices (written out
-        as ``rays.transform_points`` is, so they round alike)."""
-        lin, tr = self.inverse[:, :3, :3], self.inverse[:, :3, 3]
+    def __len__(self):
+        return len(self.rows)
+
+    def __iter__(self):
+        return iter(self.items)
+
+    # --- the shared geometries' volumes --------------------------------------------------------
+
+    def _slot_volumes(self):
+        g = len(self.table.slots)
+        self.slot_centre, self.slot_radius = np.zeros((g, 3)), np.zeros(g)
+        self.slot_lo, self.slot_hi = np.zeros((g, 3)), np.zeros((g, 3))
+        self.slot_loaded, self.slot_empty = np.zeros(g, dtype=bool), np.zeros(g, dtype=bool)
+        for j, slot in enumerate(self.table.slots):
+            if slot.loaded:
+                self._fill_slot(j)
+            else:
+                lo, hi = (np.asarray(x, dtype=float) for x in slot.box)
+                pad = 1e-6 * max(float(np.abs(hi - lo).max()), float(np.abs(lo).max()), float(np.abs(hi).max()), 1e-30)
+                self.slot_lo[j], self.slot_hi[j] = lo - pad, hi + pad
+                self.slot_centre[j] = (lo + hi) / 2.0
+                self.slot_radius[j] = STAND_IN_SPHERE * np.linalg.norm(hi - lo) / 2.0 + pad
+
+    def _fill_slot(self, j):
+        geo = self.table.slots[j].get()
+        self.slot_centre[j], self.slot_radius[j] = geo.sphere_centre, geo.sphere_radius
+        self.slot_lo[j], self.slot_hi[j] = geo.box_min, geo.box_max
+        self.slot_loaded[j] = True
+        self.slot_empty[j] = geo.empty
+
+    def load(self, ks=None):
+        """Read the geometry of these rows (default: all) if it is not read yet (the world boxes
+        keep the stand-in's, which contains it).  Returns how many geometries were read."""
+        slots = np.unique(self.slot_of if ks is None else self.slot_of[np.asarray(ks, dtype=np.int64)])
+        todo = slots[~self.slot_loaded[slots]]
+        for j in todo:
+            self._fill_slot(int(j))
+        return len(todo)
+
+    # per-row views of the slots' volumes
+    centres = property(lambda self: self.slot_centre[self.slot_of])
+    radii = property(lambda self: self.slot_radius[self.slot_of])
+    box_min = property(lambda self: self.slot_lo[self.slot_of])
+    box_max = property(lambda self: self.slot_hi[self.slot_of])
+    loaded = property(lambda self: self.slot_loaded[self.slot_of])
+    empty = property(lambda self: self.slot_empty[self.slot_of])
+
+    # --- step 3 ----------------------------------------------------------------------------------
+
+    @property
+    def inverse(self):
+        """M_world⁻¹ of every row that can be hit (N, 4, 4), made when first asked for."""
+        if self._inverse is None:
+            self._inverse = rays.inverse_world_many(self.table.matrices[self.rows])[0]
+        return self._inverse
+
+    def inverse_of(self, ks):
+        """M_world⁻¹ of the rows ``ks`` (the same numbers as ``inverse[ks]``)."""
+        if self._inverse is not None:
+            return self._inverse[ks]
+        return rays.inverse_world_many(self.table.matrices[self.rows[ks]])[0]
+
+    def object_rays(self, origin_w, direction_w, ks=None):
+        """Step 3 for every row (or the rows ``ks``): (s, d), each (N, 3), by the inverse world
+        matrices (written out as ``rays.transform_points`` is, so they round alike)."""
+        inv = self.inverse if ks is None else self.inverse_of(ks)
+        lin, tr = inv[:, :3, :3], inv[:, :3, 3]
         o, v = origin_w[None, :], direction_w[None, :]
         with np.errstate(over="ignore", invalid="ignore"):  # a ray that does not fit: it hits nothing
             s = o[..., 0:1] * lin[:, :, 0] + o[..., 1:2] * lin[:, :, 1] + o[..., 2:3] * lin[:, :, 2] + tr
             d = v[..., 0:1] * lin[:, :, 0] + v[..., 1:2] * lin[:, :, 1] + v[..., 2:3] * lin[:, :, 2]
         return s, d
 
-    def bounds_t(self, s, d, mode, rows=slice(None)):
-        """Step 4 for every item (or those ``rows``; s and d are theirs): the sphere's and the
+    # --- step 4 ----------------------------------------------------------------------------------
+
+    def bounds_t(self, s, d, mode, ks=slice(None)):
+        """Step 4 for every row (or the rows ``ks``; s and d are theirs): the sphere's and the
         box's smallest positive t (inf: missed; 0 for a volume the mode does not test)."""
-        t_sphere, t_box = bounds.ray_volumes(s, d, self.centres[rows], self.radii[rows], self.box_min[rows],
-                                             self.box_max[rows], mode)
-        empty = self.empty[rows]
+        slots = self.slot_of[ks]
+        t_sphere, t_box = bounds.ray_volumes(s, d, self.slot_centre[slots], self.slot_radius[slots],
+                                             self.slot_lo[slots], self.slot_hi[slots], mode)
+        empty = self.slot_empty[slots]
         return np.where(empty, np.inf, t_sphere), np.where(empty, np.inf, t_box)
+
+    def passing(self, origin_w, direction_w, mode):
+        """The rows whose bounding volumes the ray passes (steps 3 and 4, stand-ins read and
+        tested again), nearest world-box entry first: (ks, entry t, s, d) for those rows.  Only
+        the rows whose world box the ray reaches are tested (``instances.InstanceTree``)."""
+        ks, entry = self.tree.candidates(origin_w, direction_w)
+        s, d = self.object_rays(origin_w, direction_w, ks)
+        t_sphere, t_box = self.bounds_t(s, d, mode, ks)
+        passed = np.isfinite(t_sphere) & np.isfinite(t_box)
+        stand_ins = np.flatnonzero(passed & ~self.slot_loaded[self.slot_of[ks]])
+        if len(stand_ins):  # read what the ray may hit, and test its own volumes
+            self.load(ks[stand_ins])
+            ts, tb = self.bounds_t(s[stand_ins], d[stand_ins], mode, ks[stand_ins])
+            passed[stand_ins] = np.isfinite(ts) & np.isfinite(tb)
+        return ks[passed], entry[passed], s[passed], d[passed]
+
+    # --- what is not picked --------------------------------------------------------------------
+
+    def skipped(self):
+        """The rows that can never be hit, with why: [(label, reason)] (for the report)."""
+        kept = np.zeros(len(self.table), dtype=bool)
+        kept[self.rows] = True
+        out = []
+        for r in np.flatnonzero(~kept):
+            empty = self.slot_loaded[self.table.slot[r]] and self.slot_empty[self.table.slot[r]]
+            out.append((self.table.label(r), "no triangles" if empty else "zero scale: M_world cannot be inverted"))
+        return out
+
+    def label(self, k):
+        return self.table.label(self.rows[k])
+
+    @property
+    def nbytes(self):
+        """Memory per scene beyond the geometries: the table's rows, the world boxes, the tree."""
+        return self.table.nbytes + self.tree.nbytes + self.rows.nbytes + self.slot_of.nbytes
+
+
+class _Items:
+    """``PickScene.items``: the rows that can be hit as ``Pickable`` items, made when asked for
+    (each with the scene's M_world⁻¹)."""
+
+    def __init__(self, scene):
+        self.scene = scene
+
+    def __len__(self):
+        return len(self.scene.rows)
+
+    def __bool__(self):
+        return len(self) > 0
+
+    def __getitem__(self, k):
+        scene = self.scene
+        item = scene.table[int(scene.rows[k])]
+        if "inverse_world" not in item.__dict__:
+            item.__dict__["inverse_world"] = scene.inverse_of(np.array([k]))[0]
+        return item
+
+    def __iter__(self):
+        return (self[k] for k in range(len(self)))
 
 
 def world_normal(normal_object, inverse_world):
@@ -172,9 +288,9 @@ def world_normal(normal_object, inverse_world):
     return n / length if length > 0 else n
 
 
-def item_hit(item, s, d, mode, origin_w):
+def item_hit(item, s, d, mode, origin_w, index=None):
     """Step 5 for one item whose bounding volumes the ray passed: its nearest Hit, or None (in a
-    volume mode, the point on that volume)."""
+    volume mode, the point on that volume).  ``index``: its row in the PickScene."""
     geo = item.geometry
     if mode == "exact":
         found = clusters.nearest(s, d, geo)
@@ -200,7 +316,7 @@ def item_hit(item, s, d, mode, origin_w):
     location = rays.transform_points(item.matrix_world, p)
     return Hit(item.object, item.name, item.instance, item.instance_name, polygon, tri, location,
                world_normal(n_obj, item.inverse_world), float(distance(location, origin_w)),
-               bary, float(t), item=item)
+               bary, float(t), item=item, index=index)
 
 
 def volume_point(s, d, geo, mode):
@@ -260,22 +376,13 @@ def hits_along(items, origin_w, direction_w, mode="exact"):
 
 
 def _hits_along(scene, origin_w, direction_w, mode):
-    if not scene.items:
-        return [], []
-    s, d = scene.object_rays(origin_w, direction_w)
-    t_sphere, t_box = scene.bounds_t(s, d, mode)
-    passed = np.isfinite(t_sphere) & np.isfinite(t_box)
-    stand_ins = np.flatnonzero(passed & ~scene.loaded)
-    if len(stand_ins):  # read what the ray may hit, and test its own volumes
-        scene.load(stand_ins)
-        ts, tb = scene.bounds_t(s[stand_ins], d[stand_ins], mode, stand_ins)
-        t_sphere[stand_ins], t_box[stand_ins] = ts, tb
-        passed[stand_ins] = np.isfinite(ts) & np.isfinite(tb)
-    passed_idx = np.flatnonzero(passed)
-    passed = [scene.items[k].label for k in passed_idx]
+    ks, _, s, d = scene.passing(origin_w, direction_w, mode)
+    order = np.argsort(ks, kind="stable")  # in the scene's order
+    ks, s, d = ks[order], s[order], d[order]
+    passed = [scene.label(k) for k in ks]
     found = []
-    for k in passed_idx:
-        hit = item_hit(scene.items[k], s[k], d[k], mode, origin_w)
+    for k, sk, dk in zip(ks, s, d, strict=True):
+        hit = item_hit(scene.items[k], sk, dk, mode, origin_w, int(k))
         if hit is not None:
             found.append(hit)
     found.sort(key=lambda h: h.distance)
@@ -284,7 +391,31 @@ def _hits_along(scene, origin_w, direction_w, mode):
     return found, passed
 
 
+#: The front-to-back walk over objects stops at an object whose world box the ray enters
+#: farther than the best hit's t by more than this share of it (as ``clusters.ENTRY_SLACK``).
+ENTRY_SLACK = 1e-9
+
+
 def pick(items, origin_w, direction_w, mode="exact"):
-    """The nearest hit along the world ray, or None.  Returns (hit, bounds_passed)."""
-    found, passed = hits_along(items, origin_w, direction_w, mode)
-    return (found[0] if found else None), passed
+    """The nearest hit along the world ray, or None: (hit, bounds_passed), the hit as
+    ``hits_along`` would put first (the smallest world distance; of equal ones the first in the
+    scene's order).  Step 5 runs front to back over the objects whose volumes the ray passes, in
+    the order their world boxes are entered, and stops when the next box lies beyond the best
+    hit: a click in a scene of 100,000 instances solves triangles of a handful."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
+    origin_w, direction_w = check_ray(origin_w, direction_w)
+    with np.errstate(**IEEE_SPECIALS_ARE_DATA):
+        scene = PickScene.of(items)
+        ks, entry, s, d = scene.passing(origin_w, direction_w, mode)
+        passed = [scene.label(k) for k in np.sort(ks)]
+        best = None
+        for k, t_in, sk, dk in zip(ks, entry, s, d, strict=True):
+            if best is not None and t_in > best.t + ENTRY_SLACK * abs(best.t):
+                break
+            hit = item_hit(scene.items[k], sk, dk, mode, origin_w, int(k))
+            if hit is not None and (best is None or (hit.distance, hit.index) < (best.distance, best.index)):
+                best = hit
+        if best is not None:
+            best.bounds_passed = passed
+        return best, passed

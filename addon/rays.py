@@ -148,14 +148,22 @@ def inverse_world(matrix_world):
     return inv
 
 
-def inverse_world_many(matrices):
-    """``inverse_world`` for a stack of world matrices (N, 4, 4) at once: (inverses, invertible)."""
+def invertible_many(matrices):
+    """Which of a stack of world matrices (N, 4, 4) ``inverse_world_many`` can invert (the same
+    test, without the inverses)."""
     m = np.asarray(matrices, dtype=float).reshape(-1, 4, 4)
     lin = m[:, :3, :3]
     with np.errstate(invalid="ignore", over="ignore"):
         det = np.linalg.det(lin)
         scale = np.abs(lin).max(axis=(1, 2))
-        ok = np.isfinite(m).all(axis=(1, 2)) & np.isfinite(det) & (scale > 0) & (np.abs(det) > 1e-12 * scale ** 3)
+        return np.isfinite(m).all(axis=(1, 2)) & np.isfinite(det) & (scale > 0) & (np.abs(det) > 1e-12 * scale ** 3)
+
+
+def inverse_world_many(matrices):
+    """``inverse_world`` for a stack of world matrices (N, 4, 4) at once: (inverses, invertible)."""
+    m = np.asarray(matrices, dtype=float).reshape(-1, 4, 4)
+    lin = m[:, :3, :3]
+    ok = invertible_many(m)
     inv = np.zeros_like(m)
     if ok.any():
         inv_lin = np.linalg.inv(lin[ok])

@@ -22,6 +22,24 @@ class GeometryCache:
             self.builds += 1
         return geo
 
+    def put(self, keys, geo):
+        """Keep ``geo``, just read and built, under every key that shows it (linked duplicates
+        share one geometry); returns it."""
+        for key in keys:
+            self.entries[key] = geo
+        self.builds += 1
+        return geo
+
+    def forget_unseen(self, seen):
+        """After a full pass over the depsgraph: free the entries no row showed whose objects are
+        gone from the file (an object only hidden now keeps its geometry)."""
+        unseen = [k for k in self.entries if k not in seen]
+        if unseen:
+            alive = {o.session_uid for o in bpy.data.objects}
+            for key in unseen:
+                if key[0] not in alive:
+                    del self.entries[key]
+
     def drop_owner(self, uid):
         for key in [k for k in self.entries if k[0] == uid]:
             del self.entries[key]
@@ -31,11 +49,11 @@ class GeometryCache:
 
     @property
     def nbytes(self):
-        return sum(g.nbytes for g in self.entries.values())
+        return sum(g.nbytes for g in {id(g): g for g in self.entries.values()}.values())
 
     @property
     def triangles(self):
-        return sum(len(g.tri_a) for g in self.entries.values())
+        return sum(len(g.tri_a) for g in {id(g): g for g in self.entries.values()}.values())
 
     def on_depsgraph_update(self, scene, depsgraph):
         """depsgraph_update_post: forget the geometry of the objects re-evaluated (an edit of

@@ -101,14 +101,8 @@ def _pick_report(view, items, x_s, y_s, mode, read_all, max_objects):
     inv_view = rays.inverse_view(view.view_matrix)
     origin_w, direction_w = rays.world_ray(start_c, dir_c, view)
 
-    if isinstance(items, picking.PickScene):
-        scene, skipped = items, []
-    else:
-        items = list(items)
-        scene = picking.PickScene(items)
-        kept = {id(i) for i in scene.items}
-        skipped = [{"label": i.label, "reason": "zero scale: M_world cannot be inverted"
-                    if i.inverse_world is None else "no triangles"} for i in items if id(i) not in kept]
+    scene = picking.PickScene.of(items)
+    skipped = [{"label": label, "reason": reason} for label, reason in scene.skipped()]
     if read_all:
         scene.load()
     found, passed = picking.hits_along(scene, origin_w, direction_w, mode)
@@ -195,8 +189,9 @@ def _view(view, inv_view):
 
 def _object(scene, k, s, d, mode, t_sphere, t_box, found):
     item = scene.items[k]
-    centre, radius = scene.centres[k], float(scene.radii[k])
-    lo, hi = scene.box_min[k], scene.box_max[k]
+    j = scene.slot_of[k]  # its geometry's volumes
+    centre, radius = scene.slot_centre[j], float(scene.slot_radius[j])
+    lo, hi = scene.slot_lo[j], scene.slot_hi[j]
     a, b, c, disc = (float(x) for x in bounds.ray_sphere_quadratic(s, d, centre, radius))
     roots = None
     if disc >= 0.0 and a > 0.0:
@@ -215,7 +210,7 @@ def _object(scene, k, s, d, mode, t_sphere, t_box, found):
     own = next((x for x in found if x.item is item), None)
     return {
         "label": item.label, "object": item.name, "instance": item.instance_name,
-        "volumes_read": bool(scene.loaded[k]),
+        "volumes_read": bool(scene.slot_loaded[j]),
         "matrix_world": _m(item.matrix_world), "inverse_world": _m(scene.inverse[k]),
         "start": _v(s), "direction": _v(d),
         "sphere": {"tested": sphere_tested, "centre": _v(centre), "radius": radius,
@@ -232,7 +227,7 @@ def _object(scene, k, s, d, mode, t_sphere, t_box, found):
 
 
 def _triangle(scene, hit, s_all, d_all):
-    k = next(i for i, item in enumerate(scene.items) if item is hit.item)
+    k = hit.index
     geo = hit.item.geometry
     a, b, c = geo.vertices_of(geo.index_of_triangle(hit.triangle))
     s, d = s_all[k], d_all[k]
