@@ -116,11 +116,10 @@ def box_levels(lo, hi, fanout):
 
 
 def outward(values, direction):
-    """float64 values stored as float32, rounded away from the volume's inside (toward
-    ``direction``), so the stored volume still contains what it bounds."""
-    f = values.astype(np.float32)
-    return np.where(f.astype(np.float64) * np.sign(direction) < values * np.sign(direction),
-                    np.nextafter(f, np.float32(direction)), f).astype(np.float32)
+    """float64 values stored as float32, one float32 step further away from the volume's inside
+    (toward ``direction``): the stored volume still contains what it bounds, whichever way the
+    conversion rounded."""
+    return np.nextafter(values.astype(np.float32), np.float32(direction))
 
 
 def slab(s, inv_d, lo, hi, pad=0.0):

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import clusters
+from . import clusters, rays
 
 LEAF = 8       # rows a leaf box holds
 FANOUT = 16    # boxes a box of the level above holds
@@ -33,7 +33,8 @@ class InstanceTable:
     Iterating it gives ``picking.Pickable`` items, one per row, made when asked for (a scene of
     100,000 instances holds no 100,000 Python objects): ``table[k]`` is row k's."""
 
-    matrices: np.ndarray        # (N, 4, 4) float64: world matrices
+    entries: np.ndarray         # (16, N) float64: the world matrices entry by entry, row 4 i + j
+                                #   holding every row's (i, j) (``rays.entries``; ``matrices`` the view)
     slot: np.ndarray            # (N,) int32: index into ``slots``
     owner: np.ndarray           # (N,) int32: index into ``objects``: what a hit on the row reports
     instancer: np.ndarray       # (N,) int32: index into ``objects``, −1 for none
@@ -46,6 +47,11 @@ class InstanceTable:
     def __len__(self):
         return len(self.slot)
 
+    @property
+    def matrices(self):
+        """The world matrices (N, 4, 4), a view of ``entries``."""
+        return self.entries.T.reshape(-1, 4, 4)
+
     def __getitem__(self, k):
         item = self._made.get(k)
         if item is None:
@@ -54,8 +60,8 @@ class InstanceTable:
             owner = int(self.owner[k])
             item = self._made[k] = Pickable(
                 self.objects[owner], self.names[owner], self.objects[inst] if inst >= 0 else None,
-                self.names[inst] if inst >= 0 else None, self.matrices[k], self.slots[int(self.slot[k])],
-                bool(self.is_instance[k]))
+                self.names[inst] if inst >= 0 else None, self.entries[:, k].reshape(4, 4),
+                self.slots[int(self.slot[k])], bool(self.is_instance[k]))
         return item
 
     def __iter__(self):
@@ -69,7 +75,7 @@ class InstanceTable:
     @property
     def nbytes(self):
         """The rows' own memory (the geometries they share are not counted)."""
-        return sum(a.nbytes for a in (self.matrices, self.slot, self.owner, self.instancer, self.is_instance))
+        return sum(a.nbytes for a in (self.entries, self.slot, self.owner, self.instancer, self.is_instance))
 
     @classmethod
     def from_pickables(cls, items):
@@ -95,7 +101,7 @@ class InstanceTable:
             inst = index(item.instance, item.instance_name, objects, object_of) if item.instance is not None else -1
             rows.append((s, owner, inst, item.is_instance))
         n = len(items)
-        table = cls(np.array([np.asarray(i.matrix_world, dtype=float) for i in items]).reshape(n, 4, 4),
+        table = cls(rays.entries(np.array([np.asarray(i.matrix_world, dtype=float) for i in items]).reshape(n, 4, 4)),
                     np.array([r[0] for r in rows], dtype=np.int32), np.array([r[1] for r in rows], dtype=np.int32),
                     np.array([r[2] for r in rows], dtype=np.int32), np.array([r[3] for r in rows], dtype=bool),
                     slots, objects, names)
@@ -103,19 +109,22 @@ class InstanceTable:
         return table
 
 
-def world_boxes(matrices, lo, hi):
-    """Object-space boxes [lo, hi] (N, 3) through world matrices (N, 4, 4): the world-space
-    axis-aligned boxes that contain them, (lo_w, hi_w), padded and rounded outward to float32.
-    The centre goes through the matrix, the half-size through the absolute values of its 3 × 3
-    part: exact for the box's corners, so the object inside is inside too."""
-    centre = (lo + hi) / 2.0
-    half = (hi - lo) / 2.0
-    lin = matrices[:, :3, :3]
+def world_boxes(e, lo, hi):
+    """Object-space boxes [lo, hi] (N, 3) through world matrices given entry by entry (e (16, N),
+    as ``InstanceTable.entries``): the world-space axis-aligned boxes that contain them,
+    (lo_w, hi_w), padded and rounded outward to float32.  The centre goes through the matrix, the
+    half-size through the absolute values of its 3 × 3 part: exact for the box's corners, so the
+    object inside is inside too.  (Written out on the contiguous entries: einsum over 100,000
+    matrices is slow.)"""
+    centre = np.ascontiguousarray(((lo + hi) / 2.0).T)
+    half = np.ascontiguousarray(((hi - lo) / 2.0).T)
     with np.errstate(invalid="ignore", over="ignore"):
-        c = np.einsum("nij,nj->ni", lin, centre) + matrices[:, :3, 3]
-        h = np.einsum("nij,nj->ni", np.abs(lin), half)
-        pad = PAD_REL * np.maximum(h.max(axis=1, keepdims=True), np.abs(c).max(axis=1, keepdims=True) * 1e-9)
-    return clusters.outward(c - h - pad, -np.inf), clusters.outward(c + h + pad, np.inf)
+        c = np.stack([e[4 * i] * centre[0] + e[4 * i + 1] * centre[1] + e[4 * i + 2] * centre[2] + e[4 * i + 3]
+                      for i in range(3)])
+        h = np.stack([np.abs(e[4 * i]) * half[0] + np.abs(e[4 * i + 1]) * half[1] + np.abs(e[4 * i + 2]) * half[2]
+                      for i in range(3)])
+        pad = PAD_REL * np.maximum(np.maximum(h[0], h[1]), h[2])
+    return clusters.outward((c - h - pad).T, -np.inf), clusters.outward((c + h + pad).T, np.inf)
 
 
 @dataclass(frozen=True)

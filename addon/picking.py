@@ -119,7 +119,7 @@ class PickScene:
         table = items if isinstance(items, InstanceTable) else InstanceTable.from_pickables(items)
         self.table = table
         self._slot_volumes()
-        invertible = rays.invertible_many(table.matrices)
+        invertible = rays.invertible_entries(table.entries)
         self.rows = np.flatnonzero(invertible & ~(self.slot_loaded & self.slot_empty)[table.slot])
         self.slot_of = table.slot[self.rows]
         self.items = _Items(self)
@@ -128,7 +128,7 @@ class PickScene:
         r = self.slot_radius[:, None]
         lo = np.minimum(self.slot_lo, self.slot_centre - r)[self.slot_of]
         hi = np.maximum(self.slot_hi, self.slot_centre + r)[self.slot_of]
-        box_lo, box_hi = instances.world_boxes(table.matrices[self.rows], lo, hi)
+        box_lo, box_hi = instances.world_boxes(table.entries[:, self.rows], lo, hi)
         self.tree = instances.InstanceTree.build(box_lo, box_hi)
         self._inverse = None
 

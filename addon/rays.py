@@ -131,32 +131,52 @@ def screen_ray(x_s, y_s, view):
     return world_ray(*camera_ray(x_s, y_s, view), view)
 
 
+def det3(m):
+    """The determinant of 3 × 3 matrices (..., 3, 3), by cofactors along the first row (written
+    out: numpy's LU for a stack of 100,000 3 × 3 matrices is far slower)."""
+    return (m[..., 0, 0] * (m[..., 1, 1] * m[..., 2, 2] - m[..., 1, 2] * m[..., 2, 1])
+            - m[..., 0, 1] * (m[..., 1, 0] * m[..., 2, 2] - m[..., 1, 2] * m[..., 2, 0])
+            + m[..., 0, 2] * (m[..., 1, 0] * m[..., 2, 1] - m[..., 1, 1] * m[..., 2, 0]))
+
+
+def invertible_many(matrices):
+    """Which world matrices (N, 4, 4) can be inverted: finite, and a determinant above 1e-12 of
+    their largest entry cubed (a zero scale cannot: such an object cannot be hit)."""
+    return invertible_entries(entries(matrices))
+
+
+def invertible_entries(e):
+    """``invertible_many`` for matrices given entry by entry (``entries``: e[4 i + j] holds every
+    matrix's (i, j))."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        det = (e[0] * (e[5] * e[10] - e[6] * e[9]) - e[1] * (e[4] * e[10] - e[6] * e[8])
+               + e[2] * (e[4] * e[9] - e[5] * e[8]))  # det3, on the entries
+        scale = np.abs(e[0])
+        finite = np.isfinite(e[0])
+        for k in (1, 2, 4, 5, 6, 8, 9, 10):
+            scale = np.maximum(scale, np.abs(e[k]))
+        for k in range(1, 16):
+            finite &= np.isfinite(e[k])
+        return finite & np.isfinite(det) & (scale > 0) & (np.abs(det) > 1e-12 * scale ** 3)
+
+
+def entries(matrices):
+    """A stack of matrices (N, 4, 4) entry by entry: (16, N), row ``4 i + j`` holding every
+    matrix's (i, j), contiguous (arithmetic over a stack's strided entries is slow)."""
+    return np.ascontiguousarray(np.asarray(matrices, dtype=float).reshape(-1, 16).T)
+
+
 def inverse_world(matrix_world):
     """M_world⁻¹ of an object (any invertible affine matrix: scale, shear and mirror included), or
-    None when it cannot be inverted (a zero scale): such an object cannot be hit."""
+    None when it cannot be inverted (``invertible_many``)."""
     m = np.asarray(matrix_world, dtype=float)
-    if not np.isfinite(m).all():
+    if not invertible_many(m)[0]:
         return None
     lin = m[:3, :3]
-    det = np.linalg.det(lin)
-    scale = np.abs(lin).max()
-    if not np.isfinite(det) or scale == 0.0 or abs(det) <= 1e-12 * scale ** 3:
-        return None
     inv = np.eye(4)
     inv[:3, :3] = np.linalg.inv(lin)
     inv[:3, 3] = -inv[:3, :3] @ m[:3, 3]
     return inv
-
-
-def invertible_many(matrices):
-    """Which of a stack of world matrices (N, 4, 4) ``inverse_world_many`` can invert (the same
-    test, without the inverses)."""
-    m = np.asarray(matrices, dtype=float).reshape(-1, 4, 4)
-    lin = m[:, :3, :3]
-    with np.errstate(invalid="ignore", over="ignore"):
-        det = np.linalg.det(lin)
-        scale = np.abs(lin).max(axis=(1, 2))
-        return np.isfinite(m).all(axis=(1, 2)) & np.isfinite(det) & (scale > 0) & (np.abs(det) > 1e-12 * scale ** 3)
 
 
 def inverse_world_many(matrices):

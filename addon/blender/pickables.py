@@ -82,7 +82,7 @@ class _Gather:
         self.pickable = {}                    # owner pointer -> bool
         self.slots, self.slot_index = [], {}  # what a slot shows -> its index
         self.keys = set()                     # cache keys seen
-        self.parts = []                       # (matrices (n, 4, 4), slot, owner, instancer, is_instance), arrays
+        self.parts = []                       # (entries (16, n), slot, owner, instancer, is_instance), arrays
 
     # --- objects and slots -------------------------------------------------------------------
 
@@ -111,8 +111,36 @@ class _Gather:
         if j is not None:
             self.slots[j][1].append(key)
             return j
-        keys, cache, depsgraph = [key], self.cache, self.depsgraph
-        geo = cache.entries.get(key)
+        return self._object_slot(original, shows, [key])
+
+    def object_slots(self, originals, uids):
+        """``object_slot`` for many objects at once (the view layer's), grouped first: the
+        objects showing one mesh as it is share its slot."""
+        groups = {}
+        for k, ob in enumerate(originals):
+            shows = ob.data.as_pointer() if ob.type == "MESH" and not len(ob.modifiers) else -1 - k
+            groups.setdefault(shows, []).append(k)
+        out = np.empty(len(originals), dtype=np.int32)
+        for shows, members in groups.items():
+            first = originals[members[0]]
+            if shows >= 0 and first.data.shape_keys is not None:  # shape keys: each its own
+                for k in members:
+                    out[k] = self.object_slot(originals[k])
+                continue
+            keys = [(int(uids[k]), 0) for k in members]
+            self.keys.update(keys)
+            key = ("mesh", shows) if shows >= 0 else ("object", first.as_pointer())
+            j = self.slot_index.get(key)
+            if j is None:
+                j = self._object_slot(first, key, keys)
+            else:
+                self.slots[j][1].extend(keys)
+            out[members] = j
+        return out
+
+    def _object_slot(self, original, shows, keys):
+        cache, depsgraph = self.cache, self.depsgraph
+        geo = next((g for g in map(cache.entries.get, keys) if g is not None), None)
         if geo is not None:
             slot = GeometrySlot(geo)
         else:
@@ -144,32 +172,54 @@ class _Gather:
 
     # --- rows ----------------------------------------------------------------------------------
 
-    def add(self, matrices, slot, owner, instancer, is_instance):
-        n = len(matrices)
-        self.parts.append((matrices, np.broadcast_to(np.asarray(slot, dtype=np.int32), (n,)),
+    def add(self, entries, slot, owner, instancer, is_instance):
+        """Rows with world matrices ``entries`` (16, n), as ``InstanceTable.entries``."""
+        n = entries.shape[1]
+        self.parts.append((entries, np.broadcast_to(np.asarray(slot, dtype=np.int32), (n,)),
                            np.broadcast_to(np.asarray(owner, dtype=np.int32), (n,)),
                            np.broadcast_to(np.asarray(instancer, dtype=np.int32), (n,)),
                            np.broadcast_to(np.asarray(is_instance, dtype=bool), (n,))))
 
     def table(self):
         if not self.parts:
-            self.parts.append((np.zeros((0, 4, 4)),) + (np.zeros(0, np.int32),) * 3 + (np.zeros(0, bool),))
-        cat = [np.concatenate([p[i] for p in self.parts]) for i in range(5)]
+            self.parts.append((np.zeros((16, 0)),) + (np.zeros(0, np.int32),) * 3 + (np.zeros(0, bool),))
+        cat = [np.ascontiguousarray(np.concatenate([p[0] for p in self.parts], axis=1))] + \
+            [np.concatenate([p[i] for p in self.parts]) for i in range(1, 5)]
         return InstanceTable(cat[0], *cat[1:4], cat[4], [s for s, _ in self.slots], self.objects,
                              _Names(self.objects))
 
 
-def _matrices(rows):
-    """Blender matrices (row-major, as mathutils prints them) -> (n, 4, 4) float64."""
+def _entries(matrices):
+    """Blender matrices (mathutils, row-major) -> their entries (16, n) float64."""
     flat = []
-    for m in rows:
+    for m in matrices:
         flat.extend(m[0])
         flat.extend(m[1])
         flat.extend(m[2])
-    out = np.zeros((len(rows), 4, 4))
-    out[:, :3] = np.array(flat, dtype=float).reshape(-1, 3, 4)
-    out[:, 3, 3] = 1.0
+    out = np.zeros((16, len(matrices)))
+    out[:12] = np.array(flat, dtype=float).reshape(-1, 12).T
+    out[15] = 1.0
     return out
+
+
+def _stored_entries(flat, n):
+    """Matrices as Blender stores them (float32, column after column: ``foreach_get`` of a
+    matrix property or a float4x4 attribute) -> their entries (16, n) float64."""
+    return flat.reshape(n, 4, 4).transpose(2, 1, 0).reshape(16, n).astype(np.float64)
+
+
+def visible_objects(view_layer, selectable_only=True):
+    """The view layer's objects that can be picked, as a set: visible in it (Blender's own list,
+    ``context.visible_objects``: the eye, viewport disabling, excluded and hidden collections),
+    and with ``selectable_only`` selectable too (``context.selectable_objects``: hide_select, the
+    object's or a collection's).  The view layer's, not one viewport's: a viewport's local view and
+    its per-type toggles are for the operator to apply to what a click hits."""
+    context = bpy.context
+    if context.view_layer == view_layer:
+        with context.temp_override(area=None, region=None):
+            return set(context.selectable_objects if selectable_only else context.visible_objects)
+    unselectable = unselectable_by_collection() if selectable_only else set()
+    return {o for o in view_layer.objects if is_pickable(o, view_layer, selectable_only, unselectable)}
 
 
 def _objects(g):
@@ -181,22 +231,27 @@ def _objects(g):
     n = len(objs)
     world = np.empty(n * 16, dtype=np.float32)
     layer_objects.foreach_get("matrix_world", world)
-    world = world.astype(np.float64).reshape(n, 4, 4).transpose(0, 2, 1)  # (stored by columns)
     instancer = np.empty(n, dtype=bool)
     layer_objects.foreach_get("is_instancer", instancer)
+    uids = np.empty(n, dtype=np.int64)
+    layer_objects.foreach_get("session_uid", uids)
+    pickable = visible_objects(g.view_layer, g.selectable_only)
+    g.pickable.update((o.as_pointer(), True) for o in pickable)
     plain, makes_instances = [], []
     for k, ob in enumerate(objs):
-        geometric = ob.type in GEOMETRY_TYPES
-        nodes = geometric and len(ob.modifiers) and any(m.type == "NODES" for m in ob.modifiers)
-        if not (geometric or instancer[k]) or not g.owner_ok(ob):
+        if ob not in pickable:
             continue
-        if instancer[k] or nodes:
+        geometric = ob.type in GEOMETRY_TYPES
+        if instancer[k] or (geometric and len(ob.modifiers) and any(m.type == "NODES" for m in ob.modifiers)):
             makes_instances.append(ob)
         if geometric:
             plain.append(k)
     if plain:
-        g.add(world[plain], np.array([g.object_slot(objs[k]) for k in plain]),
-              np.array([g.object(objs[k]) for k in plain]), -1, False)
+        g.add(_stored_entries(world, n)[:, plain], g.object_slots([objs[k] for k in plain], uids[plain]),
+              np.arange(len(g.objects), len(g.objects) + len(plain)), -1, False)
+        for k in plain:  # (each a new object: the rows are the view layer's objects, once each)
+            g.object_index[objs[k].as_pointer()] = len(g.objects)
+            g.objects.append(objs[k])
     return makes_instances
 
 
@@ -218,8 +273,13 @@ def _bulk_instances(g, ob):
     points.attributes["instance_transform"].data.foreach_get("value", local)
     reference = np.empty(n, dtype=np.int32)
     points.attributes[".reference_index"].data.foreach_get("value", reference)
-    world = np.einsum("ij,njk->nik", np.array(ob_eval.matrix_world, dtype=float),
-                      local.astype(np.float64).reshape(n, 4, 4).transpose(0, 2, 1))  # (stored by columns)
+    lo = _stored_entries(local, n)  # the instances' own transforms, then the object's on the left
+    m = np.array(ob_eval.matrix_world, dtype=float)
+    world = np.zeros((16, n))
+    for i in range(3):
+        for j in range(4):
+            world[4 * i + j] = m[i, 0] * lo[j] + m[i, 1] * lo[4 + j] + m[i, 2] * lo[8 + j] + m[i, 3] * lo[12 + j]
+    world[15] = 1.0
     owner = g.object(ob)
     for r, ref in enumerate(refs):
         rows = reference == r
@@ -228,12 +288,12 @@ def _bulk_instances(g, ob):
         if isinstance(ref, bpy.types.Object):
             if ref.type not in GEOMETRY_TYPES:
                 continue
-            g.add(world[rows], g.object_slot(ref.original), g.object(ref.original), owner, True)
+            g.add(world[:, rows], g.object_slot(ref.original), g.object(ref.original), owner, True)
         else:  # a geometry set (a mesh): the object's own instances, reported as itself
             mesh = ref.mesh  # (cached by its place among the references: its wrapper is new each call)
             slot = g.read_slot(("geometry", mesh.as_pointer()), (ob.session_uid, ("reference", r)),
                                lambda mesh=mesh: Geometry.from_arrays(*mesh_arrays(mesh)))
-            g.add(world[rows], slot, owner, -1, True)
+            g.add(world[:, rows], slot, owner, -1, True)
     return True
 
 
@@ -275,7 +335,7 @@ def _dupli_instances(g, owners):
             instancers.append(g.object(owner))
         matrices.append(inst.matrix_world.copy())
     if matrices:
-        g.add(_matrices(matrices), np.array(slots), np.array(reported), np.array(instancers), True)
+        g.add(_entries(matrices), np.array(slots), np.array(reported), np.array(instancers), True)
 
 
 def gather(depsgraph, view_layer=None, selectable_only=True, cache=None):
