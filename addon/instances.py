@@ -155,6 +155,17 @@ class InstanceTree:
                                           clusters.chunk_reduce(hi_sorted, LEAF, np.max).T.copy(), FANOUT)
         return cls(order, box_lo, box_hi, lows, highs)
 
+    def refit(self, rows, lo, hi):
+        """Rows moved: their new world boxes in, and every box above them grown or shrunk to fit
+        (the Morton order stays: a click after a few moves walks the same tree)."""
+        self.box_lo[rows], self.box_hi[rows] = lo, hi
+        lo_sorted = np.ascontiguousarray(self.box_lo[self.order].T)
+        hi_sorted = np.ascontiguousarray(self.box_hi[self.order].T)
+        lows, highs = clusters.box_levels(clusters.chunk_reduce(lo_sorted, LEAF, np.min).T.copy(),
+                                          clusters.chunk_reduce(hi_sorted, LEAF, np.max).T.copy(), FANOUT)
+        object.__setattr__(self, "lows", lows)
+        object.__setattr__(self, "highs", highs)
+
     @property
     def nbytes(self):
         return self.order.nbytes + self.box_lo.nbytes + self.box_hi.nbytes + \

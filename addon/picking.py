@@ -12,6 +12,7 @@ hierarchy over the objects, as ``clusters`` is over an object's triangles); step
 items whose volumes the ray passes, front to back, through each geometry's cluster hierarchy.
 """
 
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 from typing import Any
@@ -235,6 +236,29 @@ class PickScene:
             passed[stand_ins] = np.isfinite(ts) & np.isfinite(tb)
         return ks[passed], entry[passed], s[passed], d[passed]
 
+    def move_rows(self, rows, matrices):
+        """Table rows ``rows`` (sorted) have new world matrices (n, 4, 4): put them in, their
+        world boxes refitted in place.  False, and nothing changed, if that would change which rows
+        can be hit (a zero scale come or gone): then build the scene anew."""
+        e = rays.entries(matrices)
+        ks = np.searchsorted(self.rows, rows)
+        kept = (ks < len(self.rows)) & (self.rows[np.minimum(ks, len(self.rows) - 1)] == rows)
+        if not np.array_equal(rays.invertible_entries(e), kept):
+            return False
+        table = self.table
+        table.entries[:, rows] = e
+        for r in rows:
+            table._made.pop(int(r), None)
+        ks, e = ks[kept], e[:, kept]
+        if self._inverse is not None:
+            self._inverse[ks] = rays.inverse_world_many(matrices[kept])[0]
+        slots = self.slot_of[ks]
+        r = self.slot_radius[slots][:, None]
+        lo = np.minimum(self.slot_lo[slots], self.slot_centre[slots] - r)
+        hi = np.maximum(self.slot_hi[slots], self.slot_centre[slots] + r)
+        self.tree.refit(ks, *instances.world_boxes(e, lo, hi))
+        return True
+
     # --- what is not picked --------------------------------------------------------------------
 
     def skipped(self):
@@ -249,6 +273,18 @@ class PickScene:
 
     def label(self, k):
         return self.table.label(self.rows[k])
+
+    def snapshot(self, origin_w, direction_w, whole_up_to=0):
+        """The items a world ray reaches (the rows whose world box it passes; all rows if there
+        are no more than ``whole_up_to``), as ``Pickable`` items with their world matrices copied:
+        what a report of that ray needs, as it is now, whatever happens to the scene after."""
+        if len(self) <= whole_up_to:
+            ks = np.arange(len(self))
+        else:
+            with np.errstate(**IEEE_SPECIALS_ARE_DATA):
+                ks = np.sort(self.tree.candidates(*check_ray(origin_w, direction_w))[0])
+        return [dataclasses.replace(self.items[int(k)], matrix_world=self.items[int(k)].matrix_world.copy())
+                for k in ks]
 
     @property
     def nbytes(self):

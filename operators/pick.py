@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 
 from ..addon import conventions, picking, rays
-from ..addon.blender import pickables, selectable, views
+from ..addon.blender import live, selectable, views
 from . import overlay, preferences, reports
 
 MODE_ITEMS = preferences.MODE_ITEMS
@@ -82,20 +82,27 @@ def apply_selection(context, action, obj):
         view_layer.objects.active = obj
 
 
-def selectable_hits(context, view, x, y, mode):
+def selectable_hits(context, view, x, y, mode, every=True):
     """The hits at region point (x, y) that Blender's click-select could select in this viewport
     (``selectable.ClickSelect``: its toggles, local view, the clipping region), nearest first, and
-    the items picked from."""
+    the scene picked in (``live``: kept between clicks).  With ``every`` False only the nearest
+    is looked for (``picking.pick``, front to back), unless the viewport's rules skip it: a click
+    that does not cycle needs no more."""
     depsgraph = context.evaluated_depsgraph_get()
-    items = pickables.pickables(depsgraph, context.view_layer)
+    scene = live.pick_scene(depsgraph, context.view_layer)
     origin, direction = ray_at(view, x, y)
     rules = selectable.ClickSelect.of(context)
     clipped = rules.clip_ray(origin, direction)
     if clipped is None:  # the ray misses the clipping region: nothing there is drawn
-        return [], items
+        return [], scene
     start, planes = clipped
-    hits, _ = picking.hits_along(items, start, direction, mode)
-    return rules.filter(hits, planes, target=selection_target), items
+    if not every:
+        nearest, _ = picking.pick(scene, start, direction, mode)
+        hits = rules.filter([nearest] if nearest is not None else [], planes, target=selection_target)
+        if hits or nearest is None:
+            return hits, scene
+    hits, _ = picking.hits_along(scene, start, direction, mode)
+    return rules.filter(hits, planes, target=selection_target), scene
 
 
 def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle="next"):
@@ -107,16 +114,20 @@ def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle=
     view = view_of(context)
     if view is None:
         raise RuntimeError("picking needs a 3D viewport region")
-    hits, items = selectable_hits(context, view, x, y, mode)
-    reports.record_pick(view, items, *conventions.screen_from_region(x, y, view.height), mode)
+    here = (context.region.as_pointer(), x, y)
+    last = PickState.last
+    near_last = (last is not None and last[0] == here[0]
+                 and max(abs(last[1] - x), abs(last[2] - y)) <= CYCLE_RADIUS)
+    # every hit along the ray only where the click may cycle through them
+    hits, scene = selectable_hits(context, view, x, y, mode, every=near_last)
+    reports.record_pick(view, scene, *conventions.screen_from_region(x, y, view.height), mode)
     targets, target_hits = [], []
     for hit in hits:  # one entry per selectable object, nearest first
         t = selection_target(hit)
         if t not in targets:
             targets.append(t)
             target_hits.append(hit)
-    here = (context.region.as_pointer(), x, y)
-    last, PickState.last = PickState.last, here
+    PickState.last = here
     active = context.view_layer.objects.active
     if not targets:
         PickState.same_spot = False
@@ -125,9 +136,7 @@ def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle=
         overlay.show_pick(context, None)
         return Pick(None, None, action, None)
     k = 0
-    same_spot = (last is not None and last[0] == here[0]
-                 and max(abs(last[1] - x), abs(last[2] - y)) <= CYCLE_RADIUS)
-    PickState.same_spot = same_spot and active in targets and not (extend or deselect)
+    PickState.same_spot = near_last and active in targets and not (extend or deselect)
     if PickState.same_spot:
         k = targets.index(active) + (1 if cycle == "next" else 0)
         k %= len(targets)

@@ -10,6 +10,7 @@ when told by ``viewports.tag_redraw``.
 
 import traceback
 
+from ..addon import rays
 from ..addon.lecture import markdown
 from ..addon.lecture import report as lecture_report
 from . import viewports
@@ -32,10 +33,20 @@ def remember_drag(report):
 
 
 def _remember(kind, report):
+    """``report``: the report, or a function that makes it (``record_pick``: made when first
+    asked for)."""
     _last[kind] = report
     for key in [k for k in _forms if k[0] == kind]:
         del _forms[key]
     viewports.tag_redraw()
+
+
+def _report(kind):
+    """The stored report of ``kind``, made now if it was stored as a recipe."""
+    report = _last[kind]
+    if callable(report):
+        report = _last[kind] = _made(report)
+    return report
 
 
 def _made(make):
@@ -48,11 +59,15 @@ def _made(make):
         return None
 
 
-def record_pick(view, items, x_s, y_s, mode="exact"):
-    """After a pick: the report of the same ray."""
-    items = list(items)
-    remember_pick(_made(lambda: lecture_report.pick_report(
-        view, items, x_s, y_s, mode, read_all=len(items) <= READ_ALL_UP_TO, max_objects=MAX_OBJECTS)))
+def record_pick(view, scene, x_s, y_s, mode="exact"):
+    """After a pick in ``scene`` (a PickScene): the report of the same ray, made when first asked
+    for (the panel drawn, Copy, Save), from what the pick's ray reached, as it was then
+    (``PickScene.snapshot``: a click costs no second pick, and a drag after it changes nothing
+    in it).  A scene of up to READ_ALL_UP_TO objects is kept whole: the report lists each."""
+    origin, direction = rays.screen_ray(x_s, y_s, view)
+    items = scene.snapshot(origin, direction, whole_up_to=READ_ALL_UP_TO)
+    remember_pick(lambda: lecture_report.pick_report(
+        view, items, x_s, y_s, mode, read_all=len(items) <= READ_ALL_UP_TO, max_objects=MAX_OBJECTS))
 
 
 def record_drag(drag):
@@ -68,16 +83,16 @@ def clear():
 
 
 def last_pick():
-    return _last["pick"]
+    return _report("pick")
 
 
 def last_drag():
-    return _last["drag"]
+    return _report("drag")
 
 
 def reports():
     """The reports there are, pick first."""
-    return [r for r in (_last["pick"], _last["drag"]) if r is not None]
+    return [r for r in (_report("pick"), _report("drag")) if r is not None]
 
 
 def report_markdown(conventions="both"):
@@ -89,7 +104,7 @@ def report_markdown(conventions="both"):
 def form(kind, name):
     """The stored report of ``kind`` ("pick", "drag") in form ``name`` ("blender", "lecture"), or
     None; the lecture's form is made the first time it is asked for."""
-    report = _last[kind]
+    report = _report(kind)
     if report is None:
         return None
     if (kind, name) not in _forms:

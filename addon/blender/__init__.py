@@ -6,6 +6,7 @@ views           a viewport region's or a camera's view as the lecture's ``rays.V
 meshes          evaluated meshes into numpy by ``foreach_get`` (and ``new_mesh``, the writer)
 pickables       the depsgraph's instances as ``picking.Pickable`` items, Blender's visibility
 cache           the object-space geometry kept between picks, and the handlers that keep it
+live            the pick scene kept between clicks, brought up to date by those handlers
 drag            one arcball drag on one object: the state the operator and arcball.py share
 selectable      what click-select selects in a viewport: its toggles, local view, clipping
 ==============  ===========================================================================

@@ -68,15 +68,37 @@ class GeometryCache:
 
 CACHE = GeometryCache()
 
+#: What else keeps itself in step with Blender through these handlers (``live.LIVE``): objects
+#: with ``on_depsgraph_update(depsgraph)`` and ``on_change()`` (frame change, undo, redo, load).
+LISTENERS = []
+
 
 @bpy.app.handlers.persistent
 def _depsgraph_update_post(scene, depsgraph):
     CACHE.on_depsgraph_update(scene, depsgraph)
+    for listener in LISTENERS:
+        listener.on_depsgraph_update(depsgraph)
 
 
 @bpy.app.handlers.persistent
 def _load_post(*args):
     CACHE.on_load(*args)
+    for listener in LISTENERS:
+        listener.on_change()
+
+
+@bpy.app.handlers.persistent
+def _undo_post(*_args):
+    """Undo and redo may have rebuilt every datablock (memfile undo): nothing read stays."""
+    CACHE.clear()
+    for listener in LISTENERS:
+        listener.on_change()
+
+
+@bpy.app.handlers.persistent
+def _frame_change_post(*_args):
+    for listener in LISTENERS:
+        listener.on_change()
 
 
 def tracking():
@@ -85,11 +107,15 @@ def tracking():
 
 
 def track_updates(enable=True):
-    """Keep CACHE in step with Blender: the add-on calls this in register and unregister.
-    Idempotent.  (Scripts that pick once per process need not: see ``pickables.pickables``.)"""
+    """Keep CACHE (and the LISTENERS) in step with Blender: the add-on calls this in register and
+    unregister.  Idempotent.  (Scripts that pick once per process need not: see
+    ``pickables.gather``.)"""
     for handlers, fn in ((bpy.app.handlers.depsgraph_update_post, _depsgraph_update_post),
                          (bpy.app.handlers.load_post, _load_post),
-                         (bpy.app.handlers.load_pre, _load_post)):
+                         (bpy.app.handlers.load_pre, _load_post),
+                         (bpy.app.handlers.undo_post, _undo_post),
+                         (bpy.app.handlers.redo_post, _undo_post),
+                         (bpy.app.handlers.frame_change_post, _frame_change_post)):
         present = [h for h in handlers if getattr(h, "__name__", "") == fn.__name__
                    and getattr(h, "__module__", "") == fn.__module__]
         for h in present:
@@ -98,3 +124,5 @@ def track_updates(enable=True):
             handlers.append(fn)
     if not enable:
         CACHE.clear()
+    for listener in LISTENERS:
+        listener.on_change()
