@@ -208,6 +208,18 @@ def _stored_entries(flat, n):
     return flat.reshape(n, 4, 4).transpose(2, 1, 0).reshape(16, n).astype(np.float64)
 
 
+def _shown_by_context(context, view_layer):
+    """Whether the context's lists of visible objects are ``view_layer``'s: it is the one the
+    window shows (without a window: the scene's only one).  A view layer given through a context
+    override does not change those lists (Blender builds them from the window's layer)."""
+    if context.view_layer != view_layer:
+        return False
+    window = context.window
+    if window is not None:
+        return window.view_layer == view_layer
+    return len(context.scene.view_layers) == 1
+
+
 def visible_objects(view_layer, selectable_only=True):
     """The view layer's objects that can be picked, as a set: visible in it (Blender's own list,
     ``context.visible_objects``: the eye, viewport disabling, excluded and hidden collections),
@@ -215,7 +227,7 @@ def visible_objects(view_layer, selectable_only=True):
     object's or a collection's).  The view layer's, not one viewport's: a viewport's local view and
     its per-type toggles are for the operator to apply to what a click hits."""
     context = bpy.context
-    if context.view_layer == view_layer:
+    if _shown_by_context(context, view_layer):
         with context.temp_override(area=None, region=None):
             return set(context.selectable_objects if selectable_only else context.visible_objects)
     unselectable = unselectable_by_collection() if selectable_only else set()
@@ -338,7 +350,7 @@ def _dupli_instances(g, owners):
         g.add(_entries(matrices), np.array(slots), np.array(reported), np.array(instancers), True)
 
 
-def gather(depsgraph, view_layer=None, selectable_only=True, cache=None):
+def gather(depsgraph, view_layer=None, selectable_only=True, cache=None, bulk=BULK_INSTANCES):
     """Everything the depsgraph draws as geometry, as an ``InstanceTable``: one row per object and
     per instance.
 
@@ -351,13 +363,14 @@ def gather(depsgraph, view_layer=None, selectable_only=True, cache=None):
     nobody keeps up to date would answer with stale geometry.
 
     The world matrices are the view layer's objects' own, which Blender keeps evaluated for the
-    view layer's active depsgraph (the context's, ``evaluated_depsgraph_get``).
+    view layer's active depsgraph (the context's, ``evaluated_depsgraph_get``).  ``bulk`` False
+    reads geometry-nodes instances from ``object_instances`` too (as Blender 4.2 to 4.4 must).
     """
     if cache is None:
         cache = geometry_cache.CACHE if geometry_cache.tracking() else geometry_cache.GeometryCache()
     g = _Gather(depsgraph, view_layer or depsgraph.view_layer, selectable_only, cache)
     makes_instances = _objects(g)
-    duplis = [ob for ob in makes_instances if not (BULK_INSTANCES and not ob.is_instancer and _bulk_instances(g, ob))]
+    duplis = [ob for ob in makes_instances if not (bulk and not ob.is_instancer and _bulk_instances(g, ob))]
     if duplis:
         _dupli_instances(g, duplis)
     cache.forget_unseen(g.keys)
