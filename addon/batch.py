@@ -24,21 +24,34 @@ from . import bounds, rays, triangles
 from .picking import IEEE_SPECIALS_ARE_DATA, MODES, PickScene, distance, volume_point
 from .vec3 import dot3
 
-PAIRS_PER_CHUNK = 1_000_000  # (pixel, triangle) pairs held at once
-#: Memory a pick map holds per pixel at its peak: the rays of every pixel (origins, directions and
-#: the pixel coordinates: 64 bytes), the answers (object, polygon, depth: 16) and the grid they are
-#: made from (16); the (pixel, triangle) pairs are bounded by PAIRS_PER_CHUNK instead.
-BYTES_PER_PIXEL = 96
+TILE = 64                # pixels: the image is worked through in tiles of TILE × TILE
+PAIRS_PER_CHUNK = 200_000  # (pixel, triangle) pairs solved at once
+#: Memory a pick map holds per pixel: its answers (object, polygon, depth: 16 bytes) and, for
+#: writing them, as much again; everything else is per tile (rays, pairs), bounded by TILE and
+#: PAIRS_PER_CHUNK whatever the image size.
+BYTES_PER_PIXEL = 32
 
 
-def pixel_rays(view):
-    """World rays through every pixel centre, row by row from the top: (origins, directions),
-    each (h·w, 3), and the pixel (x_s, y_s) of each."""
-    w, h = int(view.width), int(view.height)
-    ys, xs = np.mgrid[0:h, 0:w]
-    x_s, y_s = xs.ravel() + 0.5, ys.ravel() + 0.5
-    origin, direction = rays.screen_ray(x_s, y_s, view)
-    return origin, direction, x_s, y_s
+def pixel_rays(view, xs, ys):
+    """World rays through pixel centres (xs + 0.5, ys + 0.5) (columns, rows from the top), by
+    the single ray's own functions (``rays.screen_ray``): (origins, directions), each (n, 3)."""
+    return rays.screen_ray(xs + 0.5, ys + 0.5, view)
+
+
+def _tiles(x0, x1, y0, y1):
+    """The tiles of the rectangle [x0, x1) × [y0, y1): (tx0, tx1, ty0, ty1) in pixels, each
+    clipped to the rectangle, row by row."""
+    for ty in range(y0 // TILE, (y1 - 1) // TILE + 1):
+        for tx in range(x0 // TILE, (x1 - 1) // TILE + 1):
+            yield (max(x0, tx * TILE), min(x1, (tx + 1) * TILE), max(y0, ty * TILE), min(y1, (ty + 1) * TILE))
+
+
+def _tile_pixels(tile, width):
+    """The pixels of a tile: (flat image indices, columns, rows)."""
+    tx0, tx1, ty0, ty1 = tile
+    ys, xs = np.mgrid[ty0:ty1, tx0:tx1]
+    xs, ys = xs.ravel(), ys.ravel()
+    return ys * width + xs, xs, ys
 
 
 def _rectangles(view, item, lo, hi):
@@ -83,49 +96,94 @@ def _pairs(x0, x1, y0, y1, width, leaves):
     return py * width + px, leaf
 
 
-def _object_hits(view, item, origins, directions, progress=None):
-    """For one object: the pixels it may cover and, for each, the nearest (t, sorted triangle
-    index, u, v); t = inf: no hit.  Returns (pixels, t, k, u, v), pixels as flat image indices."""
+def _object_hits(view, item, progress=None):
+    """For one object, tile by tile over the pixels its box may cover: the pixels its triangles
+    may be hit at and, for each, the nearest (t, sorted triangle index, u, v), as the single ray
+    finds it (step 3, step 4, step 5 from the start near the geometry).  Yields (pixels, t, k, u,
+    v) per tile (pixels as flat image indices; t = inf: no hit)."""
     geo = item.geometry
-    none = np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64), np.zeros(0), np.zeros(0)
-    # the pixels whose rays may meet the object's box: those inside its projected rectangle
     bx0, bx1, by0, by1 = (int(v[0]) for v in _rectangles(view, item, geo.box_min[None], geo.box_max[None]))
     if bx1 <= bx0 or by1 <= by0:
-        return none
-    width, rw = int(view.width), bx1 - bx0
-    pixels = (np.arange(by0, by1)[:, None] * width + np.arange(bx0, bx1)).ravel()
-    s_all = rays.transform_points(item.inverse_world, origins[pixels])   # step 3, for those rays
-    d_all = rays.transform_vectors(item.inverse_world, directions[pixels])
-    # the object's own volumes (step 4), as PickScene.bounds_t tests them for the single ray
-    t_sphere, t_box = bounds.ray_volumes(s_all, d_all, geo.sphere_centre, geo.sphere_radius, geo.box_min, geo.box_max)
-    ok = np.isfinite(t_sphere) & np.isfinite(t_box)
-    # step 5 from a start near the geometry, as clusters.nearest solves it for the single ray
-    t_shift, s_near = rays.start_near(s_all, d_all, geo.sphere_centre)
-    n = len(pixels)
+        return
+    width = int(view.width)
+    x0, x1, y0, y1 = _triangle_rectangles(view, item)
+    x0, x1, y0, y1 = np.clip(x0, bx0, bx1), np.clip(x1, bx0, bx1), np.clip(y0, by0, by1), np.clip(y1, by0, by1)
+    tris = np.flatnonzero((x1 > x0) & (y1 > y0))
+    bins, starts = _bin_by_tile(tris, x0, x1, y0, y1, width, int(view.height))
+    tiles = list(_tiles(bx0, bx1, by0, by1))
+    for done, tile in enumerate(tiles):
+        tid = (tile[2] // TILE) * _tiles_across(width) + tile[0] // TILE
+        in_tile = bins[starts[tid]:starts[tid + 1]]
+        if not len(in_tile):
+            continue
+        pixels, xs, ys = _tile_pixels(tile, width)
+        origins, directions = pixel_rays(view, xs, ys)
+        s = rays.transform_points(item.inverse_world, origins)   # step 3, for the tile's rays
+        d = rays.transform_vectors(item.inverse_world, directions)
+        # the object's own volumes (step 4), as PickScene.bounds_t tests them for the single ray
+        t_sphere, t_box = bounds.ray_volumes(s, d, geo.sphere_centre, geo.sphere_radius, geo.box_min, geo.box_max)
+        ok = np.isfinite(t_sphere) & np.isfinite(t_box)
+        if not ok.any():
+            continue
+        # step 5 from a start near the geometry, as clusters.nearest solves it for the single ray
+        t_shift, s_near = rays.start_near(s, d, geo.sphere_centre)
+        found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), geo, s_near, d, t_shift, ok)
+        if progress:
+            progress(done + 1, len(tiles))
+        if found is not None:
+            local, t, k, u, v = found
+            yield pixels[local], t, k, u, v
+
+
+def _tiles_across(width):
+    return (width - 1) // TILE + 1
+
+
+def _bin_by_tile(tris, x0, x1, y0, y1, width, height):
+    """The triangles by the tiles their rectangles reach: (triangle indices grouped by tile,
+    where each tile's group starts), tiles numbered row by row."""
+    across = _tiles_across(width)
+    tx0, tx1 = x0[tris] // TILE, (x1[tris] - 1) // TILE
+    ty0, ty1 = y0[tris] // TILE, (y1[tris] - 1) // TILE
+    nx, ny = tx1 - tx0 + 1, ty1 - ty0 + 1
+    count = nx * ny
+    tri = np.repeat(tris, count)
+    k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    nxr = np.repeat(nx, count)
+    tile = (np.repeat(ty0, count) + k // nxr) * across + np.repeat(tx0, count) + k % nxr
+    order = np.argsort(tile, kind="stable")
+    tiles_total = across * ((height - 1) // TILE + 1)
+    starts = np.searchsorted(tile[order], np.arange(tiles_total + 1))
+    return tri[order], starts
+
+
+def _nearest_per_pixel(tile, tris, rects, geo, s_near, d, t_shift, ok):
+    """The nearest triangle hit at each pixel of ``tile`` among triangles ``tris`` (their image
+    rectangles ``rects``), as ``triangles.nearest_hit`` orders hits: (local pixels, t, k, u, v),
+    or None.  s_near, d, t_shift, ok: the tile's rays in the object's space, per local pixel."""
+    tx0, tx1, ty0, ty1 = tile
+    tw = tx1 - tx0
+    x0, x1, y0, y1 = (np.clip(r[tris], lo, hi) - lo for r, lo, hi in zip(rects, (tx0, tx0, ty0, ty0),
+                                                                        (tx1, tx1, ty1, ty1), strict=True))
+    n = len(ok)
     best_t, best_k, best_depth = np.full(n, np.inf), np.full(n, -1, dtype=np.int64), np.full(n, np.inf)
     best_u, best_v = np.zeros(n), np.zeros(n)
-    if not ok.any():
-        return none
-    x0, x1, y0, y1 = _triangle_rectangles(view, item)
-    x0, x1 = np.clip(x0, bx0, bx1) - bx0, np.clip(x1, bx0, bx1) - bx0
-    y0, y1 = np.clip(y0, by0, by1) - by0, np.clip(y1, by0, by1) - by0
-    area = np.maximum(x1 - x0, 0) * np.maximum(y1 - y0, 0)
-    tris = np.flatnonzero(area > 0)
-    total = np.cumsum(area[tris])
+    area = (x1 - x0) * (y1 - y0)
+    total = np.cumsum(area)
     cuts = np.searchsorted(total, np.arange(PAIRS_PER_CHUNK, total[-1] if len(total) else 0, PAIRS_PER_CHUNK))
-    for chunk in np.split(tris, cuts):
+    for chunk in np.split(np.arange(len(tris)), cuts):
         if not len(chunk):
             continue
-        pix, tri = _pairs(x0, x1, y0, y1, rw, chunk)   # local pixel indices, sorted triangle indices
+        pix, which = _pairs(x0, x1, y0, y1, tw, chunk)   # local pixel, index into tris
         keep = ok[pix]
-        pix, tri = pix[keep], tri[keep]
+        pix, tri = pix[keep], tris[which[keep]]
         a, b, c = geo.tri_a[tri], geo.tri_b[tri], geo.tri_c[tri]
-        t, u, v = triangles.ray_triangles(s_near[pix], d_all[pix], a, b, c, -t_shift[pix])
+        t, u, v = triangles.ray_triangles(s_near[pix], d[pix], a, b, c, -t_shift[pix])
         hit = np.isfinite(t)
         pix, tri, t, u, v = pix[hit], tri[hit], t[hit], u[hit], v[hit]
         if not len(pix):
             continue
-        depth = triangles.depth_along(d_all[pix], a[hit], b[hit], c[hit], u, v)
+        depth = triangles.depth_along(d[pix], a[hit], b[hit], c[hit], u, v)
         # per pixel the smallest (depth, index), as triangles.nearest_hit orders them, merged
         # with what it had
         order = np.lexsort((tri, depth, pix))
@@ -137,9 +195,10 @@ def _object_hits(view, item, origins, directions, progress=None):
         best_t[pp], best_k[pp] = t_shift[pp] + t[better], tri[better]
         best_u[pp], best_v[pp] = u[better], v[better]
         best_depth[pp] = depth[better]
-        if progress:
-            progress(len(chunk), len(tris))
-    return pixels, best_t, best_k, best_u, best_v
+    found = np.flatnonzero(np.isfinite(best_t))
+    if not len(found):
+        return None
+    return found, best_t[found], best_k[found], best_u[found], best_v[found]
 
 
 def _triangle_rectangles(view, item):
@@ -177,10 +236,10 @@ def _triangle_rectangles(view, item):
             np.clip(y0, 0, h).astype(np.int64), np.clip(y1, 0, h).astype(np.int64))
 
 
-def _volume_hits(view, item, origins, directions, mode):
-    """For one object in a bounding-volume mode ("sphere", "box"): the pixels its volume may cover
-    and, for each, the point (object space) where the ray meets that volume, as the single ray's
-    ``picking.item_hit`` finds it (NaN: no hit)."""
+def _volume_hits(view, item, mode, progress=None):
+    """For one object in a bounding-volume mode ("sphere", "box"), tile by tile over the pixels
+    its volume may cover: the pixels hit and the points (object space) where their rays meet it,
+    as the single ray's ``picking.item_hit`` finds them.  Yields (pixels, points) per tile."""
     geo = item.geometry
     if mode == "sphere":  # the pixels inside the projection of the sphere's own box
         lo, hi = geo.sphere_centre - geo.sphere_radius, geo.sphere_centre + geo.sphere_radius
@@ -188,13 +247,19 @@ def _volume_hits(view, item, origins, directions, mode):
         lo, hi = geo.box_min, geo.box_max
     bx0, bx1, by0, by1 = (int(v[0]) for v in _rectangles(view, item, lo[None], hi[None]))
     if bx1 <= bx0 or by1 <= by0:
-        return np.zeros(0, np.int64), np.zeros((0, 3))
-    pixels = (np.arange(by0, by1)[:, None] * int(view.width) + np.arange(bx0, bx1)).ravel()
-    s = rays.transform_points(item.inverse_world, origins[pixels])   # step 3, for those rays
-    d = rays.transform_vectors(item.inverse_world, directions[pixels])
-    t, p = volume_point(s, d, geo, mode)
-    found = np.isfinite(t)
-    return pixels[found], p[found]
+        return
+    tiles = list(_tiles(bx0, bx1, by0, by1))
+    for done, tile in enumerate(tiles):
+        pixels, xs, ys = _tile_pixels(tile, int(view.width))
+        origins, directions = pixel_rays(view, xs, ys)
+        s = rays.transform_points(item.inverse_world, origins)   # step 3, for the tile's rays
+        d = rays.transform_vectors(item.inverse_world, directions)
+        t, p = volume_point(s, d, geo, mode)
+        found = np.isfinite(t)
+        if progress:
+            progress(done + 1, len(tiles))
+        if found.any():
+            yield pixels[found], p[found]
 
 
 def pick_map(items, view, progress=None, mode="exact"):
@@ -210,34 +275,33 @@ def pick_map(items, view, progress=None, mode="exact"):
 
 def _pick_map(scene, view, progress, mode):
     scene.load()
-    origins, directions, _, _ = pixel_rays(view)
-    n = len(origins)
-    obj = np.full(n, -1, dtype=np.int32)
-    poly = np.full(n, -1, dtype=np.int32)
-    dist = np.full(n, np.inf)
+    w, h = int(view.width), int(view.height)
+    obj = np.full(w * h, -1, dtype=np.int32)
+    poly = np.full(w * h, -1, dtype=np.int32)
+    dist = np.full(w * h, np.inf)
     empty = scene.empty
     for i, item in enumerate(scene.items):
         if empty[i]:
             continue
         geo = item.geometry
+        report = (lambda done, total, i=i: progress(i, len(scene.items), done, total)) if progress else None
         if mode == "exact":
-            pixels, t, k, u, v = _object_hits(view, item, origins, directions,
-                                              (lambda done, total, i=i: progress(i, len(scene.items), done, total))
-                                              if progress else None)
-            found = np.isfinite(t)
-            hit, kk = pixels[found], k[found]
-            p = triangles.barycentric_point(geo.tri_a[kk], geo.tri_b[kk], geo.tri_c[kk], u[found], v[found])
-            polygons = geo.polygon[kk]
+            for pixels, _t, k, u, v in _object_hits(view, item, report):
+                p = triangles.barycentric_point(geo.tri_a[k], geo.tri_b[k], geo.tri_c[k], u, v)
+                _merge(obj, poly, dist, i, pixels, p, geo.polygon[k], item, view)
         else:
-            hit, p = _volume_hits(view, item, origins, directions, mode)
-            polygons = np.full(len(hit), -1, dtype=np.int32)
-            if progress:
-                progress(i, len(scene.items), 1, 1)
-        if not len(hit):
-            continue
-        dd = distance(rays.transform_points(item.matrix_world, p), origins[hit])
-        closer = dd < dist[hit]
-        sel = hit[closer]
-        obj[sel], poly[sel], dist[sel] = i, polygons[closer], dd[closer]
-    shape = (int(view.height), int(view.width))
+            for pixels, p in _volume_hits(view, item, mode, report):
+                _merge(obj, poly, dist, i, pixels, p, np.full(len(pixels), -1, dtype=np.int32), item, view)
+    shape = (h, w)
     return obj.reshape(shape), poly.reshape(shape), dist.reshape(shape), scene.items
+
+
+def _merge(obj, poly, dist, i, pixels, p, polygons, item, view):
+    """Object i's hits at ``pixels`` (points ``p`` in its space) into the image: where they are
+    nearer than what the pixel has (of equal distances the first object keeps it, as the single
+    ray's ``hits_along`` orders them)."""
+    origins, _ = pixel_rays(view, pixels % int(view.width), pixels // int(view.width))
+    dd = distance(rays.transform_points(item.matrix_world, p), origins)
+    closer = dd < dist[pixels]
+    sel = pixels[closer]
+    obj[sel], poly[sel], dist[sel] = i, polygons[closer], dd[closer]
