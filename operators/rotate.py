@@ -210,6 +210,15 @@ def draw_status(header, context):
         row.separator(factor=2.0)
 
 
+def fresh_matrices(context, obj):
+    """The object's matrix_world as its own properties say now, before a turn reads its frame from
+    it: the object tagged and the depsgraph evaluated.  (Blender 4.3 can leave an object's evaluated
+    transform one step stale after an undo to a step a script pushed: the drag's frame would then
+    carry a rotation that is not there; found by tests/ui/drive_tool.py.)"""
+    obj.update_tag(refresh={"OBJECT"})
+    context.evaluated_depsgraph_get()
+
+
 def apply_turn(turn, axis, angle, constraint="NONE", orient_type="GLOBAL"):
     """Turn ``turn``'s object as the operator's properties say (``drag.turn_axis``); an angle of 0
     leaves the rotation as it is.  ValueError for an axis or angle that is no turn."""
@@ -288,7 +297,7 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
             if obj is not None and self.angle != 0.0:
                 if obj.library is not None:
                     raise ValueError(f"'{obj.name}' is linked from a library: it cannot be rotated")
-                context.evaluated_depsgraph_get()  # matrix_world up to date
+                fresh_matrices(context, obj)
                 turn = dragging.Turn(obj)
                 dragging.turn_axis(turn, self.axis, self.constraint, self.orient_type)  # checked first
             if not math.isfinite(self.angle):
@@ -329,6 +338,7 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
         if obj.library is not None:
             self.report({"WARNING"}, f"'{obj.name}' is linked from a library: it cannot be rotated")
             return {"FINISHED"} if held else {"CANCELLED"}
+        fresh_matrices(context, obj)
         try:
             session = DragSession(context, obj, hit if hit and pick.selection_target(hit) == obj else None,
                                   pick.view_of(context), (x, y), self.ball,

@@ -25,4 +25,5 @@ mounted "$root/tmp" || mount --bind /tmp "$root/tmp"
 [ -f "$root/etc/resolv.conf" ] || cp /etc/resolv.conf "$root/etc/resolv.conf" 2>/dev/null || true
 exec chroot "$root" /usr/bin/env -i HOME=/root PATH=/usr/sbin:/usr/bin:/sbin:/bin LANG=C.UTF-8 \
     ${DISPLAY:+DISPLAY=$DISPLAY} ${PICKBALL_TEST_OUT:+PICKBALL_TEST_OUT=$PICKBALL_TEST_OUT} \
+    ${PICKBALL_UI_ONLY:+PICKBALL_UI_ONLY=$PICKBALL_UI_ONLY} \
     sh -c 'cd "$1" 2>/dev/null || cd /; shift; exec "$@"' sh "$(pwd)" "$@"

@@ -42,6 +42,26 @@ far) and has one method per scenario, each a generator that ``uiloop.Loop`` runs
     autokey_esc           auto-keying: Esc keeps rotation and F-curves bit for bit (an animated
                           object; a key the last drag inserted; a first key's new action); one undo
                           takes a key and its rotation together; the key type and the Replace mode
+    tool_icon             (issue #11 from here) the toolbar's buttons found in a screenshot: the
+                          Pickball button has its own icon (the hit colour in it), not Rotate's
+    select_rules          on each of five pixels (cube, sphere, a filled curve, a collection
+                          instance, the backdrop), what pickball.pick selects is what view3d.select
+                          selects: as drawn; meshes, curves, empties not selectable or hidden; the
+                          cube's hide_select; local view; the clipping region (Alt+B) cutting the
+                          cube's front half, the cube away, the sphere away
+    redo_and_repeat       a drag, then Adjust Last Operation: the properties are the turn; 30 typed
+                          into the panel's Angle re-applies from before the drag; Shift+R repeats it
+                          exactly; each one undo step; execute() with the drag's properties gives
+                          the drag's result bit for bit
+    typed_angle           4 5, '-', Backspace, 0, Enter during a drag: the angle about the drag's axis,
+                          the header as Blender's ([45|] = 45°), the status bar Pickball's drawing;
+                          X 3 0 then Esc: 30° about world X, then bit for bit as before
+    quad_view             Ctrl+Alt+Q: a click and a drag in the perspective quadrant: the hit point,
+                          the ball and the arc there only, the hit triangle and the axis in all four
+    two_views_two_windows the viewport split in two 3D views, the same; then a second window, which
+                          draws nothing of a drag in the first
+
+``PICKBALL_UI_ONLY=name,name`` runs the set-up and only those scenarios (while writing one).
 
 All events go through ``window.event_simulate``; what a script would do mid-drag (load a file,
 delete, undo, disable) runs from a ``bpy.app.timers`` callback of its own.  Screenshots of the X
@@ -85,6 +105,9 @@ OUT = os.path.abspath(os.environ.get("PICKBALL_TEST_OUT") or "/tmp/pickball-ui")
 WATCHDOG_SECONDS = 300
 TICK = 0.03
 TOL = 1e-4  # predicted vs actual rotation (matrix entries, quaternion components)
+RIM_ANGLES = (45, 135, 315, 290)  # degrees: where the views' rims are looked for (not the lower left,
+#                                   where the Adjust Last Operation panel sits once it is open, nor
+#                                   the top, under the viewport's header)
 
 
 # --- the add-on and the objects, as exact values --------------------------------------------------
@@ -167,6 +190,14 @@ def near_colour(pixels, rgb, tol):
     return int((np.abs(pixels - np.array(rgb)) <= tol).all(axis=-1).sum())
 
 
+def near_colour_mask(pixels, rgb, tol):
+    return (np.abs(pixels - np.array(rgb)) <= tol).all(axis=-1)
+
+
+def world_rotation_of(snap):
+    return Matrix(snap["matrix_world"]).to_quaternion()
+
+
 def rgb255(colour):
     return tuple(round(c * 255) for c in colour[:3])
 
@@ -229,7 +260,8 @@ class Driver:
     SCENARIOS = ("enable_extension", "setup_scene", "click_picks_sphere", "drag_turns_cube",
                  "burst_of_moves", "esc_restores", "constraint_x", "ctrl_snaps", "nothing_left_behind",
                  "undo_redo", "drag_from_same_spot", "file_load_mid_drag", "delete_mid_drag", "undo_mid_drag",
-                 "disable_mid_drag", "autokey_esc")
+                 "disable_mid_drag", "autokey_esc", "tool_icon", "select_rules", "redo_and_repeat", "typed_angle",
+                 "quad_view", "two_views_two_windows")
 
     def __init__(self):
         self.checks = []
@@ -247,7 +279,11 @@ class Driver:
     def steps(self):
         """Every scenario in turn, then the report; returns the exit code (uiloop exits with it)."""
         yield from ui.ticks(4)  # Blender's first passes: the window opens
-        for name in self.SCENARIOS:
+        scenarios = self.SCENARIOS
+        if os.environ.get("PICKBALL_UI_ONLY"):  # while writing a scenario: the set-up, then only these
+            scenarios = ("enable_extension", "setup_scene", "click_picks_sphere",
+                         *os.environ["PICKBALL_UI_ONLY"].split(","))
+        for name in scenarios:
             self.scenario = name
             self.log(f"scenario {name}")
             yield from getattr(self, name)()
@@ -362,8 +398,7 @@ class Driver:
         """Draw the window n times (every draw handler runs: one that raises ends the run)."""
         for _ in range(n):
             yield
-            with bpy.context.temp_override(window=self.win, screen=self.win.screen, area=self.area,
-                                           region=self.region):
+            with bpy.context.temp_override(window=self.win, screen=self.win.screen):
                 bpy.ops.wm.redraw_timer(type='DRAW_WIN_SWAP', iterations=1)
         yield
 
@@ -813,18 +848,24 @@ class Driver:
                    f"rotation_euler {now['rotation_euler']}")
         self.screenshot("after-undo-redo")
 
-    def drag_from_same_spot(self):
-        """A second press at the spot of the last one, with an object behind: it must grab what is
-        under the mouse (click-select cycles through what lies behind; a drag is no click)."""
-        o, cube = self.cube_px, self.cube
-        direction = view3d_utils.region_2d_to_vector_3d(self.region, self.rv3d, o)
+    def make_backdrop(self):
+        """A 4 × 4 square 4 units behind the cube, along the ray through the cube's pixel, facing it."""
+        direction = view3d_utils.region_2d_to_vector_3d(self.region, self.rv3d, self.cube_px)
         mesh = bpy.data.meshes.new("Backdrop")
         mesh.from_pydata([(-2, -2, 0), (2, -2, 0), (2, 2, 0), (-2, 2, 0)], [], [(0, 1, 2, 3)])
         backdrop = bpy.data.objects.new("Backdrop", mesh)
         bpy.context.scene.collection.objects.link(backdrop)
-        backdrop.location = cube.matrix_world.translation + direction.normalized() * 4.0
+        backdrop.location = self.cube.matrix_world.translation + direction.normalized() * 4.0
         backdrop.rotation_mode = 'QUATERNION'
         backdrop.rotation_quaternion = direction.to_track_quat('Z', 'Y')
+        bpy.context.view_layer.update()
+        return backdrop
+
+    def drag_from_same_spot(self):
+        """A second press at the spot of the last one, with an object behind: it must grab what is
+        under the mouse (click-select cycles through what lies behind; a drag is no click)."""
+        o, cube = self.cube_px, self.cube
+        backdrop = self.make_backdrop()
         yield from ui.ticks(2)
         under, names = self.hit_at(o), [ob.name for ob in bpy.context.view_layer.objects if ob.select_get()]
         before = snapshot(cube), snapshot(backdrop)
@@ -1171,6 +1212,554 @@ class Driver:
         settings.use_keyframe_insert_auto = False
         self.screenshot("after-autokey")
         self.check_nothing_running("autokey")
+
+    # --- a native tool (issue #11) --------------------------------------------------------------------
+
+    def override(self, region=None, area=None):
+        area = area or self.area
+        return dict(window=self.win, screen=self.win.screen, area=area, region=region or self.region)
+
+    def toolbar_bands(self, path):
+        """The toolbar's buttons in screenshot path, top to bottom: per button (the rows its icon
+        spans in the TOOLS region's crop, its light pixels (all channels > 170), its pixels of the
+        hit colour)."""
+        tools = next(r for r in self.area.regions if r.type == 'TOOLS')
+        crop = self.crop(path, (tools.x, tools.y, tools.width, tools.height))
+        light = (crop > 170).all(axis=-1)
+        orange = near_colour_mask(crop, rgb255(overlay_module().HIT_COLOR), 40)
+        bands = []
+        for r in np.flatnonzero((crop.max(axis=-1) > 150).any(axis=1)):  # an icon's colours, or the active tool's
+            if bands and r - bands[-1][1] <= 4:
+                bands[-1][1] = r
+            else:
+                bands.append([r, r])
+        return [(top, bottom, light[top:bottom + 1], orange[top:bottom + 1]) for top, bottom in bands
+                if bottom - top >= 8]  # an icon, not a stray line
+
+    def tool_icon(self):
+        """The toolbar (the screenshot before the first pick, the tool active): Pickball's button
+        shows its own icon, with the hit colour in it, and differs from Rotate's (the issue:
+        Rotate's icon twice, one above the other).  Then a clean start for the scenarios of #11:
+        the cube's animation (autokey_esc) removed, one undo step."""
+        buttons = [it for it in VIEW3D_PT_tools_active._tools['OBJECT'] if it is not None]
+        names = [it[0].idname if type(it) is tuple else it.idname for it in buttons]
+        bands = self.toolbar_bands(self.screenshots["before-pick"])
+        orange = [k for k, b in enumerate(bands) if b[3].sum() >= 6]
+        ok = len(bands) == len(names) and orange == [names.index(TOOL_ID)]
+        detail = (f"{len(bands)} buttons for {len(names)} tools (rows {[(int(b[0]), int(b[1])) for b in bands]}), "
+                  f"the hit colour in button(s) {orange}")
+        if ok:
+            mine, rotate = bands[names.index(TOOL_ID)][2], bands[names.index("builtin.rotate")][2]
+            h = min(len(mine), len(rotate))
+            a, b = mine[:h], rotate[:h]
+            differ = (a ^ b).sum() / max(1, (a | b).sum())
+            same = [names[k] for k, band in enumerate(bands) if k != names.index(TOOL_ID)
+                    and band[2].shape == mine.shape and (band[2] == mine).all()]
+            ok = differ > 0.3 and not same
+            detail += f"; Pickball's icon against Rotate's: {differ:.0%} of their light pixels differ; " \
+                      f"identical to {same or 'no other'}"
+        from bl_ui.space_toolsystem_common import ToolSelectPanelHelper
+        item = next(it for it in buttons if type(it) is not tuple and it.idname == TOOL_ID)
+        value = ToolSelectPanelHelper._icon_value_from_icon_handle(item.icon)
+        fallback = ToolSelectPanelHelper._icon_value_from_icon_handle("none")
+        rotate_value = ToolSelectPanelHelper._icon_value_from_icon_handle("ops.transform.rotate")
+        self.check("icon: the tool's own icon in the toolbar (the hit colour), not Rotate's",
+                   ok and value not in (0, fallback, rotate_value),
+                   detail + f"; icon value {value} (none: {fallback}, Rotate's: {rotate_value}) from {item.icon}.dat")
+        self.cube.animation_data_clear()
+        bpy.context.scene.frame_set(1)
+        with bpy.context.temp_override(**self.override()):
+            bpy.ops.ed.undo_push(message="Pickball test: the cube not animated")
+        yield from self.redraw(1)
+
+    def compare_select(self, pixels):
+        """At each region pixel: what Blender's view3d.select selects, and what pickball.pick does,
+        each from nothing selected and no active object (no cycling)."""
+        pick_state = sys.modules[MODULE + ".operators.pick"].PickState
+        out = {}
+        for name, px in pixels.items():
+            answers = []
+            for op in ("view3d", "pickball"):
+                for ob in bpy.context.view_layer.objects:
+                    ob.select_set(False)
+                bpy.context.view_layer.objects.active = None
+                pick_state.last = None
+                with bpy.context.temp_override(**self.override()):
+                    if op == "view3d":
+                        bpy.ops.view3d.select(location=(int(px.x), int(px.y)))
+                    else:
+                        bpy.ops.pickball.pick(x=int(px.x), y=int(px.y))
+                answers.append(selected())
+            out[name] = answers
+        return out
+
+    def select_rules(self):
+        """What a click selects is what Blender's own click-select (view3d.select) selects on the same
+        pixel, pixel by pixel: as drawn; with the Selectable or Visibility toggle of meshes, curves,
+        empties off; an object's hide_select; local view; the clipping region (Alt+B) cutting the
+        cube's front half, the cube away, and a side plane."""
+        scene, space, rv3d = bpy.context.scene, self.area.spaces.active, self.rv3d
+        cube, sphere = self.cube, self.sphere
+        tools_w = next(r.width for r in self.area.regions if r.type == 'TOOLS')
+        disc_px = Vector((self.cube_px.x - 200, self.cube_px.y + 190))
+        inst_px = Vector((self.sphere_px.x + 70, self.sphere_px.y - 230))
+        if not all(tools_w + 40 < p.x < self.w - 120 and 60 < p.y < self.h - 120 for p in (disc_px, inst_px)):
+            self.fail(f"the disc {tuple(disc_px)} or the instance {tuple(inst_px)} would be outside the viewport")
+        facing = rv3d.view_rotation.copy()
+        # a filled 2D curve (a disc) and a collection instance of a square, both facing the viewer
+        curve = bpy.data.curves.new("Disc", 'CURVE')
+        curve.dimensions, curve.fill_mode = '2D', 'BOTH'
+        spline = curve.splines.new('POLY')
+        spline.points.add(31)
+        for k, point in enumerate(spline.points):
+            a = 2 * math.pi * k / 32
+            point.co = (0.55 * math.cos(a), 0.55 * math.sin(a), 0.0, 1.0)
+        spline.use_cyclic_u = True
+        disc = bpy.data.objects.new("Disc", curve)
+        square = bpy.data.meshes.new("Square")
+        square.from_pydata([(-0.6, -0.6, 0), (0.6, -0.6, 0), (0.6, 0.6, 0), (-0.6, 0.6, 0)], [], [(0, 1, 2, 3)])
+        collection = bpy.data.collections.new("Instanced")
+        collection.objects.link(bpy.data.objects.new("Square", square))
+        inst = bpy.data.objects.new("Inst", None)
+        inst.instance_type, inst.instance_collection, inst.empty_display_size = 'COLLECTION', collection, 0.01
+        for ob, px in ((disc, disc_px), (inst, inst_px)):
+            scene.collection.objects.link(ob)
+            ob.location = view3d_utils.region_2d_to_location_3d(self.region, rv3d, px, rv3d.view_location)
+            ob.rotation_mode = 'QUATERNION'
+            ob.rotation_quaternion = facing
+        backdrop = scene.objects.get("Backdrop") or self.make_backdrop()
+        bpy.context.view_layer.update()
+        inst_px = Vector([round(v) for v in self.to_region(inst.matrix_world @ Vector((0.3, 0.25, 0.0)))])
+        pixels = {"cube": self.cube_px, "sphere": self.sphere_px, "disc": disc_px, "instance": inst_px,
+                  "backdrop": Vector([round(v) for v in self.to_region(backdrop.matrix_world @ Vector((1.7, 0, 0)))])}
+        # the light and the camera off: Pickball picks surfaces only, Blender also their icons
+        space.show_object_viewport_light = space.show_object_viewport_camera = False
+        d = view3d_utils.region_2d_to_vector_3d(self.region, rv3d, self.cube_px).normalized()
+        centre = Vector(cube.matrix_world.translation)
+
+        def toggle(prop):
+            def on():
+                setattr(space, prop, False)
+
+            def off():
+                setattr(space, prop, True)
+            return on, off
+
+        def hide_select_on():
+            cube.hide_select = True
+
+        def hide_select_off():
+            cube.hide_select = False
+
+        def local_on():
+            for ob in scene.objects:
+                ob.select_set(ob in (sphere, disc))
+            with bpy.context.temp_override(**self.override()):
+                bpy.ops.view3d.localview(frame_selected=False)
+
+        def local_off():
+            with bpy.context.temp_override(**self.override()):
+                bpy.ops.view3d.localview(frame_selected=False)
+
+        def clip(plane):
+            def on():
+                with bpy.context.temp_override(**self.override()):
+                    bpy.ops.view3d.clip_border(xmin=5, xmax=self.w - 5, ymin=5, ymax=self.h - 5)
+                rv3d.clip_planes = [plane] + [(0.0, 0.0, 0.0, 0.0)] * 5
+
+            def off():
+                with bpy.context.temp_override(**self.override()):
+                    bpy.ops.view3d.clip_border(xmin=5, xmax=self.w - 5, ymin=5, ymax=self.h - 5)  # Alt+B again: off
+                rv3d.use_clip_planes = False
+            return on, off
+
+        far = centre + 2.2 * d
+        configs = [("as drawn", lambda: None, lambda: None),
+                   ("meshes not selectable", *toggle("show_object_select_mesh")),
+                   ("meshes hidden", *toggle("show_object_viewport_mesh")),
+                   ("curves not selectable", *toggle("show_object_select_curve")),
+                   ("curves hidden", *toggle("show_object_viewport_curve")),
+                   ("empties not selectable", *toggle("show_object_select_empty")),
+                   ("empties hidden", *toggle("show_object_viewport_empty")),
+                   ("the cube's hide_select", hide_select_on, hide_select_off),
+                   ("local view of the sphere and the disc", local_on, local_off),
+                   ("clipped to the cube's back half", *clip((*d, -d.dot(centre)))),
+                   ("clipped beyond the cube", *clip((*d, -d.dot(far)))),
+                   ("clipped to x < 1.5", *clip((-1.0, 0.0, 0.0, 1.5)))]
+        yield from self.redraw(2)
+        for name, on, off in configs:
+            on()
+            yield from self.redraw(2)
+            if name.startswith("clipped"):
+                self.screenshot("select-" + name.replace(" ", "-").replace("'", ""))
+            answers = self.compare_select(pixels)
+            off()
+            yield from self.redraw(1)
+            wrong = {k: v for k, v in answers.items() if v[0] != v[1]}
+            self.check(f"select: {name}: a click selects what view3d.select selects, on each pixel",
+                       not wrong and (name != "as drawn" or answers["cube"][0] == ["Cube"]),
+                       "; ".join(f"{k}: Blender {v[0]}, Pickball {v[1]}" for k, v in answers.items()))
+        self.check("select: the toggles, hide_select, local view and clipping are off again",
+                   space.show_object_select_mesh and not rv3d.use_clip_planes and space.local_view is None
+                   and not cube.hide_select, f"local view {space.local_view}, clipping {rv3d.use_clip_planes}")
+        space.show_object_viewport_light = space.show_object_viewport_camera = True
+        for ob in (disc, inst):
+            bpy.data.objects.remove(ob)
+        overlay_module().clear()
+        for ob in scene.objects:
+            ob.select_set(ob == cube)
+        bpy.context.view_layer.objects.active = cube
+        with bpy.context.temp_override(**self.override()):
+            bpy.ops.ed.undo_push(message="Pickball test: select rules done")
+        yield from self.redraw(1)
+
+    def last_operator(self):
+        ops = bpy.context.window_manager.operators
+        return ops[-1] if len(ops) else None
+
+    def hud(self):
+        """The 3D viewport's Adjust Last Operation region (HUD), or None."""
+        return next((r for r in self.area.regions if r.type == 'HUD' and r.width > 1 and r.height > 1), None)
+
+    def click_at_window(self, xy, double=False):
+        self.move(*xy)
+        yield from ui.ticks(1)
+        for _ in range(2 if double else 1):
+            self.send('LEFTMOUSE', 'PRESS')
+            yield from ui.ticks(1)
+            self.send('LEFTMOUSE', 'RELEASE')
+            yield from ui.ticks(1)
+
+    def type_text(self, text):
+        names = {"-": "MINUS", ".": "PERIOD", "=": "EQUAL"}
+        digits = ("ZERO", "ONE", "TWO", "THREE", "FOUR", "FIVE", "SIX", "SEVEN", "EIGHT", "NINE")
+        for c in text:
+            kind = digits[int(c)] if c.isdigit() else names[c]
+            self.send(kind, 'PRESS', unicode=c)
+            yield from ui.ticks(1)
+            self.send(kind, 'RELEASE')
+            yield from ui.ticks(1)
+
+    def redo_and_repeat(self):
+        """A drag, then Adjust Last Operation: the operator's properties are the turn (the world
+        axis and angle, the object, what the press selected); the angle typed into the HUD panel
+        re-applies from the state before the drag; Shift+R repeats the turn exactly; each is one
+        undo step; and execute() with the drag's properties gives the drag's result bit for bit."""
+        o = self.cube_px
+        before = snapshot(self.cube)
+        r0 = Matrix(before["matrix_world"]).to_quaternion()
+        path = [o + Vector(d) for d in ((25, 15), (70, 40), (120, 55))]
+        yield from self.drag("redo-drag", o, path)
+        yield from self.redraw(2)
+        after = snapshot(self.cube)
+        op = self.last_operator()
+        props = {k: getattr(op.properties, k) for k in ("axis", "angle", "constraint", "orient_type", "object",
+                                                        "selection", "ball", "mode")} if op else {}
+        props["axis"] = tuple(props.get("axis", ()))
+        q = Quaternion(props["axis"], props["angle"]) if op else Quaternion()
+        dq = quat_diff(world_rotation(self.cube), q @ r0)
+        self.check("redo: the drag is the last operator, its properties the turn",
+                   op is not None and op.bl_idname == "PICKBALL_OT_arcball_rotate" and props["object"] == "Cube"
+                   and props["selection"] == "SET" and abs(props["angle"]) > 0.05 and dq < 2e-6,
+                   f"{op and op.bl_idname} {props}; the cube vs the turn they say: {dq:.1e}")
+        # the HUD: open its panel if it is closed, then type 30 into Angle (its first field)
+        hud = self.hud()
+        if hud is None:
+            self.fail("no Adjust Last Operation panel after the drag")
+        self.screenshot("redo-panel-closed")
+        closed_h = hud.height
+        yield from self.click_at_window((hud.x + 40, hud.y + hud.height - 12))
+        yield from self.redraw(3)
+        hud = self.hud()
+        self.screenshot("redo-panel")
+        unit = 20 * bpy.context.preferences.system.ui_scale
+        field = (hud.x + hud.width * 0.72, hud.y + hud.height - round(1.3 * unit) - round(0.5 * unit) - 6)
+        self.log(f"HUD {hud.x},{hud.y} {hud.width}x{hud.height} (closed {closed_h}); Angle field at {field}")
+        yield from self.click_at_window(field, double=True)
+        self.send('A', 'PRESS', ctrl=True)
+        self.send('A', 'RELEASE', ctrl=True)
+        yield from ui.ticks(1)
+        yield from self.type_text("30")
+        self.send('RET', 'PRESS')
+        self.send('RET', 'RELEASE')
+        yield from self.redraw(3)
+        self.screenshot("redo-30")
+        op = self.last_operator()
+        angle = op.properties.angle if op else None
+        q30 = Quaternion(props["axis"], math.radians(30.0))
+        dq = quat_diff(world_rotation(self.cube), q30 @ r0)
+        self.check("redo: Angle 30 in the panel turns the cube 30° about the drag's axis, from before the drag",
+                   angle is not None and abs(angle - math.radians(30.0)) < 1e-6 and dq < 2e-6
+                   and selected() == ["Cube"], f"angle {angle and math.degrees(angle):.5f}°, the cube vs 30° "
+                   f"about {tuple(round(a, 4) for a in props['axis'])}: {dq:.1e}")
+        # Shift+R: Repeat Last
+        self.move(*self.to_window(o + Vector((0, -150))))
+        yield from ui.ticks(1)
+        self.send('LEFT_SHIFT', 'PRESS', shift=True)
+        self.send('R', 'PRESS', shift=True)
+        self.send('R', 'RELEASE', shift=True)
+        self.send('LEFT_SHIFT', 'RELEASE')
+        yield from self.redraw(2)
+        q60 = Quaternion(props["axis"], math.radians(60.0))
+        now_m = world_rotation(self.cube).to_matrix()
+        dm = max(abs(a - b) for ra, rb in zip((q60 @ r0).to_matrix(), now_m, strict=True)
+                 for a, b in zip(ra, rb, strict=True))
+        self.check("repeat: Shift+R turns the cube by the same turn again (60° in all)", dm < 3e-6,
+                   f"max |matrix - 60° about the axis| {dm:.1e} (the issue: 0.056)")
+        self.screenshot("repeat")
+        yield from self.undo()
+        one = snapshot(self.cube)
+        yield from self.undo()
+        two = snapshot(self.cube)
+        self.check("redo: Shift+R is one undo step, the adjusted drag another, back to before the drag",
+                   quat_diff(world_rotation_of(one), q30 @ r0) < 2e-6 and rotation_of(two) == rotation_of(before),
+                   f"after one undo {quat_diff(world_rotation_of(one), q30 @ r0):.1e} from 30°; after two "
+                   f"{'as before' if rotation_of(two) == rotation_of(before) else two['rotation_euler']}")
+        # execute() with the drag's own properties, from the state before it (what a redo runs)
+        with bpy.context.temp_override(**self.override()):
+            result = bpy.ops.pickball.arcball_rotate('EXEC_DEFAULT', **props)
+        yield from self.redraw(1)
+        now = snapshot(self.cube)
+        self.check("redo: execute() with the drag's properties gives the drag's result bit for bit",
+                   result == {'FINISHED'} and now == after,
+                   f"{result}; rotation_euler {now['rotation_euler']} vs {after['rotation_euler']}")
+        yield from self.undo()
+
+    def typed_angle(self):
+        """Digits during a drag set the angle in degrees about the drag's axis, '-' negates,
+        Backspace deletes, Enter confirms (the angle recorded exactly), Esc restores bit for bit;
+        X first: about world X.  The header shows the typed value, the status bar its keys."""
+        o = self.cube_px
+        before = snapshot(self.cube)
+        yield from self.drag("typed", o, [], release=False)
+        pressed = snapshot(self.cube)
+        r0 = Matrix(pressed["matrix_world"]).to_quaternion()
+        basis = self.cube.matrix_basis.to_quaternion()  # the cube has no parent: its world rotation
+        self.check("typed: at the press the cube's matrix_world is what its rotation says (Pickball "
+                   "re-evaluates what it turns: an undo to a scripted undo step can leave it stale)",
+                   quat_diff(r0, basis) < 1e-6, f"{quat_diff(r0, basis):.1e} apart")
+        for d in ((20, 12), (45, 25)):
+            self.move(*self.to_window(o + Vector(d)))
+            yield from ui.ticks(1)
+        s = session()
+        axis_at_start = Vector(s.drag.turn_world()[0]) if s else Vector((0, 0, 1))
+        steps = [("45", 45.0, "[45|] = 45°"), ("-", -45.0, "[-(45|)] = -45°"), ("\b", -4.0, "[-(4|)] = -4°"),
+                 ("0", -40.0, "[-(40|)] = -40°")]
+        seen = []
+        for text, deg, _ in steps:
+            if text == "\b":
+                self.send('BACK_SPACE', 'PRESS')
+                yield from ui.ticks(1)
+                self.send('BACK_SPACE', 'RELEASE')
+                yield from ui.ticks(1)
+            else:
+                yield from self.type_text(text)
+            yield from self.redraw(1)
+            s = session()
+            got = s.drag.header() if s else None
+            dq = quat_diff(world_rotation(self.cube), Quaternion(axis_at_start, math.radians(deg)) @ r0)
+            seen.append((text, deg, got, dq))
+            if deg == 45.0:
+                yield from self.redraw(1)
+                self.screenshot("typed-45")
+                status_fn = bpy.types.STATUSBAR_HT_header.draw
+        ok = all(got is not None and header in got and dq < 1e-6 for (_, _, got, dq), (_, _, header) in
+                 zip(seen, steps, strict=True))
+        self.check("typed: 4 5 then -, Backspace, 0: the angle about the drag's axis, the header as Blender's",
+                   ok, "; ".join(f"{t!r}: {d:g}° {g!r} ({q:.1e})" for t, d, g, q in seen)
+                   + f"; the press changed the cube: {rotation_of(pressed) != rotation_of(before)}")
+        rotate = rotate_module()
+        self.check("typed: the status bar is drawn by Pickball's function (key icons) mid-drag",
+                   status_fn is rotate.draw_status, f"{getattr(status_fn, '__qualname__', status_fn)}")
+        self.send('RET', 'PRESS')
+        self.send('RET', 'RELEASE')
+        yield from self.redraw(2)
+        op = self.last_operator()
+        dq = quat_diff(world_rotation(self.cube), Quaternion(axis_at_start, math.radians(-40.0)) @ r0)
+        self.check("typed: Enter confirms -40°, recorded as the operator's angle",
+                   session() is None and op is not None and op.properties.angle == np.float32(math.radians(-40.0))
+                   and dq < 1e-6 and bpy.types.STATUSBAR_HT_header.draw is not rotate.draw_status,
+                   f"angle {op and math.degrees(op.properties.angle):.6f}°, the cube {dq:.1e} from -40°")
+        after_enter = snapshot(self.cube)
+        # X, 3 0, then Esc: bit for bit as before
+        yield from self.drag("typed-x", o, [o + Vector((-20, 15)), o + Vector((-40, 30))], release=False,
+                             keys={1: [('X', 'PRESS', {}), ('X', 'RELEASE', {})]})
+        yield from self.type_text("30")
+        r1 = Matrix(after_enter["matrix_world"]).to_quaternion()
+        dq = quat_diff(world_rotation(self.cube), Quaternion((1, 0, 0), math.radians(30.0)) @ r1)
+        yield from self.redraw(1)
+        self.screenshot("typed-x-30")
+        yield from self.press_esc()
+        self.check("typed: X then 3 0 turns 30° about world X; Esc puts it back bit for bit",
+                   dq < 1e-6 and snapshot(self.cube) == after_enter, f"{dq:.1e} from 30° about X")
+        self.check_nothing_running("typed")
+        yield from self.undo()
+
+    def quad_regions(self):
+        return [r for r in self.area.regions if r.type == 'WINDOW']
+
+    def rim_points(self, region, w=None, h=None):
+        """The lecture's ball's rim in region (the ellipse inscribed in it) at ``RIM_ANGLES``, as
+        window points."""
+        return [(region.x + (math.cos(math.radians(t)) + 1) * region.width / 2,
+                 region.y + (math.sin(math.radians(t)) + 1) * region.height / 2) for t in RIM_ANGLES]
+
+    def lifted(self, name, base, points, threshold=150):
+        """How many of the window points are brighter in screenshot name than in base (and the lifts)."""
+        lifts = [int((self.block(name, c).sum(axis=-1) - self.block(base, c).sum(axis=-1)).max()) for c in points]
+        self.log(f"rim lifts in {name} at {[tuple(round(v) for v in c) for c in points]}: {lifts}")
+        return sum(lift > threshold for lift in lifts)
+
+    def axis_seen(self, name, region, rv3d, axis_w, origin, size):
+        """How many of four points of the drawn axis (through origin, ± size) show the axis colour in
+        region's own view."""
+        hits = 0
+        for f in (-0.8, -0.45, 0.45, 0.8):
+            r2d = view3d_utils.location_3d_to_region_2d(region, rv3d, origin + axis_w * (f * size))
+            if r2d is None or not (3 < r2d.x < region.width - 3 and 3 < r2d.y < region.height - 3):
+                continue
+            c = (region.x + r2d.x, region.y + r2d.y)
+            hits += near_colour(self.block(name, c), rgb255(overlay_module().AXIS_COLOR), 40) >= 2
+        return hits
+
+    def multi_view_drag(self, label, regions, drag_region, areas=None):
+        """A click on the sphere and a drag on the cube in drag_region, with other 3D view regions
+        of the window beside it: the hit point, the ball and the arc only in drag_region, at its own
+        pixels; the hit triangle and the axis in every region, each in its own view."""
+        ov = overlay_module()
+        keep = (self.region, self.rv3d, self.w, self.h, self.view_matrix, self.cube_px, self.sphere_px)
+        self.region, self.rv3d = drag_region, drag_region.data
+        self.w, self.h, self.view_matrix = drag_region.width, drag_region.height, drag_region.data.view_matrix.copy()
+        self.cube_px = Vector([round(v) for v in self.to_region(self.cube.matrix_world.translation)])
+        self.sphere_px = Vector([round(v) for v in self.to_region(self.sphere.matrix_world.translation)])
+        others = [r for r in regions if r != drag_region]
+        key = ov.where(SimpleNamespace(window=self.win, region=drag_region))
+        everywhere = {ov.where(SimpleNamespace(window=self.win, region=r)) for r in regions}
+        try:
+            yield from self.redraw(2)
+            self.screenshot(f"{label}-before")
+            yield from self.click(self.sphere_px)
+            yield from self.redraw(2)
+            self.screenshot(f"{label}-click")
+            drawn = {k: set(v) for k, v in ov.drawn.items()}
+            click = self.to_window(self.sphere_px)
+            here = near_colour(self.block(f"{label}-click", click), rgb255(ov.HIT_COLOR), 16)
+            there = [near_colour(self.block(f"{label}-click", (r.x + self.sphere_px.x, r.y + self.sphere_px.y)),
+                                 rgb255(ov.HIT_COLOR), 16) for r in others
+                     if self.sphere_px.x < r.width and self.sphere_px.y < r.height]
+            self.check(f"{label}: the hit point only where clicked, the hit triangle in every view",
+                       here == 25 and max(there, default=0) < 5 and drawn.get("hit point") == {key}
+                       and drawn.get("hit triangle") == everywhere,
+                       f"{here}/25 at the click, {there} at the same pixels of the other regions; hit point drawn "
+                       f"in {len(drawn.get('hit point', ()))}, triangle in {len(drawn.get('hit triangle', ()))} "
+                       f"of {len(regions)} regions")
+            o = self.cube_px
+            path = [o + Vector(d) for d in ((20, 15), (60, 35), (100, 45))]
+            before = snapshot(self.cube)
+            d = yield from self.drag(f"{label}-drag", o, path, shot=2, release=False)
+            drawn = {k: set(v) for k, v in ov.drawn.items()}
+            shot = f"{label}-drag"
+            mine = self.lifted(shot, f"{label}-before", self.rim_points(drag_region))
+            theirs = [self.lifted(shot, f"{label}-before", self.rim_points(r)) for r in others]
+            s = session()
+            axis_c, _ = (s.drag.turn_world() if s else (None, None))
+            origin = Vector(self.cube.matrix_world.translation)
+            size = max(max(self.cube.dimensions), 0.5)
+            seen = [self.axis_seen(shot, r, r.data, Vector(axis_c), origin, size) for r in regions] if s else []
+            self.check(f"{label}: the ball only in the region dragged in, the axis in every view",
+                       d.dragging and mine == 4 and max(theirs, default=0) == 0 and drawn.get("ball") == {key}
+                       and drawn.get("axis") == everywhere and sum(n >= 2 for n in seen) >= min(2, len(regions)),
+                       f"rim {mine}/4 where dragged, {theirs} in the others' own rims; axis colour at {seen} of 4 "
+                       f"points per region; ball drawn in {len(drawn.get('ball', ()))}, axis in "
+                       f"{len(drawn.get('axis', ()))} of {len(regions)} regions")
+            self.send('LEFTMOUSE', 'RELEASE')
+            yield from self.redraw(2)
+            self.check(f"{label}: the drag confirmed, the cube turned, nothing left drawing",
+                       snapshot(self.cube) != before and session() is None and overlay_handlers() == [],
+                       f"handlers {overlay_handlers()}")
+            yield from self.undo()
+        finally:
+            self.region, self.rv3d, self.w, self.h, self.view_matrix, self.cube_px, self.sphere_px = keep
+
+    def quad_view(self):
+        """Quad view (Ctrl+Alt+Q): the drag's 2D parts in the quadrant dragged in only, the 3D parts
+        in all four, each in its own view."""
+        with bpy.context.temp_override(**self.override()):
+            bpy.ops.screen.region_quadview()
+        yield from self.redraw(3)
+        regions = self.quad_regions()
+        user = [r for r in regions if r.data and r.data.view_perspective == 'PERSP']
+        if len(regions) != 4 or len(user) != 1:
+            self.fail(f"quad view: {len(regions)} regions, {len(user)} in perspective")
+        yield from self.multi_view_drag("quad", regions, user[0])
+        with bpy.context.temp_override(**self.override(region=user[0])):
+            bpy.ops.screen.region_quadview()
+        yield from self.redraw(3)
+        self.find_viewport()
+        self.check("quad view: off again, one region with the view as before",
+                   len(self.quad_regions()) == 1 and self.rv3d.view_matrix == self.view_matrix, "")
+
+    def two_views_two_windows(self):
+        """The 3D viewport split in two (two 3D views side by side), then a second window: a drag in
+        one view draws its 2D parts there only and its 3D parts in both views of its window, never in
+        the other window."""
+        old = set(self.win.screen.areas)
+        with bpy.context.temp_override(**self.override()):
+            bpy.ops.screen.area_split(direction='VERTICAL', factor=0.5)
+        yield from self.redraw(3)
+        areas = [a for a in self.win.screen.areas if a.type == 'VIEW_3D']
+        new = [a for a in areas if a not in old]
+        if len(areas) != 2 or len(new) != 1:
+            self.fail(f"split: {len(areas)} 3D views")
+        regions = [next(r for r in a.regions if r.type == 'WINDOW') for a in areas]
+        mine = next(r for r in regions if r.width > 200 and
+                    view3d_utils.location_3d_to_region_2d(r, r.data, self.cube.matrix_world.translation) is not None
+                    and 60 < view3d_utils.location_3d_to_region_2d(r, r.data, self.cube.matrix_world.translation).x
+                    < r.width - 150)
+        area_of = {r.as_pointer(): a for a in areas for r in a.regions}
+        for r in regions:  # the other view looks from elsewhere: its pixels are not the first's
+            if r != mine:
+                r.data.view_rotation = Euler((math.radians(50.0), 0.0, math.radians(-20.0))).to_quaternion()
+                r.data.view_distance = 14.0
+        yield from self.redraw(2)
+        keep_area = self.area
+        self.area = area_of[mine.as_pointer()]
+        try:
+            yield from self.multi_view_drag("two-views", regions, mine)
+            # a second window: the same screen's copy; a drag in the first draws nothing in it
+            with bpy.context.temp_override(**self.override()):
+                bpy.ops.wm.window_new()
+            yield from self.redraw(3)
+            windows = list(bpy.context.window_manager.windows)
+            ov = overlay_module()
+            o = Vector([round(v) for v in view3d_utils.location_3d_to_region_2d(
+                mine, mine.data, self.cube.matrix_world.translation)])
+            keep = (self.region, self.rv3d, self.w, self.h)
+            self.region, self.rv3d, self.w, self.h = mine, mine.data, mine.width, mine.height
+            d = yield from self.drag("two-windows", o, [o + Vector((30, 20)), o + Vector((70, 40))], shot=1,
+                                     release=False)
+            for _ in range(2):
+                for w in windows:
+                    with bpy.context.temp_override(window=w, screen=w.screen):
+                        bpy.ops.wm.redraw_timer(type='DRAW_WIN_SWAP', iterations=1)
+                yield
+            drawn = {k: {w for w, _ in v} for k, v in ov.drawn.items()}
+            self.send('LEFTMOUSE', 'RELEASE')
+            yield from self.redraw(2)
+            self.region, self.rv3d, self.w, self.h = keep
+            self.check("two windows: the drag's ball and axis drawn in its own window only",
+                       len(windows) == 2 and d.dragging and drawn.get("ball") == {self.win.as_pointer()}
+                       and drawn.get("axis") == {self.win.as_pointer()},
+                       f"{len(windows)} windows; ball drawn in windows {drawn.get('ball')}, axis in "
+                       f"{drawn.get('axis')} (this one {self.win.as_pointer()})")
+            for w in windows:
+                if w != self.win:
+                    with bpy.context.temp_override(window=w, screen=w.screen):
+                        bpy.ops.wm.window_close()
+            yield from self.redraw(2)
+            yield from self.undo()
+        finally:
+            self.area = keep_area
 
 
 driver = Driver()
