@@ -12,7 +12,8 @@ those); run by hand when the UI changes:
 
 The click goes where Blender's viewport shows the demo's hit point (``location_3d_to_region_2d``),
 the drag follows the demo's drag (its direction and length scaled to the viewport's camera frame).
-Writes OUT/ui-demo-pick.png, ui-demo-drag.png, ui-demo-after.png (xwd of the whole X screen).
+Writes OUT/ui-demo-pick.png, ui-demo-drag.png, ui-demo-after.png (with Adjust Last Operation
+open; xwd of the whole X screen).
 The steps run from a ``bpy.app.timers`` timer (``tests/ui/uiloop.py``, loaded by its path): a
 Python exception anywhere or the watchdog ends the run with exit code 1.
 """
@@ -86,6 +87,16 @@ def steps():
         yield from ui.ticks(2)
     yield from ui.ticks(3)
     shot("ui-demo-drag.png")
+    event("LEFTMOUSE", "RELEASE")
+    yield from ui.ticks(6)
+    # Adjust Last Operation, opened: the drag as one turn (world axis, angle)
+    hud = next((r for r in area.regions if r.type == "HUD" and r.width > 1), None)
+    if hud is None:
+        loop.fail("no Adjust Last Operation panel after the drag")
+    move(hud.x + 40, hud.y + hud.height - 12)
+    yield
+    event("LEFTMOUSE", "PRESS")
+    yield
     event("LEFTMOUSE", "RELEASE")
     yield from ui.ticks(6)
     shot("ui-demo-after.png")
