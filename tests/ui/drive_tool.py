@@ -85,6 +85,7 @@ import os
 import runpy
 import subprocess
 import sys
+import tomllib
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
@@ -610,6 +611,11 @@ class Driver:
                               os.path.realpath(bpy.utils.user_resource("EXTENSIONS"))),
                           f"{sys.modules.get(MODULE) and sys.modules[MODULE].__file__}"):
             self.fail("the extension is not there: nothing to drive")
+        manifest = os.path.join(os.path.dirname(sys.modules[MODULE].__file__), "blender_manifest.toml")
+        with open(manifest, "rb") as f:
+            permissions = tomllib.load(f).get("permissions", {})
+        self.check("the installed extension declares files and clipboard, each with a reason (Blender installed it)",
+                   set(permissions) == {"files", "clipboard"} and all(permissions.values()), f"{permissions}")
 
     def setup_scene(self):
         """The startup cube, turned and non-uniformly scaled, and a UV sphere beside it, at a fixed
@@ -1526,7 +1532,7 @@ class Driver:
         yield from self.undo()
 
     def typed_angle(self):
-        """Digits during a drag set the angle in degrees about the drag's axis, '-' negates,
+        """Digits and '.' during a drag set the angle in degrees about the drag's axis, '-' negates,
         Backspace deletes, Enter confirms (the angle recorded exactly), Esc restores bit for bit;
         X first: about world X.  The header shows the typed value, the status bar its keys."""
         o = self.cube_px
@@ -1544,7 +1550,7 @@ class Driver:
         s = session()
         axis_at_start = Vector(s.drag.turn_world()[0]) if s else Vector((0, 0, 1))
         steps = [("45", 45.0, "[45|] = 45°"), ("-", -45.0, "[-(45|)] = -45°"), ("\b", -4.0, "[-(4|)] = -4°"),
-                 ("0", -40.0, "[-(40|)] = -40°")]
+                 ("0", -40.0, "[-(40|)] = -40°"), (".5", -40.5, "[-(40.5|)] = -40.5°")]
         seen = []
         for text, deg, _ in steps:
             if text == "\b":
@@ -1565,7 +1571,7 @@ class Driver:
                 status_fn = bpy.types.STATUSBAR_HT_header.draw
         ok = all(got is not None and header in got and dq < 1e-6 for (_, _, got, dq), (_, _, header) in
                  zip(seen, steps, strict=True))
-        self.check("typed: 4 5 then -, Backspace, 0: the angle about the drag's axis, the header as Blender's",
+        self.check("typed: 4 5 then -, Backspace, 0 . 5: the angle about the drag's axis, the header as Blender's",
                    ok, "; ".join(f"{t!r}: {d:g}° {g!r} ({q:.1e})" for t, d, g, q in seen)
                    + f"; the press changed the cube: {rotation_of(pressed) != rotation_of(before)}")
         rotate = rotate_module()
@@ -1575,11 +1581,11 @@ class Driver:
         self.send('RET', 'RELEASE')
         yield from self.redraw(2)
         op = self.last_operator()
-        dq = quat_diff(world_rotation(self.cube), Quaternion(axis_at_start, math.radians(-40.0)) @ r0)
-        self.check("typed: Enter confirms -40°, recorded as the operator's angle",
-                   session() is None and op is not None and op.properties.angle == np.float32(math.radians(-40.0))
+        dq = quat_diff(world_rotation(self.cube), Quaternion(axis_at_start, math.radians(-40.5)) @ r0)
+        self.check("typed: Enter confirms -40.5°, recorded as the operator's angle; the status bar Blender's again",
+                   session() is None and op is not None and op.properties.angle == np.float32(math.radians(-40.5))
                    and dq < 1e-6 and bpy.types.STATUSBAR_HT_header.draw is not rotate.draw_status,
-                   f"angle {op and math.degrees(op.properties.angle):.6f}°, the cube {dq:.1e} from -40°")
+                   f"angle {op and math.degrees(op.properties.angle):.6f}°, the cube {dq:.1e} from -40.5°")
         after_enter = snapshot(self.cube)
         # X, 3 0, then Esc: bit for bit as before
         yield from self.drag("typed-x", o, [o + Vector((-20, 15)), o + Vector((-40, 30))], release=False,
