@@ -109,80 +109,125 @@ class InstanceTable:
         return table
 
 
-def world_boxes(e, lo, hi):
+def world_boxes(e, lo, hi, index=None):
     """Object-space boxes [lo, hi] (N, 3) through world matrices given entry by entry (e (16, N),
     as ``InstanceTable.entries``): the world-space axis-aligned boxes that contain them,
     (lo_w, hi_w), padded and rounded outward to float32.  The centre goes through the matrix, the
     half-size through the absolute values of its 3 × 3 part: exact for the box's corners, so the
-    object inside is inside too.  (Written out on the contiguous entries: einsum over 100,000
-    matrices is slow.)"""
-    centre = np.ascontiguousarray(((lo + hi) / 2.0).T)
-    half = np.ascontiguousarray(((hi - lo) / 2.0).T)
+    object inside is inside too.  With ``index`` (N,), the boxes are lo[index], hi[index] (the
+    rows' slots: 100,000 instances of one geometry use its box as numbers, not as an array).
+    (Written out on the contiguous entries, in place: einsum over 100,000 matrices is slow, and so
+    are temporaries.)"""
+    n = e.shape[1]
+    if index is None:
+        centre, half = ((lo + hi) * 0.5).T.copy(), ((hi - lo) * 0.5).T.copy()
+    elif n and index.min() == index.max():
+        centre, half = ((lo[index[0]] + hi[index[0]]) * 0.5).tolist(), ((hi[index[0]] - lo[index[0]]) * 0.5).tolist()
+    else:
+        centre, half = ((lo + hi) * 0.5).T.take(index, axis=1), ((hi - lo) * 0.5).T.take(index, axis=1)
+    c, h, tmp = np.empty((3, n)), np.empty((3, n)), np.empty(n)
     with np.errstate(invalid="ignore", over="ignore"):
-        c = np.stack([e[4 * i] * centre[0] + e[4 * i + 1] * centre[1] + e[4 * i + 2] * centre[2] + e[4 * i + 3]
-                      for i in range(3)])
-        h = np.stack([np.abs(e[4 * i]) * half[0] + np.abs(e[4 * i + 1]) * half[1] + np.abs(e[4 * i + 2]) * half[2]
-                      for i in range(3)])
-        pad = PAD_REL * np.maximum(np.maximum(h[0], h[1]), h[2])
-    return clusters.outward((c - h - pad).T, -np.inf), clusters.outward((c + h + pad).T, np.inf)
+        for i in range(3):
+            ci, hi_ = c[i], h[i]
+            np.multiply(e[4 * i], centre[0], out=ci)
+            for j in (1, 2):
+                np.multiply(e[4 * i + j], centre[j], out=tmp)
+                ci += tmp
+            ci += e[4 * i + 3]
+            np.abs(e[4 * i], out=hi_)
+            hi_ *= half[0]
+            for j in (1, 2):
+                np.abs(e[4 * i + j], out=tmp)
+                tmp *= half[j]
+                hi_ += tmp
+        pad = np.maximum(np.maximum(h[0], h[1]), h[2])
+        pad *= PAD_REL
+        h += pad
+        low = c - h
+        c += h
+    return _outward_rows(low, -np.inf), _outward_rows(c, np.inf)
 
 
-@dataclass(frozen=True)
+def _outward_rows(values, direction):
+    """``clusters.outward`` of (3, N) values, as (N, 3) rows (a view: no copy)."""
+    out = values.astype(np.float32)
+    np.nextafter(out, np.float32(direction), out=out)
+    return out.T
+
+
 class InstanceTree:
     """World boxes of the rows, and the hierarchy over them: ``order`` the rows in Morton order,
     leaf j holding order[j·LEAF : (j+1)·LEAF]; ``lows``/``highs`` the levels of boxes, top first,
-    the last being the leaves'."""
+    the last being the leaves'.
 
-    order: np.ndarray
-    box_lo: np.ndarray   # (N, 3) float32, per row (not in Morton order)
-    box_hi: np.ndarray
-    lows: tuple
-    highs: tuple
+    The hierarchy is made when a second ray asks for candidates: the first (a click on a scene just
+    gathered) is answered by the slab test of every box, which costs a fraction of making it, so a
+    first click pays for the boxes alone."""
+
+    def __init__(self, box_lo, box_hi):
+        self.box_lo, self.box_hi = box_lo, box_hi  # (N, 3) float32, per row (not in Morton order)
+        self.order = self.lows = self.highs = None
+        self.asked = 0
+        self._last = None  # (the last ray, its candidates): a click's report asks again for its ray
 
     @classmethod
     def build(cls, box_lo, box_hi):
-        n = len(box_lo)
-        if n == 0:
-            empty = np.zeros((0, 3), np.float32)
-            return cls(np.zeros(0, np.int64), empty, empty, (empty,), (empty,))
-        centre = (box_lo.astype(np.float64) + box_hi) / 2.0
-        finite = np.isfinite(centre).all(axis=1)
-        centre[~finite] = 0.0
-        order = clusters.morton_order(centre)
-        lo_sorted = np.ascontiguousarray(box_lo[order].T)
-        hi_sorted = np.ascontiguousarray(box_hi[order].T)
-        lows, highs = clusters.box_levels(clusters.chunk_reduce(lo_sorted, LEAF, np.min).T.copy(),
-                                          clusters.chunk_reduce(hi_sorted, LEAF, np.max).T.copy(), FANOUT)
-        return cls(order, box_lo, box_hi, lows, highs)
+        return cls(box_lo, box_hi)
+
+    def _make(self):
+        centre = (self.box_lo.astype(np.float64) + self.box_hi) / 2.0
+        centre[~np.isfinite(centre).all(axis=1)] = 0.0
+        self.order = clusters.morton_order(centre)
+        self._levels()
+
+    def _levels(self):
+        lo_sorted = np.ascontiguousarray(self.box_lo[self.order].T)
+        hi_sorted = np.ascontiguousarray(self.box_hi[self.order].T)
+        self.lows, self.highs = clusters.box_levels(clusters.chunk_reduce(lo_sorted, LEAF, np.min).T.copy(),
+                                                    clusters.chunk_reduce(hi_sorted, LEAF, np.max).T.copy(), FANOUT)
 
     def refit(self, rows, lo, hi):
         """Rows moved: their new world boxes in, and every box above them grown or shrunk to fit
         (the Morton order stays: a click after a few moves walks the same tree)."""
         self.box_lo[rows], self.box_hi[rows] = lo, hi
-        lo_sorted = np.ascontiguousarray(self.box_lo[self.order].T)
-        hi_sorted = np.ascontiguousarray(self.box_hi[self.order].T)
-        lows, highs = clusters.box_levels(clusters.chunk_reduce(lo_sorted, LEAF, np.min).T.copy(),
-                                          clusters.chunk_reduce(hi_sorted, LEAF, np.max).T.copy(), FANOUT)
-        object.__setattr__(self, "lows", lows)
-        object.__setattr__(self, "highs", highs)
+        self._last = None
+        if self.order is not None:
+            self._levels()
 
     @property
     def nbytes(self):
-        return self.order.nbytes + self.box_lo.nbytes + self.box_hi.nbytes + \
-            sum(a.nbytes for a in (*self.lows, *self.highs))
+        levels = (*self.lows, *self.highs) if self.lows is not None else ()
+        order = self.order.nbytes if self.order is not None else 0
+        return order + self.box_lo.nbytes + self.box_hi.nbytes + sum(a.nbytes for a in levels)
 
     def candidates(self, origin, direction):
         """The rows whose world box the world ray passes (beyond its start), nearest box entry
         first: (rows, entry t ≥ 0)."""
-        if not len(self.order):
+        n = len(self.box_lo)
+        if not n:
             return np.zeros(0, np.int64), np.zeros(0)
+        ray = (origin.tobytes(), direction.tobytes())
+        if self._last is not None and self._last[0] == ray:
+            return self._last[1]
+        self.asked += 1
+        if self.order is None and self.asked > 1:
+            self._make()
         with np.errstate(divide="ignore"):
             inv_d = 1.0 / direction
-        leaves, _ = clusters.walk(origin, inv_d, self.lows, self.highs, FANOUT)
-        rows = (leaves[:, None] * LEAF + np.arange(LEAF)).ravel()
-        rows = self.order[rows[rows < len(self.order)]]
-        t_in, t_out = clusters.slab(origin, inv_d, self.box_lo[rows], self.box_hi[rows], clusters.rounding_pad(origin))
+        if self.order is None:
+            rows = np.arange(n)
+            lo, hi = self.box_lo, self.box_hi
+        else:
+            leaves, _ = clusters.walk(origin, inv_d, self.lows, self.highs, FANOUT)
+            rows = (leaves[:, None] * LEAF + np.arange(LEAF)).ravel()
+            rows = self.order[rows[rows < n]]
+            lo, hi = self.box_lo[rows], self.box_hi[rows]
+        t_in, t_out = clusters.slab(origin, inv_d, lo, hi, clusters.rounding_pad(origin))
         keep = (t_in <= t_out) & (t_out > 0.0)
         rows, entry = rows[keep], np.maximum(t_in[keep], 0.0)
         by_entry = np.lexsort((rows, entry))
-        return rows[by_entry], entry[by_entry]
+        found = rows[by_entry], entry[by_entry]
+        for a in found:
+            a.flags.writeable = False
+        self._last = (ray, found)
+        return found

@@ -127,9 +127,11 @@ class PickScene:
         # the world boxes hold both volumes (the sphere mode tests the sphere alone, which may
         # reach past the box)
         r = self.slot_radius[:, None]
-        lo = np.minimum(self.slot_lo, self.slot_centre - r)[self.slot_of]
-        hi = np.maximum(self.slot_hi, self.slot_centre + r)[self.slot_of]
-        box_lo, box_hi = instances.world_boxes(table.entries[:, self.rows], lo, hi)
+        lo = np.minimum(self.slot_lo, self.slot_centre - r)
+        hi = np.maximum(self.slot_hi, self.slot_centre + r)
+        every = len(self.rows) == len(table)  # (then no copy of 100,000 matrices)
+        box_lo, box_hi = instances.world_boxes(table.entries if every else table.entries[:, self.rows], lo, hi,
+                                               self.slot_of)
         self.tree = instances.InstanceTree.build(box_lo, box_hi)
         self._inverse = None
 
@@ -170,8 +172,9 @@ class PickScene:
     def load(self, ks=None):
         """Read the geometry of these rows (default: all) if it is not read yet (the world boxes
         keep the stand-in's, which contains it).  Returns how many geometries were read."""
-        slots = np.unique(self.slot_of if ks is None else self.slot_of[np.asarray(ks, dtype=np.int64)])
-        todo = slots[~self.slot_loaded[slots]]
+        wanted = np.zeros(len(self.slot_loaded), dtype=bool)  # (not np.unique: its first call imports numpy.ma)
+        wanted[self.slot_of if ks is None else self.slot_of[np.asarray(ks, dtype=np.int64)]] = True
+        todo = np.flatnonzero(wanted & ~self.slot_loaded)
         for j in todo:
             self._fill_slot(int(j))
         return len(todo)
@@ -283,8 +286,9 @@ class PickScene:
         else:
             with np.errstate(**IEEE_SPECIALS_ARE_DATA):
                 ks = np.sort(self.tree.candidates(*check_ray(origin_w, direction_w))[0])
-        return [dataclasses.replace(self.items[int(k)], matrix_world=self.items[int(k)].matrix_world.copy())
-                for k in ks]
+        table = self.table  # (the table's items, not ``items``: those compute an inverse the copy drops)
+        return [dataclasses.replace(table[int(r)], matrix_world=table.entries[:, r].reshape(4, 4).copy())
+                for r in self.rows[ks]]
 
     @property
     def nbytes(self):

@@ -105,16 +105,18 @@ def selectable_hits(context, view, x, y, mode, every=True):
     return rules.filter(hits, planes, target=selection_target), scene
 
 
-def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle="next"):
+def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle="next", view=None):
     """Pick at region point (x, y) and change the selection as Blender's click-select does.
     At the spot of the last pick, with the active object under the mouse, ``cycle="next"`` picks
     the object behind it (a click) and ``cycle="keep"`` keeps it (a press that may start a drag:
     the release cycles, if there was no drag).  Returns a ``Pick`` (it unpacks as (selected
-    object or None, its Hit))."""
-    view = view_of(context)
+    object or None, its Hit)).  ``view``: the context's region's (``view_of``) unless given (a
+    camera's, for a script or a benchmark without a viewport)."""
+    view = view if view is not None else view_of(context)
     if view is None:
         raise RuntimeError("picking needs a 3D viewport region")
-    here = (context.region.as_pointer(), x, y)
+    region = context.region
+    here = (region.as_pointer() if region is not None else 0, x, y)
     last = PickState.last
     near_last = (last is not None and last[0] == here[0]
                  and max(abs(last[1] - x), abs(last[2] - y)) <= CYCLE_RADIUS)

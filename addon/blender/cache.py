@@ -41,7 +41,12 @@ class GeometryCache:
                     del self.entries[key]
 
     def drop_owner(self, uid):
-        for key in [k for k in self.entries if k[0] == uid]:
+        self.drop_owners({uid})
+
+    def drop_owners(self, uids):
+        """Forget the geometry of these objects (session ids): one pass, however many (an edit of
+        a mesh 10,000 objects show updates all 10,000)."""
+        for key in [k for k in self.entries if k[0] in uids]:
             del self.entries[key]
 
     def clear(self):
@@ -58,9 +63,10 @@ class GeometryCache:
     def on_depsgraph_update(self, scene, depsgraph):
         """depsgraph_update_post: forget the geometry of the objects re-evaluated (an edit of
         object data comes with an update of every object using it)."""
-        for update in depsgraph.updates:
-            if update.is_updated_geometry and isinstance(update.id, bpy.types.Object):
-                self.drop_owner(update.id.original.session_uid)
+        uids = {update.id.original.session_uid for update in depsgraph.updates
+                if update.is_updated_geometry and isinstance(update.id, bpy.types.Object)}
+        if uids:
+            self.drop_owners(uids)
 
     def on_load(self, *_args):
         self.clear()

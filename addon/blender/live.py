@@ -89,7 +89,7 @@ class LiveScene:
 
     def _build(self, depsgraph, view_layer, selectable_only, key):
         self.visible = visible_objects(view_layer, selectable_only)
-        self.scene = PickScene(gather(depsgraph, view_layer, selectable_only))
+        self.scene = PickScene(gather(depsgraph, view_layer, selectable_only, visible=self.visible))
         self.key, self.dirty, self.moved, self.check_visible, self.rows_of = key, False, set(), False, None
         self.builds += 1
 

@@ -16,6 +16,8 @@ Gathering costs Python work per object, so it does as little of it as Blender al
 Rows showing one geometry share one slot: 10,000 linked duplicates of a mesh read it once.
 """
 
+import itertools
+
 import bpy
 import numpy as np
 
@@ -28,6 +30,11 @@ from .meshes import mesh_arrays, read_geometry
 #: Object types whose evaluated geometry is a mesh that the viewport draws (and Blender's
 #: ray casts hit): meshes with their modifiers, curves, text and surfaces, metaballs.
 GEOMETRY_TYPES = {"MESH", "CURVE", "FONT", "SURFACE", "META"}
+
+#: The numbers Blender stores those types as (what ``foreach_get("type")`` reads).
+_TYPE_VALUES = {item.identifier: item.value for item in bpy.types.Object.bl_rna.properties["type"].enum_items}
+GEOMETRY_VALUES = np.array(sorted(_TYPE_VALUES[t] for t in GEOMETRY_TYPES))
+MESH_VALUE = _TYPE_VALUES["MESH"]
 
 #: Whether this Blender reads geometry-nodes instances in bulk (5.0 and newer).
 BULK_INSTANCES = hasattr(bpy.types.Object, "evaluated_geometry")
@@ -78,26 +85,24 @@ class _Gather:
         self.depsgraph, self.view_layer, self.cache = depsgraph, view_layer, cache
         self.selectable_only = selectable_only
         self.unselectable = unselectable_by_collection() if selectable_only else set()
-        self.objects, self.object_index = [], {}
-        self.pickable = {}                    # owner pointer -> bool
+        self.objects, self._index = [], None  # the rows' objects; pointer -> place, made when asked
+        self.wanted = set()                   # pointers of the instancers read by _dupli_instances
+        self.visible = None                   # visible_objects(), if known
         self.slots, self.slot_index = [], {}  # what a slot shows -> its index
         self.keys = set()                     # cache keys seen
         self.parts = []                       # (entries (16, n), slot, owner, instancer, is_instance), arrays
 
     # --- objects and slots -------------------------------------------------------------------
 
-    def owner_ok(self, original):
-        ptr = original.as_pointer()
-        ok = self.pickable.get(ptr)
-        if ok is None:
-            ok = self.pickable[ptr] = is_pickable(original, self.view_layer, self.selectable_only, self.unselectable)
-        return ok
-
     def object(self, original):
+        """The place of ``original`` in ``objects``, added if new (the index by pointer is made on
+        first use: a view layer of plain objects never needs it)."""
+        if self._index is None:
+            self._index = {o.as_pointer(): k for k, o in enumerate(self.objects)}
         ptr = original.as_pointer()
-        k = self.object_index.get(ptr)
+        k = self._index.get(ptr)
         if k is None:
-            k = self.object_index[ptr] = len(self.objects)
+            k = self._index[ptr] = len(self.objects)
             self.objects.append(original)
         return k
 
@@ -113,26 +118,30 @@ class _Gather:
             return j
         return self._object_slot(original, shows, [key])
 
-    def object_slots(self, originals, uids):
-        """``object_slot`` for many objects at once (the view layer's), grouped first: the
-        objects showing one mesh as it is share its slot."""
+    def object_slots(self, originals, shows, uids):
+        """``object_slot`` for many objects at once (the view layer's), grouped by ``shows``
+        (a mesh's pointer for an object showing its mesh as it is, else a negative number of its
+        own): the objects showing one mesh as it is share its slot.  ``uids``: their session ids."""
         groups = {}
-        for k, ob in enumerate(originals):
-            shows = ob.data.as_pointer() if ob.type == "MESH" and not len(ob.modifiers) else -1 - k
-            groups.setdefault(shows, []).append(k)
+        for k, key in enumerate(shows):
+            members = groups.get(key)
+            if members is None:
+                groups[key] = [k]
+            else:
+                members.append(k)
         out = np.empty(len(originals), dtype=np.int32)
-        for shows, members in groups.items():
+        for key, members in groups.items():
             first = originals[members[0]]
-            if shows >= 0 and first.data.shape_keys is not None:  # shape keys: each its own
+            if key >= 0 and first.data.shape_keys is not None:  # shape keys: each its own
                 for k in members:
                     out[k] = self.object_slot(originals[k])
                 continue
-            keys = [(int(uids[k]), 0) for k in members]
+            keys = list(zip([uids[k] for k in members], itertools.repeat(0)))
             self.keys.update(keys)
-            key = ("mesh", shows) if shows >= 0 else ("object", first.as_pointer())
-            j = self.slot_index.get(key)
+            shown = ("mesh", key) if key >= 0 else ("object", first.as_pointer())
+            j = self.slot_index.get(shown)
             if j is None:
-                j = self._object_slot(first, key, keys)
+                j = self._object_slot(first, shown, keys)
             else:
                 self.slots[j][1].extend(keys)
             out[members] = j
@@ -189,23 +198,12 @@ class _Gather:
                              _Names(self.objects))
 
 
-def _entries(matrices):
-    """Blender matrices (mathutils, row-major) -> their entries (16, n) float64."""
-    flat = []
-    for m in matrices:
-        flat.extend(m[0])
-        flat.extend(m[1])
-        flat.extend(m[2])
-    out = np.zeros((16, len(matrices)))
-    out[:12] = np.array(flat, dtype=float).reshape(-1, 12).T
-    out[15] = 1.0
-    return out
-
-
 def _stored_entries(flat, n):
     """Matrices as Blender stores them (float32, column after column: ``foreach_get`` of a
-    matrix property or a float4x4 attribute) -> their entries (16, n) float64."""
-    return flat.reshape(n, 4, 4).transpose(2, 1, 0).reshape(16, n).astype(np.float64)
+    matrix property or a float4x4 attribute) -> their entries (16, n) float64, contiguous."""
+    out = np.empty((4, 4, n))
+    out[:] = flat.reshape(n, 4, 4).transpose(2, 1, 0)  # (one copy, converting as it goes)
+    return out.reshape(16, n)
 
 
 def _shown_by_context(context, view_layer):
@@ -236,34 +234,46 @@ def visible_objects(view_layer, selectable_only=True):
 
 def _objects(g):
     """The view layer's objects that show geometry themselves, a row each, their matrices and
-    flags read in bulk.  Returns the objects that also make instances (to be read by
-    ``_bulk_instances`` or ``_dupli_instances``)."""
+    flags read in bulk and the rest in one pass of a few attribute reads an object.  Returns the
+    objects that also make instances (to be read by ``_bulk_instances`` or ``_dupli_instances``)."""
     layer_objects = g.view_layer.objects
-    objs = list(layer_objects)
-    n = len(objs)
+    n = len(layer_objects)
     world = np.empty(n * 16, dtype=np.float32)
     layer_objects.foreach_get("matrix_world", world)
     instancer = np.empty(n, dtype=bool)
     layer_objects.foreach_get("is_instancer", instancer)
     uids = np.empty(n, dtype=np.int64)
     layer_objects.foreach_get("session_uid", uids)
-    pickable = visible_objects(g.view_layer, g.selectable_only)
-    g.pickable.update((o.as_pointer(), True) for o in pickable)
-    plain, makes_instances = [], []
-    for k, ob in enumerate(objs):
+    kinds = np.empty(n, dtype=np.int32)
+    layer_objects.foreach_get("type", kinds)
+    geometric = np.isin(kinds, GEOMETRY_VALUES)
+    candidates = np.flatnonzero(geometric | instancer).tolist()  # (cameras, lights, empties: no further)
+    geometric, instancer, meshes = geometric.tolist(), instancer.tolist(), (kinds == MESH_VALUE).tolist()
+    pickable = g.visible if g.visible is not None else visible_objects(g.view_layer, g.selectable_only)
+    objs = list(layer_objects)
+    rows, shows, makes_instances = [], [], []
+    for k in candidates:
+        ob = objs[k]
         if ob not in pickable:
             continue
-        geometric = ob.type in GEOMETRY_TYPES
-        if instancer[k] or (geometric and len(ob.modifiers) and any(m.type == "NODES" for m in ob.modifiers)):
+        instances = instancer[k]
+        if geometric[k]:
+            modifiers = ob.modifiers
+            if len(modifiers):
+                shows.append(-1 - k)  # its own evaluated geometry
+                instances = instances or any(m.type == "NODES" for m in modifiers)
+            else:
+                shows.append(ob.data.as_pointer() if meshes[k] else -1 - k)
+            rows.append(k)
+        if instances:
             makes_instances.append(ob)
-        if geometric:
-            plain.append(k)
-    if plain:
-        g.add(_stored_entries(world, n)[:, plain], g.object_slots([objs[k] for k in plain], uids[plain]),
-              np.arange(len(g.objects), len(g.objects) + len(plain)), -1, False)
-        for k in plain:  # (each a new object: the rows are the view layer's objects, once each)
-            g.object_index[objs[k].as_pointer()] = len(g.objects)
-            g.objects.append(objs[k])
+    if rows:
+        originals = [objs[k] for k in rows]
+        slots = g.object_slots(originals, shows, uids[rows].tolist())
+        g.add(_stored_entries(world, n)[:, rows], slots, np.arange(len(g.objects), len(g.objects) + len(rows)),
+              -1, False)
+        g.objects.extend(originals)  # (each a new object: the rows are the view layer's objects, once each)
+        g._index = None
     return makes_instances
 
 
@@ -285,17 +295,15 @@ def _bulk_instances(g, ob):
     points.attributes["instance_transform"].data.foreach_get("value", local)
     reference = np.empty(n, dtype=np.int32)
     points.attributes[".reference_index"].data.foreach_get("value", reference)
-    lo = _stored_entries(local, n)  # the instances' own transforms, then the object's on the left
+    world = _stored_entries(local, n)  # the instances' own transforms, then the object's on the left:
     m = np.array(ob_eval.matrix_world, dtype=float)
-    world = np.zeros((16, n))
-    for i in range(3):
-        for j in range(4):
-            world[4 * i + j] = m[i, 0] * lo[j] + m[i, 1] * lo[4 + j] + m[i, 2] * lo[8 + j] + m[i, 3] * lo[12 + j]
-    world[15] = 1.0
+    if not np.array_equal(m, np.eye(4)):  # entries (4 i + j, n) as (4, 4 n): one product for all
+        world = (m @ world.reshape(4, 4 * n)).reshape(16, n)
     owner = g.object(ob)
+    one = len(refs) == 1 or not reference.any()
     for r, ref in enumerate(refs):
-        rows = reference == r
-        if not rows.any():
+        rows = slice(None) if one else reference == r
+        if not one and not rows.any():
             continue
         if isinstance(ref, bpy.types.Object):
             if ref.type not in GEOMETRY_TYPES:
@@ -320,37 +328,60 @@ def _just_a_mesh(geometry):
 def _dupli_instances(g, owners):
     """The instances the objects ``owners`` make, from one pass over the depsgraph's instances
     (collection, vertex, face and particle instancing; geometry-nodes instances where they cannot
-    be read in bulk)."""
-    wanted = {o.as_pointer() for o in owners}
-    matrices, slots, reported, instancers = [], [], [], []
-    for inst in g.depsgraph.object_instances:
+    be read in bulk), then their world matrices in bulk (``foreach_get`` over the same iterator,
+    which yields the instances in the same order).  The pass reads a handful of attributes an
+    instance; what an instance is (its slot, the object it reports, its instancer) is worked out
+    once per (instancer, object, geometry)."""
+    g.wanted = {o.as_pointer() for o in owners}
+    owner_of = {}       # evaluated parent pointer -> the original instancer, or None if not wanted
+    kinds = {}          # (parent, object, geometry) pointers -> (slot, reported, instancer)
+    places, picked = [], []
+    n = 0
+    for n, inst in enumerate(g.depsgraph.object_instances, 1):
         if not inst.is_instance:
             continue
         parent = inst.parent
-        owner = parent.original if parent is not None else None
-        if owner is None or owner.as_pointer() not in wanted:
+        if parent is None:
             continue
         ob = inst.object
-        if ob.type not in GEOMETRY_TYPES:
-            continue
-        original = ob.original
-        if owner == original and ob.data is not None:
-            # the object's own geometry-set instances (geometry-nodes output): they report the
-            # object itself, and live only while the depsgraph is iterated
-            ptr = ob.data.as_pointer()
-            slots.append(g.read_slot(("geometry", ptr), (owner.session_uid, ptr), lambda ob=ob: read_geometry(ob)))
-            reported.append(g.object(owner))
-            instancers.append(-1)
-        else:
-            slots.append(g.object_slot(original))
-            reported.append(g.object(original))
-            instancers.append(g.object(owner))
-        matrices.append(inst.matrix_world.copy())
-    if matrices:
-        g.add(_entries(matrices), np.array(slots), np.array(reported), np.array(instancers), True)
+        data = ob.data
+        key = (parent.as_pointer(), ob.as_pointer(), data.as_pointer() if data is not None else 0)
+        kind = kinds.get(key)
+        if kind is None:
+            kind = kinds[key] = _instance_kind(g, owner_of, parent, ob)
+        if kind is not None:
+            places.append(n - 1)
+            picked.append(kind)
+    if not places:
+        return
+    flat = np.empty(n * 16, dtype=np.float32)
+    g.depsgraph.object_instances.foreach_get("matrix_world", flat)
+    kinds_of = np.array(picked, dtype=np.int32).reshape(-1, 3)
+    flat = flat.reshape(n, 16)[places].ravel()
+    g.add(_stored_entries(flat, len(places)), kinds_of[:, 0], kinds_of[:, 1], kinds_of[:, 2], True)
 
 
-def gather(depsgraph, view_layer=None, selectable_only=True, cache=None, bulk=BULK_INSTANCES):
+def _instance_kind(g, owner_of, parent, ob):
+    """(slot, reported object, instancer) of an instance of ``ob`` made by ``parent``, or None if
+    ``parent`` is not one of the wanted instancers or ``ob`` shows no geometry."""
+    ptr = parent.as_pointer()
+    if ptr not in owner_of:
+        owner = parent.original
+        owner_of[ptr] = owner if owner.as_pointer() in g.wanted else None
+    owner = owner_of[ptr]
+    if owner is None or ob.type not in GEOMETRY_TYPES:
+        return None
+    original = ob.original
+    if owner == original and ob.data is not None:
+        # the object's own geometry-set instances (geometry-nodes output): they report the object
+        # itself, and live only while the depsgraph is iterated (read now)
+        data = ob.data.as_pointer()
+        slot = g.read_slot(("geometry", data), (owner.session_uid, data), lambda: read_geometry(ob))
+        return slot, g.object(owner), -1
+    return g.object_slot(original), g.object(original), g.object(owner)
+
+
+def gather(depsgraph, view_layer=None, selectable_only=True, cache=None, bulk=BULK_INSTANCES, visible=None):
     """Everything the depsgraph draws as geometry, as an ``InstanceTable``: one row per object and
     per instance.
 
@@ -365,10 +396,12 @@ def gather(depsgraph, view_layer=None, selectable_only=True, cache=None, bulk=BU
     The world matrices are the view layer's objects' own, which Blender keeps evaluated for the
     view layer's active depsgraph (the context's, ``evaluated_depsgraph_get``).  ``bulk`` False
     reads geometry-nodes instances from ``object_instances`` too (as Blender 4.2 to 4.4 must).
+    ``visible``: ``visible_objects(view_layer, selectable_only)``, if the caller has it already.
     """
     if cache is None:
         cache = geometry_cache.CACHE if geometry_cache.tracking() else geometry_cache.GeometryCache()
     g = _Gather(depsgraph, view_layer or depsgraph.view_layer, selectable_only, cache)
+    g.visible = visible
     makes_instances = _objects(g)
     duplis = [ob for ob in makes_instances if not (bulk and not ob.is_instancer and _bulk_instances(g, ob))]
     if duplis:

@@ -1,0 +1,71 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Issue #10's hierarchy over instances, against brute force: world boxes hold every corner of
+the object-space boxes they stand for (by each of their three ways to be given), and the rows a
+ray's candidates name are every row whose world box the ray passes, whether the hierarchy is made
+yet or not (the first ray is answered by testing every box, the later ones by walking the tree)."""
+
+import numpy as np
+import pytest
+
+
+def random_matrices(rng, n):
+    """World matrices with rotations, shears, mirrors, non-uniform scales, far translations."""
+    m = np.tile(np.eye(4), (n, 1, 1))
+    m[:, :3, :3] = rng.normal(size=(n, 3, 3)) * rng.choice([1e-3, 1.0, 40.0], size=(n, 1, 1))
+    m[:, :3, 3] = rng.normal(size=(n, 3)) * rng.choice([1.0, 1e3, 1e6], size=(n, 1))
+    return m
+
+
+def corners(lo, hi):
+    """The 8 corners of each box (N, 8, 3)."""
+    pick = np.array([[(k >> a) & 1 for a in range(3)] for k in range(8)], dtype=bool)
+    return np.where(pick[None], hi[:, None, :], lo[:, None, :])
+
+
+@pytest.mark.parametrize("slots", [1, 3, "per row"])
+def test_world_boxes_hold_every_corner(pb, rng, slots):
+    instances, rays = pb.addon.instances, pb.addon.rays
+    n = 2000
+    m = random_matrices(rng, n)
+    k = n if slots == "per row" else slots
+    lo = rng.normal(size=(k, 3)) * 5.0
+    hi = lo + rng.uniform(0.0, 3.0, size=(k, 3))
+    index = np.arange(n) if slots == "per row" else rng.integers(0, k, n).astype(np.int32)
+    given = instances.world_boxes(rays.entries(m), lo[index], hi[index])
+    by_index = instances.world_boxes(rays.entries(m), lo, hi, index)
+    for a, b in zip(given, by_index, strict=True):
+        np.testing.assert_array_equal(a, b)  # the same numbers, whichever way the boxes come
+    world = np.einsum("nij,nkj->nki", m[:, :3, :3], corners(lo[index], hi[index])) + m[:, None, :3, 3]
+    w_lo, w_hi = (b.astype(np.float64) for b in given)
+    assert (world >= w_lo[:, None, :]).all() and (world <= w_hi[:, None, :]).all()
+
+
+def test_candidates_are_every_box_the_ray_passes(pb, rng):
+    """Each ray's candidates against the slab test of every box (float64, the boxes as stored),
+    first by the all-boxes test, then by the tree: the same rows at the same entries, nearest
+    first; and nothing missed, the boxes padded as the walk pads them."""
+    instances, clusters = pb.addon.instances, pb.addon.clusters
+    n = 5000
+    centre = rng.uniform(-50, 50, (n, 3))
+    size = rng.uniform(0.01, 3.0, (n, 3))
+    box_lo, box_hi = clusters.outward(centre - size, -np.inf), clusters.outward(centre + size, np.inf)
+    tree = instances.InstanceTree.build(box_lo.copy(), box_hi.copy())
+    reached = 0
+    for k in range(200):
+        o = rng.uniform(-80, 80, 3)
+        d = rng.normal(size=3)
+        if k % 20 == 0:
+            d[rng.integers(0, 3)] = 0.0  # along a box face's plane
+        d /= np.linalg.norm(d)
+        rows, entry = tree.candidates(o, d)
+        assert (tree.order is None) == (k == 0)  # the tree is made by the second ray
+        with np.errstate(divide="ignore"):
+            t_in, t_out = clusters.slab(o, 1.0 / d, box_lo.astype(np.float64), box_hi.astype(np.float64),
+                                        clusters.rounding_pad(o))
+        want = np.flatnonzero((t_in <= t_out) & (t_out > 0.0))
+        np.testing.assert_array_equal(np.sort(rows), want)
+        np.testing.assert_array_equal(entry, np.sort(np.maximum(t_in[rows], 0.0)))
+        again = tree.candidates(o, d)  # the same ray again (a click's report): the same answer
+        assert again[0] is rows
+        reached += len(rows)
+    assert reached > 200  # the rays do reach boxes
