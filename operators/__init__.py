@@ -1,14 +1,15 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """What the user touches, one module each: ``preferences``, the operators ``pick`` and ``rotate``
 (the modal arcball), the toolbar ``tool``, the ``overlay`` drawing, the sidebar ``panel`` and the
-``reports`` it shows, ``viewports`` (finding and redrawing 3D views).  Registered here in order,
+``reports`` it shows, ``viewports`` (finding and redrawing 3D views), ``warmup`` (the live pick
+scene brought up to date in idle time).  Registered here in order,
 unregistered in reverse, with the handlers that end a drag when a file loads or an undo runs."""
 
 import bpy
 from bpy.app.handlers import persistent
 
 from ..addon.blender import cache
-from . import panel, pick, preferences, rotate, tool
+from . import panel, pick, preferences, rotate, tool, warmup
 
 _modules = (preferences, pick, rotate, panel)
 
@@ -38,9 +39,11 @@ def register():
     for name, handler in _HANDLERS:
         getattr(bpy.app.handlers, name).append(handler)
     cache.track_updates(True)
+    warmup.register()
 
 
 def unregister():
+    warmup.unregister()
     for name, handler in _HANDLERS:
         if handler in getattr(bpy.app.handlers, name):
             getattr(bpy.app.handlers, name).remove(handler)

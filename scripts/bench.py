@@ -1,20 +1,28 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Pickball's speed against Blender's own, measured in one process on the same rays.
 
-    python scripts/bench.py [--rays N] [--quick] [--out DIR]       (Blender as a Python module)
+    python scripts/bench.py [--only A,C,D,map,B] [--quick] [--rays N] [--clicks N] [--out DIR]
+    python3 scripts/bench.py --ui [--only C,D]     (Blender's real UI: scripts/bench_ui.py)
 
-It builds its scenes itself:
+Run by Blender as a Python module (``bpy``); it builds its scenes itself:
   A  101 objects, 583,680 faces: a 327,680-face icosphere and 100 UV spheres of 2,560 faces,
      a camera at 640 × 360 (the scene issue #4 measures);
   B  one mesh of 1,310,720 triangles (an icosphere of 9 subdivisions, its vertices jittered);
-and prints, for each: the first pick (every cache it needs built) against Blender's first
-Scene.ray_cast (which builds its BVHs), warm picks against warm Scene.ray_cast and BVHTree on the
-same rays (medians), the cache's bytes per triangle; for scene A also the whole process of
-``pick.py --pick-map`` against the whole process of a Python loop of Scene.ray_cast over every
-pixel.  Every figure with its ratio Pickball / Blender.  Not a test: the tests check correctness.
+  C  10,000 linked duplicates of a 224-face UV sphere (issue #10);
+  D  99,856 geometry-nodes instances of a 120-face UV sphere (issue #10);
+and prints, for A and B: the first pick (every cache it needs built) against Blender's first
+Scene.ray_cast (which builds its BVHs), a first pick whose ray reaches one small sphere alone
+(scene A), warm picks against warm Scene.ray_cast and BVHTree on the same rays, the cache's bytes
+per triangle; for C and D: the first click after a file load and clicks as ``pickball.pick`` makes
+them (``operators.pick.pick_at``, the add-on's update handlers on) against Blender's first and warm
+Scene.ray_cast on the same pixels, and the bytes a row; for ``map``: the whole process of
+``pick.py --pick-map`` against the whole process of a Cycles object-ID render of scene A, at
+640 × 360 and 1920 × 1080, with each process's peak memory.  Every figure with its ratio
+Pickball / Blender, and issue #10's targets where it sets one.  Not a test: the tests check
+correctness.
 """
 
-import argparse
+import json
 import runpy
 import statistics
 import subprocess
@@ -26,31 +34,49 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 cli = runpy.run_path(str(HERE / "cli.py"))["load"]("bench.py")
 
-BLENDER_LOOP = r'''
-import sys, time, numpy as np, bpy
-from mathutils import Vector
+CYCLES_ID = r'''
+# The object-ID image by Cycles: every object's pass index, a flat emission material, one sample,
+# box filter one pixel wide, no bounces: the IndexOB pass written as a multilayer EXR.
+import sys
+import bpy
 blend, out = sys.argv[-2], sys.argv[-1]
 bpy.ops.wm.open_mainfile(filepath=blend)
 scene = bpy.context.scene
-cam = scene.camera
-w = scene.render.resolution_x * scene.render.resolution_percentage // 100
-h = scene.render.resolution_y * scene.render.resolution_percentage // 100
-dg = bpy.context.evaluated_depsgraph_get()
-frame = [cam.matrix_world @ v for v in cam.data.view_frame(scene=scene)]
-tr, br, bl, tl = frame
-eye = cam.matrix_world.translation
-obj = np.full((h, w), -1, np.int32); poly = np.full((h, w), -1, np.int32); depth = np.full((h, w), np.inf)
-names = {}
-for row in range(h):
-    fy = (row + 0.5) / h
-    left, right = tl.lerp(bl, fy), tr.lerp(br, fy)
-    for col in range(w):
-        target = left.lerp(right, (col + 0.5) / w)
-        ok, loc, nor, index, ob, mat = scene.ray_cast(dg, eye, (target - eye).normalized())
-        if ok:
-            obj[row, col] = names.setdefault(ob.name, len(names)); poly[row, col] = index
-            depth[row, col] = (loc - eye).length
-np.savez(out, object=obj, polygon=poly, depth=depth, objects=np.array(list(names)))
+scene.render.engine = "CYCLES"
+scene.cycles.device = "CPU"
+scene.cycles.samples = 1
+scene.cycles.use_adaptive_sampling = False
+scene.cycles.use_denoising = False
+scene.cycles.max_bounces = 0
+scene.cycles.pixel_filter_type = "BOX"
+scene.cycles.filter_width = 1.0
+for i, ob in enumerate(scene.objects):
+    ob.pass_index = i + 1
+mat = bpy.data.materials.new("flat")
+mat.use_nodes = True
+nodes = mat.node_tree.nodes
+nodes.clear()
+mat.node_tree.links.new(nodes.new("ShaderNodeEmission").outputs[0], nodes.new("ShaderNodeOutputMaterial").inputs[0])
+layer = scene.view_layers[0]
+layer.material_override = mat
+layer.use_pass_object_index = True
+settings = scene.render.image_settings
+if hasattr(settings, "media_type"):  # Blender 5: a multilayer EXR is a media type
+    settings.media_type = "MULTI_LAYER_IMAGE"
+else:
+    settings.file_format = "OPEN_EXR_MULTILAYER"
+scene.render.filepath = out
+bpy.ops.render.render(write_still=True)
+'''
+
+#: Runs a command and prints, as JSON, its wall time and its peak memory (the largest resident set
+#: of the processes it ran: this wrapper's own children only).
+MEASURED = r'''
+import json, resource, subprocess, sys, time
+t0 = time.perf_counter()
+run = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+print(json.dumps({"seconds": time.perf_counter() - t0, "rc": run.returncode, "stderr": run.stderr[-2000:],
+                  "peak_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}))
 '''
 
 
@@ -78,6 +104,53 @@ def build_scene_b(bpy, rng):
     mesh.vertices.foreach_set("co", co)
     mesh.update()
     return add_camera(bpy, (0.0, -9.0, 1.0))
+
+
+def build_scene_c(bpy, rng, side=100, new_file=True):
+    """10,000 linked duplicates (one mesh) of a UV sphere of 224 faces, on a 100 × 100 grid (in a
+    new empty file, or with ``new_file`` False in the file open)."""
+    if new_file:
+        bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=16, ring_count=14, radius=0.4)
+    src = bpy.context.object
+    src.name = "Sphere"
+    mesh, collection = src.data, bpy.context.scene.collection
+    for i in range(side):
+        for j in range(side):
+            ob = src if i == j == 0 else bpy.data.objects.new(f"Sphere.{i}.{j}", mesh)
+            if ob is not src:
+                collection.objects.link(ob)
+            ob.location = (i - side / 2, j - side / 2, rng.uniform(-0.3, 0.3))
+    return add_camera(bpy, (0.0, -62.0, 40.0))
+
+
+def build_scene_d(bpy, rng, side=316, new_file=True):
+    """99,856 geometry-nodes instances (Instance on Points on a 316 × 316 grid) of a UV sphere of
+    120 faces, the sphere's own object hidden (in a new empty file, or with ``new_file`` False in the
+    file open)."""
+    if new_file:
+        bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=12, ring_count=10, radius=0.4)
+    ball = bpy.context.object
+    ball.name = "Ball"
+    ball.hide_set(True)
+    bpy.ops.mesh.primitive_plane_add()
+    host = bpy.context.object
+    host.name = "Instancer"
+    tree = bpy.data.node_groups.new("Scatter", "GeometryNodeTree")
+    tree.interface.new_socket(name="Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket(name="Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    grid, info = tree.nodes.new("GeometryNodeMeshGrid"), tree.nodes.new("GeometryNodeObjectInfo")
+    on_points, out = tree.nodes.new("GeometryNodeInstanceOnPoints"), tree.nodes.new("NodeGroupOutput")
+    for axis in "XY":
+        grid.inputs[f"Vertices {axis}"].default_value = side
+        grid.inputs[f"Size {axis}"].default_value = float(side)
+    info.inputs["Object"].default_value = ball
+    tree.links.new(grid.outputs["Mesh"], on_points.inputs["Points"])
+    tree.links.new(info.outputs["Geometry"], on_points.inputs["Instance"])
+    tree.links.new(on_points.outputs["Instances"], out.inputs[0])
+    host.modifiers.new("Scatter", "NODES").node_group = tree
+    return add_camera(bpy, (0.0, -196.0, 126.0))
 
 
 def add_camera(bpy, location):
@@ -171,6 +244,7 @@ def bench_scene(name, build, args, rng_seed, report):
     tree = BVHTree.FromObject(big, depsgraph)
     bvh_build = time.perf_counter() - t0
     big_item = [i for i in pscene.items if i.object == big][0]
+    big_name = big.name
     bvh_warm, ours_big = [], []
     for o, d in ray_list:
         t0 = time.perf_counter()
@@ -180,57 +254,189 @@ def bench_scene(name, build, args, rng_seed, report):
         picking.pick([big_item], o, d)
         ours_big.append(time.perf_counter() - t0)
 
+    small = first_on_one_small_object(bpy, build, rng_seed, pscene, args) if name == "A" else None
+
     rows = [
         ("first pick (builds what it needs), median", median_ms(ours_first),
          "first Scene.ray_cast (builds BVHs), median", median_ms(blender_first)),
+        *([("first pick reaching one small sphere alone", median_ms(small[0]),
+            "first Scene.ray_cast on that ray, median", median_ms(small[1]))] if small else []),
         ("warm pick, median", median_ms(ours_warm), "warm Scene.ray_cast, median", median_ms(blender_warm)),
         ("warm pick with the items gathered again", median_ms(per_click),
          "warm Scene.ray_cast, median", median_ms(blender_warm)),
-        (f"warm pick on {big.name} alone", median_ms(ours_big), "BVHTree.ray_cast, median", median_ms(bvh_warm)),
+        (f"warm pick on {big_name} alone", median_ms(ours_big), "BVHTree.ray_cast, median", median_ms(bvh_warm)),
     ]
     report.append(f"\n## scene {name}: {n_objects} objects, {n_faces:,} faces, {tris:,} triangles, {args.rays} rays, "
                   f"first picks on {args.first} fresh builds")
     report.append(f"{'Pickball':46s} {'ms':>9s}   {'Blender':38s} {'ms':>9s}  ratio")
     for ours, ours_v, theirs, theirs_v in rows:
         report.append(f"{ours:46s} {ours_v:9.3f}   {theirs:38s} {theirs_v:9.3f}  {ours_v / theirs_v:6.1f}×")
-    report.append(f"BVHTree.FromObject({big.name}): {bvh_build * 1e3:.1f} ms")
+    report.append(f"BVHTree.FromObject({big_name}): {bvh_build * 1e3:.1f} ms")
     report.append(f"geometries read by the first pick: {built_first}; read by {args.rays - 1} warm picks: "
                   f"{built_warm - built_first}; cache {per_tri:.1f} bytes per triangle; "
                   f"same object as Blender on {agree}/{args.rays} rays")
-    return scene
+
+
+def first_on_one_small_object(bpy, build, rng_seed, pscene, args):
+    """First picks (and Blender's first ray_casts), each on the scene built anew, of a ray whose
+    world boxes reach one object alone, one of the small ones (through its centre): what a pick
+    costs that has nothing to do with the geometry.  (ours, Blender's) seconds."""
+    import numpy as np
+    from mathutils import Vector
+
+    from pickball.addon import picking
+    from pickball.addon.blender import cache as geometry_cache
+    from pickball.addon.blender import pickables
+
+    o = np.array(bpy.context.scene.camera.matrix_world.translation, dtype=float)  # the eye
+    ray = None
+    for k in range(len(pscene)):
+        if pscene.label(k) == "Icosphere":
+            continue
+        centre = pscene.items[k].matrix_world[:3, 3]
+        d = (centre - o) / np.linalg.norm(centre - o)
+        reached, _ = pscene.tree.candidates(o, d)
+        if len(reached) == 1 and reached[0] == k:
+            ray = (o, d)
+            break
+    if ray is None:
+        return None
+    ours, theirs = [], []
+    for _ in range(args.first):
+        build(bpy, np.random.default_rng(rng_seed))
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        t0 = time.perf_counter()
+        bpy.context.scene.ray_cast(depsgraph, Vector(ray[0]), Vector(ray[1]))
+        theirs.append(time.perf_counter() - t0)
+        build(bpy, np.random.default_rng(rng_seed))
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        t0 = time.perf_counter()
+        picking.pick(picking.PickScene(pickables.gather(depsgraph, cache=geometry_cache.GeometryCache())), *ray)
+        ours.append(time.perf_counter() - t0)
+    return ours, theirs
+
+
+def bench_clicks(name, build, args, rng_seed, report):
+    """Scene C or D: clicks as ``pickball.pick`` makes them (``operators.pick.pick_at``: the live
+    pick scene, the nearest selectable hit, the selection changed, the lab's record kept), with
+    Blender's update handlers on as the add-on has them, against Scene.ray_cast on the same rays.
+    The first click after a file load finds nothing built; Blender's first ray_cast neither."""
+    import bpy
+    import numpy as np
+    from mathutils import Vector
+
+    from pickball.addon.blender import cache as geometry_cache
+    from pickball.addon.blender import live, views
+    from pickball.operators import pick as pick_operator
+
+    rng = np.random.default_rng(rng_seed)
+    build(bpy, rng)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    blend = out / f"bench_{name.lower()}.blend"
+    with cli.captured_output():
+        bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    clicks = rng.uniform([0, 0], [640, 360], (args.clicks, 2)).astype(int)
+    first_click = (320, 180)
+
+    def load():
+        with cli.captured_output():
+            bpy.ops.wm.open_mainfile(filepath=str(blend))
+        scene = bpy.context.scene
+        view = views.view_from_camera(scene, scene.camera, 640, 360)
+        return scene, view, bpy.context.evaluated_depsgraph_get()  # (evaluated, not timed: as for Blender)
+
+    def blender_ray(scene, depsgraph, view, x, y):
+        o, d = pick_operator.ray_at(view, x, y)
+        t0 = time.perf_counter()
+        ok, _, _, _, ob, _ = scene.ray_cast(depsgraph, Vector(o), Vector(d))
+        return time.perf_counter() - t0, (ob.name if ok else None)
+
+    def our_click(view, x, y):
+        t0 = time.perf_counter()
+        picked = pick_operator.pick_at(bpy.context, x, y, view=view)
+        elapsed = time.perf_counter() - t0
+        return elapsed, (pick_operator.selection_target(picked.hit).name if picked.hit else None)
+
+    geometry_cache.track_updates(True)
+    try:
+        blender_first, ours_first = [], []
+        for _ in range(args.first):
+            scene, view, depsgraph = load()
+            blender_first.append(blender_ray(scene, depsgraph, view, *first_click)[0])
+            scene, view, depsgraph = load()
+            ours_first.append(our_click(view, *first_click)[0])
+        builds = live.LIVE.builds
+        blender_warm, ours_warm, agree = [], [], 0
+        for x, y in clicks:
+            took, theirs = blender_ray(scene, bpy.context.evaluated_depsgraph_get(), view, x, y)
+            blender_warm.append(took)
+            took, ours = our_click(view, x, y)
+            ours_warm.append(took)
+            agree += ours == theirs
+        gathered = live.LIVE.builds - builds
+        pscene = live.LIVE.scene
+        rows = len(pscene.table)
+        per_row = pscene.nbytes / max(rows, 1)
+    finally:
+        geometry_cache.track_updates(False)
+    n_instances = int(pscene.table.is_instance.sum())
+    what = f"{n_instances:,} instances" if n_instances else f"{rows:,} objects"
+    report.append(f"\n## scene {name}: {what} ({rows:,} rows), {args.clicks} clicks, first clicks after "
+                  f"{args.first} file loads")
+    report.append(f"{'Pickball':46s} {'ms':>9s}   {'Blender':38s} {'ms':>9s}  ratio  target")
+    for ours, ours_v, theirs, theirs_v, target in (
+            ("first click after a file load, median", median_ms(ours_first),
+             "first Scene.ray_cast after it, median", median_ms(blender_first), 3.0),
+            ("click as pickball.pick makes it, median", median_ms(ours_warm),
+             "warm Scene.ray_cast, median", median_ms(blender_warm), 0.5)):
+        ratio = ours_v / theirs_v
+        report.append(f"{ours:46s} {ours_v:9.3f}   {theirs:38s} {theirs_v:9.3f}  {ratio:5.2f}×  "
+                      f"≤ {target}× {'met' if ratio <= target else 'SHORT'}")
+    report.append(f"{per_row:.0f} bytes a row beyond the shared geometry (target ≤ 200); the scene gathered "
+                  f"{gathered} times in {args.clicks} clicks; same object as Blender on {agree}/{args.clicks}")
+
+
+def measured(command):
+    """(seconds, peak MB) of a whole process, measured by a wrapper process of its own."""
+    p = subprocess.run([sys.executable, "-c", MEASURED, *map(str, command)], capture_output=True, text=True)
+    result = json.loads(p.stdout)
+    if result["rc"]:
+        last = (result["stderr"].strip().splitlines() or ["(no message)"])[-1]
+        sys.exit(f"bench.py: {Path(str(command[1])).name} failed: {last}")
+    return result["seconds"], result["peak_mb"]
 
 
 def bench_pick_map(args, report):
+    """Scene A's object-ID image, whole process against whole process: ``pick.py --pick-map``
+    (load, gather, one ray a pixel in tiles, write the .npz) and a Cycles render of the same image
+    (load, sync, build its BVH, render one sample a pixel, write the EXR), at two sizes, with each
+    process's peak memory."""
     import bpy
+    import numpy as np
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    blend = out / "bench_a.blend"
-    with cli.captured_output():
-        bpy.ops.wm.save_as_mainfile(filepath=str(blend))
-    loop = out / "blender_loop.py"
-    loop.write_text(BLENDER_LOOP)
-    runs = {"pickball": [], "blender": []}
-    for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        p = subprocess.run([sys.executable, str(HERE / "pick.py"), "--blend", str(blend),
-                            "--pick-map", str(out / "pickball.npz")], capture_output=True, text=True)
-        runs["pickball"].append(time.perf_counter() - t0)
-        if p.returncode:
-            sys.exit(f"bench.py: pick.py failed: {p.stderr.strip().splitlines()[-1]}")
-        t0 = time.perf_counter()
-        p = subprocess.run([sys.executable, str(loop), str(blend), str(out / "blender.npz")],
-                           capture_output=True, text=True)
-        runs["blender"].append(time.perf_counter() - t0)
-        if p.returncode:
-            sys.exit(f"bench.py: the Blender loop failed: {p.stderr.strip().splitlines()[-1]}")
-    import numpy as np
-    ours, theirs = np.load(out / "pickball.npz"), np.load(out / "blender.npz")
-    same = (ours["object"] >= 0) == (theirs["object"] >= 0)
-    ours_s, theirs_s = statistics.median(runs["pickball"]), statistics.median(runs["blender"])
-    report.append("\n## pick map of scene A, 640 × 360 (whole processes, median of "
-                  f"{args.repeat}: load, build, one ray a pixel, write .npz)")
-    report.append(f"pick.py --pick-map {ours_s:8.2f} s   Python loop of Scene.ray_cast {theirs_s:8.2f} s"
-                  f"   ratio {ours_s / theirs_s:.2f}×   hit/miss as Blender on {same.mean() * 100:.2f} % of pixels")
+    (out / "cycles_id.py").write_text(CYCLES_ID)
+    build_scene_a(bpy, np.random.default_rng(1))
+    scene = bpy.context.scene
+    report.append(f"\n## object-ID image of scene A (whole processes, medians of {args.repeat}; peak memory "
+                  "of each process)")
+    report.append(f"{'size':>11s}  {'pick.py --pick-map':>22s}  {'Cycles ID render':>22s}  {'time':>6s}  "
+                  f"{'memory':>6s}  target ≤ 1.0× both")
+    for w, h in ((640, 360), (1920, 1080)):
+        scene.render.resolution_x, scene.render.resolution_y = w, h
+        blend = out / f"bench_a_{w}x{h}.blend"
+        with cli.captured_output():
+            bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+        ours, theirs = [], []
+        for _ in range(args.repeat):
+            ours.append(measured([sys.executable, HERE / "pick.py", "--blend", blend,
+                                  "--pick-map", out / f"pickball_{w}x{h}.npz"]))
+            theirs.append(measured([sys.executable, out / "cycles_id.py", blend, out / f"cycles_{w}x{h}.exr"]))
+        (o_s, o_mb), (c_s, c_mb) = ([statistics.median(v) for v in zip(*runs, strict=True)] for runs in (ours, theirs))
+        met = o_s <= c_s and o_mb <= c_mb
+        report.append(f"{w:>5d} × {h:<4d}  {o_s:8.2f} s {o_mb:7.0f} MB  {c_s:8.2f} s {c_mb:7.0f} MB  "
+                      f"{o_s / c_s:5.2f}×  {o_mb / c_mb:5.2f}×  {'met' if met else 'SHORT'}")
 
 
 def machine():
@@ -244,25 +450,84 @@ def machine():
     return f"{platform.machine()} {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
+PARTS = ("A", "C", "D", "map", "B")
+
+
+def run_ui(parser, args):
+    """``--ui``: install the newest dist/pickball-*.zip into a throw-away user folder and run
+    scripts/bench_ui.py in Blender's UI under Xvfb (everything under /tmp, which the Debian root
+    shares)."""
+    import os
+    import shutil
+    parts = [p.strip() for p in args.only.split(",") if p.strip() in ("C", "D")] if args.only != ",".join(PARTS) \
+        else ["C", "D"]
+    if not parts or min(args.first, args.clicks) < 1:
+        parser.error("--ui runs scenes C and D (--only C, D or C,D) with counts of at least 1")
+    zips = sorted((HERE.parent / "dist").glob("pickball-*.zip"), key=lambda p: p.stat().st_mtime)
+    if not zips:
+        parser.error("no dist/pickball-*.zip: run scripts/build.sh first")
+    out = Path(args.out or tempfile.mkdtemp(prefix="pickball-bench-ui-", dir="/tmp")).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    user = tempfile.mkdtemp(prefix="pickball-bench-user-", dir="/tmp")
+    try:
+        zip_copy = Path(user) / zips[-1].name
+        shutil.copy2(zips[-1], zip_copy)
+        env = dict(os.environ, BLENDER_USER_RESOURCES=user, PICKBALL_XVFB_TIMEOUT="1800")
+        blender = [os.environ["BLENDER"]] if os.environ.get("BLENDER") else \
+            [str(HERE / "chroot.sh"), "env", f"BLENDER_USER_RESOURCES={user}", "blender"]
+        install = subprocess.run([*blender, "--factory-startup", "--command", "extension", "install-file",
+                                  "-r", "user_default", "-e", str(zip_copy)], env=env, capture_output=True, text=True)
+        if install.returncode or "Installed" not in install.stdout:
+            sys.exit(f"bench.py: installing {zip_copy.name} failed: {(install.stderr or install.stdout).strip()}")
+        last = ""
+        with subprocess.Popen(["bash", str(HERE / "xvfb_blender.sh"), "--python", str(HERE / "bench_ui.py"), "--",
+                               str(out), ",".join(parts), str(args.first), str(args.clicks)],
+                              env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) as run:
+            for line in run.stdout:  # (as it comes: a UI run takes minutes)
+                last = line.strip() or last
+                if line.startswith("bench_ui:"):
+                    print(line.split("] ", 1)[-1].rstrip(), flush=True)
+    finally:
+        shutil.rmtree(user, ignore_errors=True)
+    if run.returncode:
+        sys.exit(f"bench.py: the UI run failed ({run.returncode}): {last}")
+    print(f"(numbers also in {out / 'bench_ui.json'})")
+
+
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = cli.ArgumentParser(prog="bench.py", description=__doc__.split("\n")[0])
     parser.add_argument("--rays", type=int, default=300, help="rays per scene (default %(default)s)")
     parser.add_argument("--repeat", type=int, default=3, help="pick-map runs to take the median of")
     parser.add_argument("--first", type=int, default=3, help="fresh scene builds to time first picks on")
-    parser.add_argument("--quick", action="store_true", help="scene A only, no pick map")
-    parser.add_argument("--out", default=tempfile.mkdtemp(prefix="pickball-bench-"))
+    parser.add_argument("--clicks", type=int, default=30, help="clicks on scenes C and D (default %(default)s)")
+    parser.add_argument("--only", default=",".join(PARTS),
+                        help="what to run, of " + ", ".join(PARTS) + " (default: all)")
+    parser.add_argument("--quick", action="store_true", help="scenes A, C and D only (no pick map, no scene B)")
+    parser.add_argument("--ui", action="store_true",
+                        help="scenes C and D clicked in Blender's real UI instead (Debian's Blender or $BLENDER, "
+                             "under Xvfb: scripts/bench_ui.py), with the built zip installed")
+    parser.add_argument("--out", help="where the scenes and images go (default: a new temporary folder)")
     args = parser.parse_args()
+    if args.ui:
+        return run_ui(parser, args)
+    parts = ["A", "C", "D"] if args.quick else [p.strip() for p in args.only.split(",") if p.strip()]
+    unknown = [p for p in parts if p not in PARTS]
+    if unknown or min(args.rays, args.repeat, args.first, args.clicks) < 1:
+        parser.error(f"unknown part {unknown[0]!r}" if unknown else "counts must be at least 1")
+    args.out = args.out or tempfile.mkdtemp(prefix="pickball-bench-")
     import bpy
     import numpy as np
     cli.load_pickball()
-    report = [f"# Pickball benchmark: Blender {bpy.app.version_string}, numpy {np.__version__}, {machine()}"]
-    bench_scene("A", build_scene_a, args, 1, report)
-    print("\n".join(report), flush=True)
-    done = len(report)
-    if not args.quick:
-        bench_pick_map(args, report)
-        bench_scene("B", build_scene_b, args, 2, report)
-    print("\n".join(report[done:]))
+    print(f"# Pickball benchmark: Blender {bpy.app.version_string}, numpy {np.__version__}, {machine()}", flush=True)
+    run = {"A": lambda r: bench_scene("A", build_scene_a, args, 1, r),
+           "C": lambda r: bench_clicks("C", build_scene_c, args, 3, r),
+           "D": lambda r: bench_clicks("D", build_scene_d, args, 4, r),
+           "map": lambda r: bench_pick_map(args, r),
+           "B": lambda r: bench_scene("B", build_scene_b, args, 2, r)}
+    for part in parts:
+        report = []
+        run[part](report)
+        print("\n".join(report), flush=True)
 
 
 if __name__ == "__main__":

@@ -27,10 +27,22 @@ from .pickables import gather, visible_objects
 
 
 class LiveScene:
-    """One pick scene, for one (scene, view layer, selectable_only), and what changed since."""
+    """One pick scene, for one (scene, view layer, selectable_only), and what changed since.
+    ``on_stale``: functions called (with no arguments) whenever something changed that the next
+    ``get`` has to bring in (the viewport's idle-time warm-up listens)."""
 
     def __init__(self):
+        self.on_stale = []
         self.reset()
+
+    @property
+    def stale(self):
+        """Whether the next ``get`` has work to do for the scene it was made for."""
+        return self.dirty or self.check_visible or bool(self.moved)
+
+    def _changed(self):
+        for fn in self.on_stale:
+            fn()
 
     def reset(self):
         self.key = None
@@ -62,6 +74,8 @@ class LiveScene:
                     self.check_visible = True
             elif isinstance(what, bpy.types.Collection):
                 self.dirty = True  # objects linked, unlinked, added, collections hidden
+        if self.stale:
+            self._changed()
 
     def on_change(self, *_args):
         """A frame change, undo, redo, file load, the add-on disabled: gather again (and hold no
@@ -69,6 +83,7 @@ class LiveScene:
         builds, patches = self.builds, self.patches
         self.reset()
         self.builds, self.patches = builds, patches
+        self._changed()
 
     # --- the scene -----------------------------------------------------------------------------------
 

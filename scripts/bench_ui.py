@@ -1,0 +1,207 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Clicks in Blender's real UI on scenes C and D of ``scripts/bench.py``: ``pickball.pick`` run in
+the 3D viewport's region as the tool runs it (the operator, with its undo step), beside
+``Scene.ray_cast`` through the same pixels and Blender's own click-select (``view3d.select``) in
+the same process.  Not a test; run by
+
+    python3 scripts/bench.py --ui [--only C,D] [--first N] [--clicks N]
+
+which installs the built zip into a throw-away user folder and runs this file in Debian's
+Blender (or $BLENDER) under Xvfb (``scripts/xvfb_blender.sh``), as
+
+    blender ... --python scripts/bench_ui.py -- OUT PARTS FIRST CLICKS
+
+For each scene: the first click after a file load, cold (the idle-time warm-up held back) and
+after a second of idle time (as a user's first click comes), against Blender's first ray_cast
+after a load; then CLICKS clicks half a second apart (medians).  Prints its table and writes
+OUT/bench_ui.json.  The steps run from a timer (``tests/ui/uiloop.py``).
+"""
+
+import json
+import os
+import runpy
+import statistics
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import addon_utils
+import bpy
+import numpy as np
+from bpy_extras import view3d_utils
+
+HERE = Path(__file__).resolve().parent
+ui = SimpleNamespace(**runpy.run_path(str(HERE.parent / "tests" / "ui" / "uiloop.py")))
+bench = runpy.run_path(str(HERE / "bench.py"))  # the scene builders (its main() does not run)
+
+MODULE = "bl_ext.user_default.pickball"
+OUT, PARTS, FIRST, CLICKS = sys.argv[sys.argv.index("--") + 1:][:4]
+OUT, PARTS, FIRST, CLICKS = Path(OUT), PARTS.split(","), int(FIRST), int(CLICKS)
+loop = ui.Loop("bench_ui", watchdog=1800)
+TICK = 0.05
+
+
+def wait(seconds):
+    """Let Blender run its event loop (redraws, depsgraph updates, timers) for that long, at least
+    twice (a redraw of 100,000 instances in software GL takes longer than a tick)."""
+    end = time.monotonic() + seconds
+    yield
+    yield
+    while time.monotonic() < end:
+        yield
+
+
+def viewport():
+    window = bpy.context.window_manager.windows[0]
+    area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    return dict(window=window, screen=window.screen, area=area, region=region)
+
+
+def camera_frame(where):
+    """The camera's frame as the viewport shows it: (x_min, y_min, x_max, y_max), region pixels."""
+    scene = bpy.context.scene
+    cam = scene.camera
+    rv3d = where["area"].spaces.active.region_3d
+    corners = [view3d_utils.location_3d_to_region_2d(where["region"], rv3d, cam.matrix_world @ v)
+               for v in cam.data.view_frame(scene=scene)]
+    xs, ys = [c.x for c in corners], [c.y for c in corners]
+    return min(xs), min(ys), max(xs), max(ys)
+
+
+def frame_pixels(frame, n, rng):
+    """n region pixels inside the frame."""
+    x0, y0, x1, y1 = frame
+    return np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n)]).astype(int)
+
+
+def ray_cast(where, x, y):
+    """Blender's Scene.ray_cast through region pixel (x, y): (seconds, the object's name or None)."""
+    region, rv3d = where["region"], where["area"].spaces.active.region_3d
+    origin = view3d_utils.region_2d_to_origin_3d(region, rv3d, (x, y))
+    direction = view3d_utils.region_2d_to_vector_3d(region, rv3d, (x, y))
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    t0 = time.perf_counter()
+    ok, _, _, _, ob, _ = bpy.context.scene.ray_cast(depsgraph, origin, direction)
+    return time.perf_counter() - t0, (ob.name if ok else None)
+
+
+def operator(where, op, **props):
+    """Seconds an operator takes, run in the viewport's region, and the active object then."""
+    with bpy.context.temp_override(**where):
+        t0 = time.perf_counter()
+        op("EXEC_DEFAULT", **props)
+        took = time.perf_counter() - t0
+    selected = [o.name for o in bpy.context.selected_objects]
+    return took, selected[0] if len(selected) == 1 else None
+
+
+def load(blend):
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+
+
+def ms(samples):
+    return statistics.median(samples) * 1e3
+
+
+def scene_steps(name, results):
+    warmup = sys.modules[MODULE + ".operators.warmup"]
+    rng = np.random.default_rng({"C": 3, "D": 4}[name])
+    bpy.ops.wm.read_homefile(use_empty=True)
+    yield from wait(0.2)
+    where = viewport()
+    with bpy.context.temp_override(**where):  # (operators that add objects want a 3D view)
+        bench[f"build_scene_{name.lower()}"](bpy, rng, new_file=False)
+    yield from wait(0.2)
+    where = viewport()
+    with bpy.context.temp_override(**where):
+        bpy.ops.wm.tool_set_by_id(name="pickball.tool")
+    where["area"].spaces.active.region_3d.view_perspective = "CAMERA"
+    blend = OUT / f"bench_ui_{name.lower()}.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    yield from wait(0.5)
+    where = viewport()
+    frame = camera_frame(where)
+    centre = [int((frame[0] + frame[2]) / 2), int((frame[1] + frame[3]) / 2)]
+    pixels = frame_pixels(frame, CLICKS, rng)
+
+    loop.log(f"scene {name}: built and saved; Blender's first ray_casts")
+    blender_first, cold, after_idle = [], [], []
+    for _ in range(FIRST):
+        load(blend)
+        yield from wait(0.3)
+        blender_first.append(ray_cast(viewport(), *centre)[0])
+    loop.log(f"scene {name}: first clicks, cold")
+    delay = warmup.DELAY
+    for _ in range(FIRST):
+        warmup.DELAY = 1e9  # held back: the click finds nothing built
+        load(blend)
+        yield from wait(0.3)
+        cold.append(operator(viewport(), bpy.ops.pickball.pick, x=int(centre[0]), y=int(centre[1]))[0])
+        warmup.DELAY = delay
+    loop.log(f"scene {name}: first clicks after idle time")
+    for _ in range(FIRST):
+        load(blend)
+        yield from wait(1.0)
+        after_idle.append(operator(viewport(), bpy.ops.pickball.pick, x=int(centre[0]), y=int(centre[1]))[0])
+    live = sys.modules[MODULE + ".addon.blender.live"].LIVE
+    builds = live.builds
+    where = viewport()
+    loop.log(f"scene {name}: {CLICKS} clicks")
+    warm, ours, select, undo_push, agree = [], [], [], [], 0
+    for x, y in pixels.tolist():
+        took, theirs = ray_cast(where, x, y)
+        warm.append(took)
+        took, picked = operator(where, bpy.ops.pickball.pick, x=x, y=y)
+        ours.append(took)
+        agree += picked == theirs
+        yield from wait(0.5)
+        with bpy.context.temp_override(**where):
+            t0 = time.perf_counter()
+            bpy.ops.ed.undo_push(message="bench")
+            undo_push.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            bpy.ops.view3d.select(location=(x, y))
+            select.append(time.perf_counter() - t0)
+        yield from wait(0.5)
+    rows = len(live.scene.table) if live.scene is not None else 0
+    results[name] = {
+        "rows": rows, "clicks": CLICKS, "first": FIRST,
+        "first_click_cold_ms": ms(cold), "first_click_after_idle_ms": ms(after_idle),
+        "blender_first_ray_cast_ms": ms(blender_first), "click_ms": ms(ours), "blender_warm_ray_cast_ms": ms(warm),
+        "blender_view3d_select_ms": ms(select), "blender_undo_push_ms": ms(undo_push),
+        "gathered_during_clicks": live.builds - builds, "same_object_as_ray_cast": agree,
+    }
+    r = results[name]
+    loop.log(f"scene {name}: {rows:,} rows, Blender {bpy.app.version_string}, {CLICKS} clicks, {FIRST} loads")
+    for ours_name, ours_v, theirs_name, theirs_v, target in (
+            ("first click after a load, cold", r["first_click_cold_ms"], "first Scene.ray_cast",
+             r["blender_first_ray_cast_ms"], 3.0),
+            ("first click after 1 s idle", r["first_click_after_idle_ms"], "first Scene.ray_cast",
+             r["blender_first_ray_cast_ms"], 3.0),
+            ("click (pickball.pick, with undo push)", r["click_ms"], "warm Scene.ray_cast",
+             r["blender_warm_ray_cast_ms"], 0.5)):
+        ratio = ours_v / theirs_v
+        loop.log(f"  {ours_name:40s} {ours_v:9.2f} ms   {theirs_name:22s} {theirs_v:8.2f} ms  {ratio:6.2f}×  "
+                 f"(target ≤ {target}×: {'met' if ratio <= target else 'SHORT'})")
+    loop.log(f"  Blender's own click-select (view3d.select) {r['blender_view3d_select_ms']:.2f} ms, of which an "
+             f"undo push alone is about {r['blender_undo_push_ms']:.2f} ms; same object as ray_cast on "
+             f"{agree}/{CLICKS}; the scene gathered {r['gathered_during_clicks']} times during the clicks")
+
+
+def steps():
+    yield from ui.ticks(4)
+    ui.close_splash(ui.Mouse(bpy.context.window_manager.windows[0]))
+    yield
+    addon_utils.enable(MODULE, default_set=True)
+    results = {}
+    for name in PARTS:
+        yield from scene_steps(name, results)
+    tmp = OUT / ".bench_ui.json.tmp"
+    tmp.write_text(json.dumps({"blender": bpy.app.version_string, "scenes": results}, indent=1))
+    os.replace(tmp, OUT / "bench_ui.json")
+    return 0
+
+
+loop.run(steps(), tick=TICK)
