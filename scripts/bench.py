@@ -453,44 +453,14 @@ def machine():
 PARTS = ("A", "C", "D", "map", "B")
 
 
-def run_ui(parser, args):
-    """``--ui``: install the newest dist/pickball-*.zip into a throw-away user folder and run
-    scripts/bench_ui.py in Blender's UI under Xvfb (everything under /tmp, which the Debian root
-    shares)."""
-    import os
-    import shutil
-    parts = [p.strip() for p in args.only.split(",") if p.strip() in ("C", "D")] if args.only != ",".join(PARTS) \
-        else ["C", "D"]
-    if not parts or min(args.first, args.clicks) < 1:
-        parser.error("--ui runs scenes C and D (--only C, D or C,D) with counts of at least 1")
-    zips = sorted((HERE.parent / "dist").glob("pickball-*.zip"), key=lambda p: p.stat().st_mtime)
-    if not zips:
-        parser.error("no dist/pickball-*.zip: run scripts/build.sh first")
+def run_ui(args, parts):
+    """``--ui``: scripts/bench_ui.py in Blender's UI under Xvfb, the newest built zip installed
+    (``cli.run_in_ui``); its table printed as it comes."""
     out = Path(args.out or tempfile.mkdtemp(prefix="pickball-bench-ui-", dir="/tmp")).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    user = tempfile.mkdtemp(prefix="pickball-bench-user-", dir="/tmp")
-    try:
-        zip_copy = Path(user) / zips[-1].name
-        shutil.copy2(zips[-1], zip_copy)
-        env = dict(os.environ, BLENDER_USER_RESOURCES=user, PICKBALL_XVFB_TIMEOUT="1800")
-        blender = [os.environ["BLENDER"]] if os.environ.get("BLENDER") else \
-            [str(HERE / "chroot.sh"), "env", f"BLENDER_USER_RESOURCES={user}", "blender"]
-        install = subprocess.run([*blender, "--factory-startup", "--command", "extension", "install-file",
-                                  "-r", "user_default", "-e", str(zip_copy)], env=env, capture_output=True, text=True)
-        if install.returncode or "Installed" not in install.stdout:
-            sys.exit(f"bench.py: installing {zip_copy.name} failed: {(install.stderr or install.stdout).strip()}")
-        last = ""
-        with subprocess.Popen(["bash", str(HERE / "xvfb_blender.sh"), "--python", str(HERE / "bench_ui.py"), "--",
-                               str(out), ",".join(parts), str(args.first), str(args.clicks)],
-                              env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) as run:
-            for line in run.stdout:  # (as it comes: a UI run takes minutes)
-                last = line.strip() or last
-                if line.startswith("bench_ui:"):
-                    print(line.split("] ", 1)[-1].rstrip(), flush=True)
-    finally:
-        shutil.rmtree(user, ignore_errors=True)
-    if run.returncode:
-        sys.exit(f"bench.py: the UI run failed ({run.returncode}): {last}")
+    for line in cli.run_in_ui(HERE / "bench_ui.py", [out, ",".join(parts), args.first, args.clicks], "bench_ui"):
+        if line.startswith("bench_ui:"):
+            print(line.split("] ", 1)[-1], flush=True)
     print(f"(numbers also in {out / 'bench_ui.json'})")
 
 
@@ -507,13 +477,22 @@ def main():
                         help="scenes C and D clicked in Blender's real UI instead (Debian's Blender or $BLENDER, "
                              "under Xvfb: scripts/bench_ui.py), with the built zip installed")
     parser.add_argument("--out", help="where the scenes and images go (default: a new temporary folder)")
-    args = parser.parse_args()
+    try:
+        args = parser.parse_args(cli.arguments())
+        parts = ["A", "C", "D"] if args.quick else [p.strip() for p in args.only.split(",") if p.strip()]
+        unknown = [p for p in parts if p not in PARTS]
+        if unknown or min(args.rays, args.repeat, args.first, args.clicks) < 1:
+            parser.error(f"unknown part {unknown[0]!r}" if unknown else "counts must be at least 1")
+        if args.ui:
+            if args.only == ",".join(PARTS):
+                parts = ["C", "D"]
+            if set(parts) - {"C", "D"}:
+                parser.error("--ui runs scenes C and D (--only C, D or C,D)")
+            cli.newest_zip()
+    except cli.UsageError as exc:
+        cli.fail(str(exc))
     if args.ui:
-        return run_ui(parser, args)
-    parts = ["A", "C", "D"] if args.quick else [p.strip() for p in args.only.split(",") if p.strip()]
-    unknown = [p for p in parts if p not in PARTS]
-    if unknown or min(args.rays, args.repeat, args.first, args.clicks) < 1:
-        parser.error(f"unknown part {unknown[0]!r}" if unknown else "counts must be at least 1")
+        return run_ui(args, parts)
     args.out = args.out or tempfile.mkdtemp(prefix="pickball-bench-")
     import bpy
     import numpy as np

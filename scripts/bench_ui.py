@@ -146,21 +146,27 @@ def scene_steps(name, results):
         yield from wait(1.0)
         after_idle.append(operator(viewport(), bpy.ops.pickball.pick, x=int(centre[0]), y=int(centre[1]))[0])
     live = sys.modules[MODULE + ".addon.blender.live"].LIVE
+    pick_at = sys.modules[MODULE + ".operators.pick"].pick_at
     builds = live.builds
     where = viewport()
     loop.log(f"scene {name}: {CLICKS} clicks")
-    warm, ours, select, undo_push, agree = [], [], [], [], 0
-    for x, y in pixels.tolist():
+    warm, ours, work, select, undo_push, agree = [], [], [], [], [], 0
+    for (x, y), (x2, y2) in zip(pixels.tolist(), frame_pixels(frame, CLICKS, rng).tolist(), strict=True):
         took, theirs = ray_cast(where, x, y)
         warm.append(took)
         took, picked = operator(where, bpy.ops.pickball.pick, x=x, y=y)
         ours.append(took)
         agree += picked == theirs
         yield from wait(0.5)
-        with bpy.context.temp_override(**where):
+        with bpy.context.temp_override(**where):  # what the operator does, then the undo step Blender adds
             t0 = time.perf_counter()
-            bpy.ops.ed.undo_push(message="bench")
+            pick_at(bpy.context, x2, y2)
+            work.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            bpy.ops.ed.undo_push(message="Pickball Pick")
             undo_push.append(time.perf_counter() - t0)
+        yield from wait(0.5)
+        with bpy.context.temp_override(**where):
             t0 = time.perf_counter()
             bpy.ops.view3d.select(location=(x, y))
             select.append(time.perf_counter() - t0)
@@ -169,7 +175,8 @@ def scene_steps(name, results):
     results[name] = {
         "rows": rows, "clicks": CLICKS, "first": FIRST,
         "first_click_cold_ms": ms(cold), "first_click_after_idle_ms": ms(after_idle),
-        "blender_first_ray_cast_ms": ms(blender_first), "click_ms": ms(ours), "blender_warm_ray_cast_ms": ms(warm),
+        "blender_first_ray_cast_ms": ms(blender_first), "click_ms": ms(ours), "pick_at_ms": ms(work),
+        "blender_warm_ray_cast_ms": ms(warm),
         "blender_view3d_select_ms": ms(select), "blender_undo_push_ms": ms(undo_push),
         "gathered_during_clicks": live.builds - builds, "same_object_as_ray_cast": agree,
     }
@@ -180,13 +187,16 @@ def scene_steps(name, results):
              r["blender_first_ray_cast_ms"], 3.0),
             ("first click after 1 s idle", r["first_click_after_idle_ms"], "first Scene.ray_cast",
              r["blender_first_ray_cast_ms"], 3.0),
-            ("click (pickball.pick, with undo push)", r["click_ms"], "warm Scene.ray_cast",
+            ("click (pickball.pick, its undo step too)", r["click_ms"], "warm Scene.ray_cast",
+             r["blender_warm_ray_cast_ms"], 0.5),
+            ("click without the undo step (pick_at)", r["pick_at_ms"], "warm Scene.ray_cast",
              r["blender_warm_ray_cast_ms"], 0.5)):
         ratio = ours_v / theirs_v
         loop.log(f"  {ours_name:40s} {ours_v:9.2f} ms   {theirs_name:22s} {theirs_v:8.2f} ms  {ratio:6.2f}×  "
                  f"(target ≤ {target}×: {'met' if ratio <= target else 'SHORT'})")
-    loop.log(f"  Blender's own click-select (view3d.select) {r['blender_view3d_select_ms']:.2f} ms, of which an "
-             f"undo push alone is about {r['blender_undo_push_ms']:.2f} ms; same object as ray_cast on "
+    loop.log(f"  Blender's own click-select (view3d.select, its undo step too) {r['blender_view3d_select_ms']:.2f} ms; "
+             f"the undo step after a click's change alone {r['blender_undo_push_ms']:.2f} ms; same object as "
+             f"ray_cast on "
              f"{agree}/{CLICKS}; the scene gathered {r['gathered_during_clicks']} times during the clicks")
 
 

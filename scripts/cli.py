@@ -390,3 +390,48 @@ def load_scene(bpy, blend):
         raise UsageError(f"cannot read {given}" if given else
                          "no scene: give --blend SCENE.blend (or the .blend to blender)")
     return bpy.context.scene
+
+
+# --- Blender's real UI, for measurements -------------------------------------------------------
+
+def newest_zip():
+    """The newest built dist/pickball-*.zip; UsageError if there is none."""
+    zips = sorted((ROOT / "dist").glob("pickball-*.zip"), key=lambda p: p.stat().st_mtime)
+    if not zips:
+        raise UsageError("no dist/pickball-*.zip: run scripts/build.sh first")
+    return zips[-1]
+
+
+def run_in_ui(script, script_args, prefix, timeout=1800):
+    """Run a Blender script (``--python script -- script_args``) in Blender's real UI under Xvfb
+    (``scripts/xvfb_blender.sh``: Debian's Blender in its root, or $BLENDER), with the newest built
+    zip installed into a throw-away user folder (removed after), and yield Blender's output line by
+    line as it comes (a run takes minutes).  Lines starting with ``prefix + ":"`` are the script's
+    own.  Exits the process with one line if installing or the run fails."""
+    import shutil
+    package = newest_zip()
+    user = tempfile.mkdtemp(prefix="pickball-user-", dir="/tmp")  # (under /tmp: the Debian root shares it)
+    last, error = "", None
+    try:
+        zip_copy = Path(user) / package.name
+        shutil.copy2(package, zip_copy)
+        env = dict(os.environ, BLENDER_USER_RESOURCES=user, PICKBALL_XVFB_TIMEOUT=str(timeout))
+        blender = [os.environ["BLENDER"]] if os.environ.get("BLENDER") else \
+            [str(ROOT / "scripts" / "chroot.sh"), "env", f"BLENDER_USER_RESOURCES={user}", "blender"]
+        install = subprocess.run([*blender, "--factory-startup", "--command", "extension", "install-file",
+                                  "-r", "user_default", "-e", str(zip_copy)], env=env, capture_output=True, text=True)
+        if install.returncode or "Installed" not in install.stdout:
+            error = f"installing {package.name} failed: {(install.stderr or install.stdout).strip()}"
+        else:
+            with subprocess.Popen(["bash", str(ROOT / "scripts" / "xvfb_blender.sh"), "--python", str(script),
+                                   "--", *map(str, script_args)], env=env, stdout=subprocess.PIPE,
+                                  stderr=subprocess.STDOUT, text=True) as run:
+                for line in run.stdout:
+                    last = line.strip() or last
+                    yield line.rstrip("\n")
+            if run.returncode:
+                error = f"the run in Blender's UI failed ({run.returncode}): {last}"
+    finally:
+        shutil.rmtree(user, ignore_errors=True)
+    if error:
+        fail(error, 1)

@@ -5,13 +5,15 @@ click-select.
 
 Gathering costs Python work per object, so it does as little of it as Blender allows:
 
-- objects: one pass over the view layer's objects, their world matrices and flags read in bulk
-  (``foreach_get``), about 1 µs an object (10,000 objects in about 15 ms);
+- objects: the view layer's matrices, types, flags and session ids read in bulk (``foreach_get``),
+  then a few attribute reads for each object that shows geometry (10,000 objects in about 20 ms);
 - geometry-nodes instances, on Blender 5.0 and newer (``Object.evaluated_geometry``): their
-  transforms read in bulk from the ``instance_transform`` attribute (100,000 in a few ms);
+  transforms read in bulk from the ``instance_transform`` attribute and composed with the
+  instancer's matrix in one product (100,000 in about 15 ms);
 - every other instance (collections, vertices, faces, particles; geometry-nodes instances on
-  Blender 4.2 to 4.4): one pass over ``depsgraph.object_instances``, taking only the instances
-  (Blender's own iterator: several µs an instance).
+  Blender 4.2 to 4.4): one pass over ``depsgraph.object_instances`` reading four attributes an
+  instance, then their matrices by ``foreach_get`` over the same iterator (100,000 in about
+  0.3 s: in the viewport ``operators/warmup`` does it while the user does nothing).
 
 Rows showing one geometry share one slot: 10,000 linked duplicates of a mesh read it once.
 """
