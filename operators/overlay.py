@@ -16,6 +16,10 @@ Drawing is kept apart from the operators: they say what to draw (``show_pick`` w
 ``clear`` (confirm, cancel, error, file load, unregister).  Shaders are made on first draw, never
 in background mode.  A draw callback never raises: one whose object is gone draws nothing.
 ``drawn`` records which regions drew which part since the last ``show_*`` (for the tests).
+
+While the lecture is drawn in the viewport (``lecture``'s toggle), these markers give way
+(``give_way``): the lecture draws the same things, and more, in the figures' colours; the state
+here stays as it is (the lecture reads the drag in progress from ``live_drag``).
 """
 
 import math
@@ -39,6 +43,7 @@ _handlers = {}   # name -> the handle of a SpaceView3D draw handler
 _state = {"pick": None, "drag": None}
 _shader = None
 drawn = {}  # part name -> the (window, region) pointers that drew it since the last show_*
+_give_way = {"on": False}
 
 
 def where(context):
@@ -57,6 +62,17 @@ def _here(part, state, region_only):
     if ok:
         drawn.setdefault(part, set()).add(here)
     return ok
+
+
+def give_way(on):
+    """Whether the markers here draw nothing (the lecture in the viewport draws them instead)."""
+    _give_way["on"] = bool(on)
+
+
+def live_drag():
+    """The drag in progress and the (window, region) pointers of its region, or None."""
+    state = _state["drag"]
+    return None if not state else (state["drag"], state["where"])
 
 
 def _uniform_shader():
@@ -132,6 +148,8 @@ def _expire_pick():
 
 def _draw_pick():
     """The hit triangle (3D): in every 3D view of the pick's window."""
+    if _give_way["on"]:
+        return
     pick = _state["pick"]
     if not pick or pick["triangle"] is None or not _here("hit triangle", pick, region_only=False):
         return
@@ -143,6 +161,8 @@ def _draw_pick():
 
 def _draw_pick_2d():
     """The hit point (2D): in the region clicked, where its view puts the point now."""
+    if _give_way["on"]:
+        return
     pick = _state["pick"]
     if not pick or not _here("hit point", pick, region_only=True):
         return
@@ -203,6 +223,8 @@ def ball_to_screen(drag, v):
 
 def _draw_drag_2d():
     """The ball's rim, the arc and its end points (2D): in the region dragged in only."""
+    if _give_way["on"]:
+        return
     state = _state["drag"]
     if not state or not _here("ball", state, region_only=True):
         return
@@ -216,6 +238,8 @@ def _draw_drag_2d():
 
 def _draw_drag_3d():
     """The rotation axis through the object's origin (3D): in every 3D view of the drag's window."""
+    if _give_way["on"]:
+        return
     state = _state["drag"]
     if not state:
         return

@@ -3,6 +3,11 @@
 step by step as the slides take them, in the slides' form or Blender's (a switch on the
 WindowManager, per session); and the operators that copy the reports to the clipboard or save
 them as Markdown.  The reports themselves are kept by ``reports``.
+
+The tab's other panel is the lecture's (``lecture.PICKBALL_PT_lecture``: the lecture drawn live
+in the viewport), registered here with this one's classes.  While it draws one step at a time,
+the sections and rows of that step are highlighted here (``STEP_SECTIONS``: marked, and their
+numbers in the alert colour).
 """
 
 import os
@@ -11,7 +16,7 @@ import bpy
 from bpy_extras.io_utils import ExportHelper
 
 from ..addon.lecture import text as lecture_text
-from . import reports
+from . import lecture, reports
 
 PROP = "pickball_lecture_conventions"  # on the WindowManager: per session, never saved in a file
 MAX_PAIRS = 12        # drag pairs shown in the panel (the last ones; the Markdown has them all)
@@ -24,6 +29,11 @@ PICK_TITLES = ("1. Screen point (x_s, y_s)", "2. m11, m22 from fovy, aspect", "3
                "4. Camera-space ray", "5. World ray: M_view⁻¹", "6. Objects", "7. Hit triangle: Cramer",
                "8. The chosen hit")
 DRAG_TITLES = ("1. The drag", "2. Pairs p_i, p_i+1", "3. The whole drag")
+#: The lecture's steps in the viewport (``addon.lecture.marks.PICK_STEPS``) -> the sections above
+#: (indices of PICK_TITLES) that hold their numbers: NDC is a row of section 4, object space and
+#: the bounding volumes are rows of each object's section.
+STEP_SECTIONS = {1: (0,), 2: (1, 2), 3: (3,), 4: (4,), 5: (5,), 6: (5,), 7: (6,), 8: (7,)}
+MARK = "RIGHTARROW"  # the icon of a highlighted section
 
 CONVENTION_ITEMS = [
     ("both", "Both", "The slides' form, then Blender's, where they differ"),
@@ -83,18 +93,40 @@ def _section(layout, idname, title, closed=None, icon="NONE"):
     return body
 
 
-def _draw_pick(layout, r, form):
+def lecture_step(context):
+    """The lecture's step drawn in the viewport now (1 to 8), or None (the lecture is off, or
+    draws the whole pick)."""
+    wm = context.window_manager
+    if not getattr(wm, lecture.PROP, False):
+        return None
+    return getattr(wm, lecture.STEP_PROP, 0) or None
+
+
+def _lit(layout, on):
+    """A column of layout, its numbers in the alert colour when on (a highlighted step)."""
+    col = layout.column(align=True)
+    col.alert = bool(on)
+    return col
+
+
+def _draw_pick(layout, r, form, step=None):
     sc, pr, cam, vw = r["screen"], r["projection"], r["camera"], r["view"]
+    lit = set(STEP_SECTIONS.get(step, ()))
+
+    def section(parent, idname, index, title, closed=None):
+        """A step's section, marked and in the alert colour when its step is drawn."""
+        b = _section(parent, idname, title, closed, icon=MARK if index in lit else "NONE")
+        return b if b is None else _lit(b, index in lit and step not in (5, 6))
     hit = r["hit"]
     title = f"Pick: {hit['label'] if hit else 'nothing hit'}"
     body = _section(layout, "pickball_report_pick", title, closed=False, icon="RESTRICT_SELECT_OFF")
     if body is None:
         return
-    if b := _section(body, "pickball_report_screen", PICK_TITLES[0]):
+    if b := section(body, "pickball_report_screen", 0, PICK_TITLES[0]):
         _vector(b, "(x_s, y_s)", [sc["x_s"], sc["y_s"]])
         _pair(b, "w × h", f"{_text(sc['w'])} × {_text(sc['h'])}")
         _vector(b, "region", [sc["x_region"], sc["y_region"]])
-    if b := _section(body, "pickball_report_m11", PICK_TITLES[1]):
+    if b := section(body, "pickball_report_m11", 1, PICK_TITLES[1]):
         if pr["is_perspective"]:
             _pair(b, "fovy", f"{_text(pr['fovy'])} rad = {_text(pr['fovy_degrees'])}°")
             _pair(b, "aspect", _text(pr["aspect"]))
@@ -105,16 +137,16 @@ def _draw_pick(layout, r, form):
         _pair(b, "n, f", f"{_text(pr['near'])}, {_text(pr['far'])}")
         if any(pr["shift"]):
             _vector(b, "shift", pr["shift"])
-    if b := _section(body, "pickball_report_matrices", PICK_TITLES[2]):
+    if b := section(body, "pickball_report_matrices", 2, PICK_TITLES[2]):
         _matrix(b, "Projection", pr["matrix"])
         _matrix(b, "Viewport", pr["viewport"])
-    if b := _section(body, "pickball_report_camera", PICK_TITLES[3]):
-        _vector(b, "NDC", cam["ndc"])
+    if b := section(body, "pickball_report_camera", 3 if step != 2 else -1, PICK_TITLES[3]):
+        _vector(_lit(b, step == 2), "NDC", cam["ndc"])
         _vector(b, "start", cam["start"])
         _vector(b, "direction", cam["direction"])
         _vector(b, "clip", cam["forward"]["clip"])
         _vector(b, "screen" if form == "lecture" else "region", cam["forward"]["screen"])
-    if b := _section(body, "pickball_report_view", PICK_TITLES[4]):
+    if b := section(body, "pickball_report_view", 4, PICK_TITLES[4]):
         _vector(b, "EYE", vw["eye"])
         for axis in ("u", "v", "n"):
             _vector(b, axis, vw["axes"][axis])
@@ -125,15 +157,15 @@ def _draw_pick(layout, r, form):
         _vector(b, "direction", r["world_ray"]["direction"])
     passed = sum(o["passed"] for o in r["objects"])
     total = len(r["objects"]) + r["objects_omitted"]
-    if b := _section(body, "pickball_report_objects", f"{PICK_TITLES[5]}: {passed} of {total} passed"):
+    if b := section(body, "pickball_report_objects", 5, f"{PICK_TITLES[5]}: {passed} of {total} passed"):
         for k, obj in enumerate(r["objects"]):
-            _draw_object(b, k, obj)
+            _draw_object(b, k, obj, step)
         if r["objects_omitted"]:
             b.label(text=f"{r['objects_omitted']} more culled (see the Markdown report)")
         for skipped in r["objects_skipped"]:
             b.label(text=f"{skipped['label']}: {skipped['reason']}", icon="INFO")
     tri = r["triangle"]
-    if tri is not None and (b := _section(body, "pickball_report_triangle", PICK_TITLES[6])):
+    if tri is not None and (b := section(body, "pickball_report_triangle", 6, PICK_TITLES[6])):
         _pair(b, tri["label"], f"polygon {tri['polygon']}, triangle {tri['triangle']}")
         for key in ("a", "b", "c"):
             _vector(b, key, tri[key])
@@ -149,7 +181,7 @@ def _draw_pick(layout, r, form):
         b.label(text="p = ua + vb + wc")
         _vector(b, "object", tri["point"])
         _vector(b, "world", tri["point_world"])
-    if b := _section(body, "pickball_report_hit", PICK_TITLES[7], closed=False):
+    if b := section(body, "pickball_report_hit", 7, PICK_TITLES[7], closed=False):
         if hit is None:
             b.label(text="Nothing hit")
         else:
@@ -162,14 +194,18 @@ def _draw_pick(layout, r, form):
             b.label(text="Behind: " + ", ".join(x["label"] for x in r["hits"][1:]))
 
 
-def _draw_object(layout, k, obj):
+def _draw_object(layout, k, obj, step=None):
+    """One object's section; the lecture's step 5 highlights its space (M_world⁻¹, s, d), step 6
+    its bounding volumes."""
     icon = "CHECKMARK" if obj["passed"] else "X"
     b = _section(layout, f"pickball_report_object_{k}", obj["label"], icon=icon)
     if b is None:
         return
-    _matrix(b, "M_world⁻¹", obj["inverse_world"])
-    _vector(b, "s", obj["start"])
-    _vector(b, "d", obj["direction"])
+    space = _lit(b, step == 5)
+    _matrix(space, "M_world⁻¹", obj["inverse_world"])
+    _vector(space, "s", obj["start"])
+    _vector(space, "d", obj["direction"])
+    b = _lit(b, step == 6)
     if not obj["volumes_read"]:
         b.label(text="Stand-in volumes (geometry not read)", icon="INFO")
     sp, bx = obj["sphere"], obj["box"]
@@ -230,6 +266,7 @@ class PICKBALL_PT_report(bpy.types.Panel):
     bl_region_type = "UI"
     bl_category = "Pickball"
     bl_label = "Pickball Report"
+    bl_order = 1  # under the lecture's panel (``lecture.PICKBALL_PT_lecture``)
 
     @classmethod
     def register(cls):  # (bpy.utils.register_class calls this first)
@@ -262,7 +299,7 @@ class PICKBALL_PT_report(bpy.types.Panel):
             layout.label(text="Pick an object with the Pickball tool", icon="INFO")
             return
         if (pick := reports.form("pick", form)) is not None:
-            _draw_pick(layout, pick, form)
+            _draw_pick(layout, pick, form, lecture_step(context) if reports.latest()[0] == "pick" else None)
         if (drag := reports.form("drag", form)) is not None:
             _draw_drag(layout, drag, form)
 
@@ -340,4 +377,4 @@ class PICKBALL_OT_report_save(bpy.types.Operator, ExportHelper):
         return {"FINISHED"}
 
 
-classes = (PICKBALL_PT_report, PICKBALL_OT_report_copy, PICKBALL_OT_report_save)
+classes = (PICKBALL_PT_report, PICKBALL_OT_report_copy, PICKBALL_OT_report_save, *lecture.classes)

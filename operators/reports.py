@@ -5,7 +5,9 @@ the sidebar panel (``panel``) and its Copy and Save operators.
 The operators fill it: ``record_pick`` after each pick, ``record_drag`` when a drag ends; scripts
 can put a report of their own with ``remember_pick`` / ``remember_drag``.  ``clear`` forgets both:
 a file load and unregister call it.  Nothing here draws: the panel reads ``form`` and redraws
-when told by ``viewports.tag_redraw``.
+when told by ``viewports.tag_redraw``.  ``latest`` says which was remembered last; ``watch``
+lets one function hear of each report remembered (the lecture in the viewport, while it is on:
+otherwise no one is told anything).
 """
 
 import traceback
@@ -20,6 +22,8 @@ MAX_OBJECTS = 64      # objects listed in a report (all that passed, then culled
 
 _last = {"pick": None, "drag": None}
 _forms = {}  # (kind, form) -> the report in that form, made when first asked for
+_stamps = {"pick": 0, "drag": 0, "count": 0}  # kind -> when it was last remembered (a count)
+_watcher = {"fn": None}  # called with the kind of each report remembered, if set
 
 
 def remember_pick(report):
@@ -38,7 +42,26 @@ def _remember(kind, report):
     _last[kind] = report
     for key in [k for k in _forms if k[0] == kind]:
         del _forms[key]
+    _stamps["count"] += 1
+    _stamps[kind] = _stamps["count"]
+    if _watcher["fn"] is not None:
+        _watcher["fn"](kind)
     viewports.tag_redraw()
+
+
+def watch(fn):
+    """Call ``fn(kind)`` after each report remembered from now on ("pick", "drag"); None stops."""
+    _watcher["fn"] = fn
+
+
+def latest():
+    """The kind of the report remembered last ("pick" or "drag"), or None when there is none;
+    and its stamp (a count that grows with each report remembered)."""
+    have = [k for k in ("pick", "drag") if _last[k] is not None]
+    if not have:
+        return None, 0
+    kind = max(have, key=lambda k: _stamps[k])
+    return kind, _stamps[kind]
 
 
 def _report(kind):
@@ -84,6 +107,11 @@ def clear():
 
 def last_pick():
     return _report("pick")
+
+
+def made(kind):
+    """Whether the stored report of ``kind`` is made (not a recipe waiting to be asked for)."""
+    return _last[kind] is not None and not callable(_last[kind])
 
 
 def last_drag():

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The Pickball tool in the 3D viewport's toolbar (Object Mode): left press picks and grabs,
-dragging turns the object with the arcball.  Its header shows the operator's options.
+dragging turns the object with the arcball.  Its header shows the operator's options and the
+lecture's toggle (``lecture``: the last pick drawn step by step in every 3D view).
 
 Its icon is its own, ``icons/pickball.tool.dat`` (the arcball with a hit point and a pointer), in
 Blender's toolbar icon format, made from geometry by ``scripts/make_icon.py``.  ``bl_icon`` takes a
@@ -10,7 +11,7 @@ import os
 
 import bpy
 
-from . import rotate
+from . import lecture, rotate
 
 TOOL_ID = "pickball.tool"
 ICON = os.path.join(os.path.dirname(__file__), "icons", "pickball.tool")  # + ".dat"
@@ -36,6 +37,10 @@ class PICKBALL_WT_tool(bpy.types.WorkSpaceTool):
         props = tool.operator_properties(rotate.PICKBALL_OT_arcball_rotate.bl_idname)
         layout.prop(props, "ball")
         layout.prop(props, "mode")
+        wm = context.window_manager
+        if hasattr(wm, lecture.PROP):  # the lecture in the viewport
+            on = getattr(wm, lecture.PROP)
+            layout.prop(wm, lecture.PROP, text="Lecture", icon="HIDE_OFF" if on else "HIDE_ON")
 
 
 def register():

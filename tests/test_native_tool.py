@@ -19,7 +19,7 @@ import pytest
 from bpy_extras import view3d_utils
 from mathutils import Matrix, Quaternion, Vector
 
-from test_rays import live_views
+from test_rays import open_live_view
 
 REPO = Path(__file__).resolve().parent.parent
 W, H = 640, 480
@@ -297,12 +297,7 @@ def test_numinput_keys_as_blender(pb):
 
 @pytest.fixture
 def viewport(pb):
-    path, data = live_views()
-    bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)
-    screen = bpy.data.screens[data["screen"]]
-    rec = next(v for v in data["views"] if v["name"] == "persp")
-    area = screen.areas[rec["area_index"]]
-    region = area.regions[rec["region_index"]]
+    screen, area, region, _ = open_live_view()
     space = area.spaces.active
     cube = bpy.data.objects["Cube"]
     rv3d = space.region_3d

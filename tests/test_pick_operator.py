@@ -7,18 +7,12 @@ import pytest
 from bpy_extras import view3d_utils
 from mathutils import Vector
 
-from test_rays import live_views
+from test_rays import open_live_view
 
 
 @pytest.fixture
 def viewport(pb):
-    path, data = live_views()
-    bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)
-    screen = bpy.data.screens[data["screen"]]
-    rec = next(v for v in data["views"] if v["name"] == "persp")
-    area = screen.areas[rec["area_index"]]
-    region = area.regions[rec["region_index"]]
-    return screen, area, region, area.spaces.active.region_3d
+    return open_live_view()
 
 
 def click(viewport, x, y, **kw):

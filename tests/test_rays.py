@@ -206,6 +206,17 @@ def live_views():
         return path, json.load(f)
 
 
+def open_live_view(name="persp"):
+    """The fixtures' file loaded with its UI, and its view ``name``: (screen, area, region, rv3d)."""
+    path, data = live_views()
+    bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)
+    screen = bpy.data.screens[data["screen"]]
+    rec = next(v for v in data["views"] if v["name"] == name)
+    area = screen.areas[rec["area_index"]]
+    region = area.regions[rec["region_index"]]
+    return screen, area, region, area.spaces.active.region_3d
+
+
 def test_live_viewport_rays_match_view3d_utils(pb):
     """Perspective, orthographic and camera views (perspective and orthographic cameras with lens
     shift, view zoom and offset, portrait and landscape regions), as a live Blender UI drew them:

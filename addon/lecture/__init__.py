@@ -13,5 +13,9 @@ shapes          the shapes the lecture draws, as numpy points: a bounding sphere
                 the arcball's rim, arc and axis (world space; the ball's own for the ball)
 style           the colours the figures draw with (sRGB), for the viewport's overlays to share,
                 and sRGB -> linear
+labels          the words the figures and the viewport write beside what they draw, and the
+                numbers of each step the panel highlights
+marks           what the lecture draws in the viewport of one pick (step by step) and one drag:
+                world-space lines, triangles, dots and labels, and the 2D parts of the action
 ==============  ===========================================================================
 """

@@ -36,27 +36,58 @@ def sphere_outline(matrix_world, centre, radius, eye, samples=160):
     n = to_eye / dist
     middle = c + n * radius * radius / dist                     # the circle's centre and radius
     rho = radius * math.sqrt(dist * dist - radius * radius) / dist
-    e1 = np.cross(n, [0.0, 0.0, 1.0] if abs(n[2]) < 0.9 else [1.0, 0.0, 0.0])
+    return _circle_to_world(matrix_world, middle, rho, n, samples)
+
+
+def _circle_to_world(matrix_world, centre, radius, normal, samples):
+    """The object-space circle of ``radius`` about ``centre`` at right angles to the unit
+    ``normal``, as (samples, 3) world points (a closed loop)."""
+    e1 = np.cross(normal, [0.0, 0.0, 1.0] if abs(normal[2]) < 0.9 else [1.0, 0.0, 0.0])
     e1 /= np.linalg.norm(e1)
-    e2 = np.cross(n, e1)
+    e2 = np.cross(normal, e1)
     t = np.linspace(0.0, 2.0 * math.pi, samples)
-    circle = middle + rho * (np.cos(t)[:, None] * e1 + np.sin(t)[:, None] * e2)
+    circle = centre + radius * (np.cos(t)[:, None] * e1 + np.sin(t)[:, None] * e2)
     return rays.transform_points(np.asarray(matrix_world, dtype=float), circle)
 
 
-def box_edges(matrix_world, lo, hi, eye):
+def sphere_outline_along(matrix_world, centre, radius, towards, samples=160):
+    """The outline of an object's bounding sphere seen from infinitely far along the world
+    direction ``towards`` (an orthographic view: rays parallel to it): the great circle of the
+    sphere in object space at right angles to the rays' object-space direction, taken to the
+    world (again an affine map keeps tangency).  (samples, 3) world points, a closed loop, or None
+    for an object with no inverse."""
+    inv = rays.inverse_world(matrix_world)
+    if inv is None:
+        return None
+    n = rays.transform_vectors(inv, towards)
+    length = float(np.linalg.norm(n))
+    if not length > 0.0:
+        return None
+    n = n / length
+    c = np.asarray(centre, dtype=float)
+    return _circle_to_world(matrix_world, c, radius, n, samples)
+
+
+def box_edges(matrix_world, lo, hi, eye, towards=None):
     """The 12 edges of an object's bounding box (``lo``, ``hi``: its AABB in object space) in the
     world, and which of them the world point ``eye`` sees: (edges (12, 2, 3), seen (12,) bool),
-    in ``BOX_EDGES``' order.  An edge is hidden when both faces it joins face away from the eye."""
+    in ``BOX_EDGES``' order.  An edge is hidden when both faces it joins face away from the eye.
+    For a view from infinitely far (orthographic) give ``towards`` instead of an eye: the world
+    direction from the scene to the viewer; a face is turned to it when moving along it leaves
+    the box through that face."""
     m = np.asarray(matrix_world, dtype=float)
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     corners = np.array([[(hi if (k >> a) & 1 else lo)[a] for a in range(3)] for k in range(8)])
     inv = rays.inverse_world(m)
-    eye_o = rays.transform_points(inv, eye) if inv is not None else np.full(3, np.nan)
-    facing = {(a, s): bool(eye_o[a] > hi[a] if s else eye_o[a] < lo[a]) for a in range(3) for s in (0, 1)}
+    if towards is not None:
+        t_o = rays.transform_vectors(inv, towards) if inv is not None else np.full(3, np.nan)
+        facing = {(a, s): bool(t_o[a] > 0 if s else t_o[a] < 0) for a in range(3) for s in (0, 1)}
+    else:
+        eye_o = rays.transform_points(inv, eye) if inv is not None else np.full(3, np.nan)
+        facing = {(a, s): bool(eye_o[a] > hi[a] if s else eye_o[a] < lo[a]) for a in range(3) for s in (0, 1)}
     seen = []
     for i, j in BOX_EDGES:
-        along = int(np.flatnonzero(corners[i] != corners[j])[0])
+        along = int(np.flatnonzero(corners[i] != corners[j])[0]) if (corners[i] != corners[j]).any() else 0
         seen.append(any(facing[a, (i >> a) & 1] for a in range(3) if a != along))
     edges = rays.transform_points(m, corners[np.array(BOX_EDGES)])
     return edges, np.array(seen)
@@ -112,3 +143,40 @@ def axis_segment(origin, axis, forward=1.6, back=0.5):
     ``back`` behind the origin to ``forward`` ahead of it along the unit world ``axis``."""
     origin, axis = np.asarray(origin, dtype=float), np.asarray(axis, dtype=float)
     return np.array([origin - axis * back, origin + axis * forward])
+
+
+def shoemake_to_screen(v, centre, radius):
+    """Ball points v (..., 3) of Shoemake's ball on the screen (x_s, y_s), y down: seen along z,
+    the unit ball scaled to the ball's circle (``centre``: screen pixels, ``radius``: pixels)."""
+    v = np.asarray(v, dtype=float)
+    return np.stack([centre[0] + radius * v[..., 0], centre[1] - radius * v[..., 1]], axis=-1)
+
+
+def shoemake_rim(centre, radius, samples=240):
+    """Shoemake's ball's rim on the screen: the circle of its centre and radius (pixels), closed."""
+    return shoemake_to_screen(ball_rim(samples), centre, radius)
+
+
+def hemisphere(meridians=4, parallels=(30.0, 60.0), samples=49):
+    """The ball's front half (z ≥ 0: towards the eye of the view that drags) as a wire, in the
+    ball's space: its rim (z = 0, where the screen's plane cuts it), the ``parallels`` (latitudes,
+    degrees) and ``meridians`` half circles from the rim over the pole (0, 0, 1), evenly turned.
+    A list of polylines, each (samples, 3) points on the unit sphere."""
+    t = np.linspace(0.0, 2.0 * math.pi, samples)
+    lines = [ball_rim(samples)]
+    for lat in np.radians(parallels):
+        lines.append(np.c_[math.cos(lat) * np.cos(t), math.cos(lat) * np.sin(t), np.full_like(t, math.sin(lat))])
+    half = np.linspace(0.0, math.pi, samples)
+    for phi in np.arange(meridians) * (math.pi / meridians):
+        lines.append(np.c_[np.cos(half) * math.cos(phi), np.cos(half) * math.sin(phi), np.sin(half)])
+    return lines
+
+
+def ball_to_world(v, view_rotation, origin, radius):
+    """Ball points v (..., 3), in the ball's space (the dragging view's: x right, y up, z towards
+    its eye), on a ball of ``radius`` around the world point ``origin``: origin + radius · Rᵀ v,
+    where R (``view_rotation``, world -> view, rows u, v, n) is a rotation, so Rᵀ is its inverse
+    ("the inverse of a rotation is simply its transpose")."""
+    v = np.asarray(v, dtype=float)
+    r = np.asarray(view_rotation, dtype=float)
+    return np.asarray(origin, dtype=float) + radius * (v @ r)
