@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from pickball.addon import rays
-from pickball.addon.lecture import shapes
+from pickball.addon.lecture import labels, shapes
 from pickball.addon.lecture.style import ARC, AXIS, BALL, GREY, INK, PAPER
 from pickball.addon.lecture.text import fmt, vec
 
@@ -38,11 +38,10 @@ def draw(bpy, view, turned, drag, background, before, out):
         centre = np.array([w / 2.0, h / 2.0]) * s
         c.line([(0, centre[1]), (SIZE[0], centre[1])], 1.5, GREY, dash=(8, 8))
         c.line([(centre[0], 0), (centre[0], SIZE[1])], 1.5, GREY, dash=(8, 8))
-        for label, pos, al in (("x' = −1", (8, centre[1] + 30), "LEFT"),
-                               ("x' = 1", (SIZE[0] - 8, centre[1] + 30), "RIGHT"),
-                               ("y' = 1", (centre[0] + 12, 34), "LEFT"),
-                               ("y' = −1", (centre[0] + 12, SIZE[1] - 14), "LEFT")):
-            c.text(label, *pos, 24, color=BALL, align=al, box=PAPER, pad=4)
+        places = ((8, centre[1] + 30, "LEFT"), (SIZE[0] - 8, centre[1] + 30, "RIGHT"), (centre[0] + 12, 34, "LEFT"),
+                  (centre[0] + 12, SIZE[1] - 14, "LEFT"))
+        for (label, _), (x, y, al) in zip(labels.SQUARE_EDGES, places, strict=True):
+            c.text(label, x, y, 24, color=BALL, align=al, box=PAPER, pad=4)
         pts = np.asarray(turned["points"], dtype=float) * s
         # the arc on the ball: each pair's great circle from v_i to v_{i+1}
         arc = scr(shapes.ball_arc(pairs, 12))
@@ -51,8 +50,8 @@ def draw(bpy, view, turned, drag, background, before, out):
             c.disc(p, 6, INK)
         c.arrow(arc[-3], arc[-1] + (arc[-1] - arc[-3]) / max(np.hypot(*(arc[-1] - arc[-3])), 1e-9) * 14, 7, ARC)
         c.disc(centre, 7, BALL)
-        c.text("p₀", pts[0][0] - 16, pts[0][1] + 40, 30, align="RIGHT", box=PAPER, pad=4)
-        c.text(f"p{_sub(len(pts) - 1)}", pts[-1][0] + 18, pts[-1][1] - 18, 30, box=PAPER, pad=4)
+        c.text(labels.drag_point(0), pts[0][0] - 16, pts[0][1] + 40, 30, align="RIGHT", box=PAPER, pad=4)
+        c.text(labels.drag_point(len(pts) - 1), pts[-1][0] + 18, pts[-1][1] - 18, 30, box=PAPER, pad=4)
         # the axis, through the object's origin, in the picking camera's perspective
         total = turned["total"]
         origin = np.array(drag.obj.matrix_world.translation)
@@ -61,8 +60,7 @@ def draw(bpy, view, turned, drag, background, before, out):
         c.line([ends[0], ends[2]], 5, AXIS, dash=(14, 9))
         c.arrow(ends[2], ends[1], 6, AXIS)
         c.disc(ends[2], 8, AXIS)
-        c.text(f"rotation axis, angle = {fmt(total['angle_degrees'], 3)}°", ends[1][0] + 22, ends[1][1] + 10, 28,
-               color=AXIS, box=PAPER)
+        c.text(labels.angle(total["angle_degrees"]), ends[1][0] + 22, ends[1][1] + 10, 28, color=AXIS, box=PAPER)
         # the legend
         first = turned["pairs"][0]
         rows = ["The arcball: the lecture's ball, the w × h screen as the 2 × 2 square",
@@ -120,15 +118,11 @@ def _ball_inset(c, turned, pairs):
     (pn,), _ = to2(np.asarray(pairs[-1][1]))
     c.arrow(o, p0, 3.5, ARC)
     c.arrow(o, pn, 3.5, ARC)
-    c.text("v₀", p0[0] - 12, p0[1] + 30, 26, color=ARC, align="RIGHT")
-    c.text(f"v{_sub(len(turned['points']) - 1)}", pn[0] + 12, pn[1] - 10, 26, color=ARC)
+    c.text(labels.ball_point(0), p0[0] - 12, p0[1] + 30, 26, color=ARC, align="RIGHT")
+    c.text(labels.ball_point(len(turned["points"]) - 1), pn[0] + 12, pn[1] - 10, 26, color=ARC)
     axis = np.asarray(turned["total"]["axis_camera"], dtype=float)
     (a,), _ = to2(axis * 1.25)
     c.arrow(o, a, 4, AXIS)
     c.text("axis", a[0] + 10, a[1] - 8, 24, color=AXIS)
     c.disc(o, 5, BALL)
 
-
-def _sub(n):
-    """n in subscript digits (p₁₀)."""
-    return str(n).translate(str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉"))

@@ -3,8 +3,9 @@
 (origin top-left, y down), with step 1's numbers: the NDC point and the ray's start on the near
 plane."""
 
+from pickball.addon.lecture import labels
+from pickball.addon.lecture.report import lecture_form
 from pickball.addon.lecture.style import GREY, INK, PAPER, RAY
-from pickball.addon.lecture.text import fmt, vec
 
 from .canvas import SIZE, Canvas
 from .render import compose
@@ -24,20 +25,19 @@ def draw(bpy, view, pick, background, out):
         c.arrow((6, 6), (6, 250), 6, INK)
         c.text("x_s", 262, 8, 30, valign="CENTER")
         c.text("y_s", 22, 262, 30, valign="CENTER")
-        c.text("(0, 0)", 26, 40, 24, color=GREY, valign="CENTER")
+        c.text(labels.screen_origin(), 26, 40, 24, color=GREY, valign="CENTER")
         # guides and the cross at the pixel
         c.line([(6, y), (x - 30, y)], 2, INK, dash=(10, 8))
         c.line([(x, 6), (x, y - 30)], 2, INK, dash=(10, 8))
         c.line([(x - 26, y), (x + 26, y)], 4, RAY)
         c.line([(x, y - 26), (x, y + 26)], 4, RAY)
         c.disc((x, y), 6, RAY)
-        label = (f"(x_s, y_s) = {vec((sc['x_s'], sc['y_s']))}\n"
-                 f"in a screen of w × h = {fmt(sc['w'])} × {fmt(sc['h'])} pixels")
+        label = f"{labels.screen_point(sc['x_s'], sc['y_s'])}\nin a screen of {labels.screen_size(sc['w'], sc['h'])}"
         c.text(label, x + 40, y + 60, 30, box=PAPER, border=GREY)
-        start = cam["start"]  # Blender's camera frame: the near plane at z = −n
+        start = lecture_form(pick)["camera"]["start"]  # the slides' camera frame: the near plane at z = +n
         steps = ("The click: step 1 of the lecture\n"
-                 f"NDC: (2x_s/w − 1, 1 − 2y_s/h) = {vec(cam['ndc'], 4)}\n"
-                 f"start on the near plane (x_c, y_c, n) = {vec((start[0], start[1], -start[2]), 4)}")
+                 f"{labels.ndc(*cam['ndc'])}\n"
+                 f"start on the near plane {labels.ray_start(start, 'lecture')}")
         c.text(steps, SIZE[0] - 40, 60, 30, align="RIGHT", box=PAPER, border=GREY)
         compose(bpy, background, c, out)
     finally:

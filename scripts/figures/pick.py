@@ -16,9 +16,9 @@ from mathutils import Vector
 
 from pickball.addon import rays
 from pickball.addon.blender import views
-from pickball.addon.lecture import shapes
+from pickball.addon.lecture import labels, shapes
 from pickball.addon.lecture.style import FAIL, GREY, HIT, INK, NEAR, PAPER, PASS, RAY, U_COL, V_COL, W_COL, tint
-from pickball.addon.lecture.text import fmt, vec
+from pickball.addon.lecture.text import fmt
 
 from .canvas import SIZE, Canvas, scene_image
 from .render import compose
@@ -58,7 +58,7 @@ def draw(bpy, scene, view, pick, work, out):
     c = Canvas(bpy)
     try:
         # bounding volumes, failed ones first (under), passed ones over them
-        labels = []
+        outlines = []
         for obj in sorted(pick["objects"], key=lambda o: o["passed"]):
             m = obj["matrix_world"]
             sp, bx = obj["sphere"], obj["box"]
@@ -70,7 +70,7 @@ def draw(bpy, scene, view, pick, work, out):
             edges, seen = shapes.box_edges(m, bx["min"], bx["max"], fig_eye)
             for edge, visible in zip(edges, seen, strict=True):
                 c.line(px(edge), 3 if bx["passed"] else 2.5, col, dash=None if visible else (10, 9))
-            labels.append((obj, outline))
+            outlines.append((obj, outline))
         # the picking camera: eye, frustum to the near plane, the near plane
         e2 = px([eye])[0]
         cp = px(shapes.near_plane(view))
@@ -91,36 +91,34 @@ def draw(bpy, scene, view, pick, work, out):
         c.disc(hit2, 7, HIT)
 
         # labels in the scene
-        c.text("EYE (the camera)", e2[0], e2[1] - 30, 28, align="CENTER", box=PAPER)
-        box = c.text(f"near plane z = n = {fmt(view.near, 4)}:\nthe ray starts at\n(x_c, y_c, n)", 40, 290, 26,
+        c.text(labels.eye(), e2[0], e2[1] - 30, 28, align="CENTER", box=PAPER)
+        box = c.text(f"{labels.near_plane(view.near)}:\nthe ray starts at\n(x_c, y_c, n)", 40, 290, 26,
                      box=PAPER)
         c.line([(box[2], (box[1] + box[3]) / 2), start2], 2, NEAR, dash=(8, 6))
-        c.text(f"hit: {hit['object']}, t = {fmt(hit['t'], 4)}", hit2[0] + 26, hit2[1] - 30, 28,
-               box=PAPER, border=HIT)
-        for obj, outline in labels:
+        c.text(labels.hit(hit["label"], hit["t"]), hit2[0] + 26, hit2[1] - 30, 28, box=PAPER, border=HIT)
+        for obj, outline in outlines:
             if outline is None:
                 continue
             o2 = px(outline)
             if obj["passed"]:
                 end = o2[np.nanargmin(o2[:, 1])]
-                c.text(f"{obj['label']}: passed", end[0], end[1] - 16, 28, align="CENTER", color=PASS,
+                c.text(labels.passed(obj["label"]), end[0], end[1] - 16, 28, align="CENTER", color=PASS,
                        box=PAPER)
             else:
                 end = o2[np.nanargmax(o2[:, 1])]
-                failed = " and ".join(name for name in ("sphere", "box") if not obj[name]["passed"])
-                c.text(f"{obj['label']}: culled ({failed} test failed)", end[0], end[1] + 62, 28,
+                failed = [name for name in ("sphere", "box") if not obj[name]["passed"]]
+                c.text(labels.culled(obj["label"], failed), end[0], end[1] + 62, 28,
                        align="CENTER", color=GREY, box=PAPER)
 
         # the legend: what each test said
-        rows = [f"Picking at (x_s, y_s) = {vec((pick['screen']['x_s'], pick['screen']['y_s']))}: "
-                "the ray s + t·d"]
+        rows = [f"Picking at {labels.screen_point(pick['screen']['x_s'], pick['screen']['y_s'])}: the ray s + t·d"]
         for obj in pick["objects"]:
             sp, bx = obj["sphere"], obj["box"]
             sph = f"sphere {'pass' if sp['passed'] else 'fail'}" + (
-                f" (t = {fmt(sp['t'], 4)})" if sp["passed"] else f" (b² − 4ac = {fmt(sp['discriminant'], 4)})"
-                if sp["discriminant"] < 0 else " (behind)")
-            box = f"box {'pass' if bx['passed'] else 'fail'}" + (f" (t = {fmt(bx['t'], 4)})" if bx["passed"] else
-                                                                   " (slabs do not overlap)")
+                f" ({labels.t_value(sp['t'])})" if sp["passed"] else
+                f" (b² − 4ac = {fmt(sp['discriminant'], 4)})" if sp["discriminant"] < 0 else " (behind)")
+            box = f"box {'pass' if bx['passed'] else 'fail'}" + (
+                f" ({labels.t_value(bx['t'])})" if bx["passed"] else " (slabs do not overlap)")
             tri_txt = ""
             if obj["hit"]:
                 tri_txt = f", triangle hit at t = {fmt(obj['hit']['t'], 4)}"
@@ -182,11 +180,11 @@ def _triangle_inset(c, view, tri, hit2):
     for name, vtx in (("a", A), ("b", B), ("c", C)):
         d = vtx - g
         d = d / (np.hypot(*d) or 1.0)
-        c.text(name, *(vtx + d * 28), 30, align="CENTER", valign="CENTER")
+        c.text(labels.vertex(name), *(vtx + d * 28), 30, align="CENTER", valign="CENTER")
     c.text("p", P[0] + 12, P[1] - 12, 28, box=PAPER, pad=3)
     c.text("The hit triangle, as the camera sees it: p = ua + vb + wc", x0 + 20, y0 + 42, 25)
     for k, (name, weight, col, sub) in enumerate((("u", tri["u"], U_COL, "p,b,c"), ("v", tri["v"], V_COL, "p,c,a"),
                                                  ("w", tri["w"], W_COL, "p,a,b"))):
         yk = y0 + 84 + 34 * k
         c.polygon([(x0 + 24, yk - 12), (x0 + 52, yk - 12), (x0 + 52, yk + 12), (x0 + 24, yk + 12)], tint(col))
-        c.text(f"{name} = area({sub}) / area(a,b,c) = {fmt(weight, 3)}", x0 + 64, yk, 24, valign="CENTER")
+        c.text(labels.weight(name, weight, sub), x0 + 64, yk, 24, valign="CENTER")
