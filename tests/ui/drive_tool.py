@@ -58,6 +58,15 @@ far) and has one method per scenario, each a generator that ``uiloop.Loop`` runs
                           X 3 0 then Esc: 30° about world X, then bit for bit as before
     quad_view             Ctrl+Alt+Q: a click and a drag in the perspective quadrant: the hit point,
                           the ball and the arc there only, the hit triangle and the axis in all four
+    lecture_quad_view     (issue #12) the lecture in the viewport: off, a click makes no report and
+                          nothing draws; on, in quad view, a click in the perspective quadrant: in all
+                          four the near plane, the ray from its start (view3d_utils' ray at the clip
+                          start) to Blender's hit and dashed beyond, the sphere's bounding volumes as
+                          its report has them, the hit triangle's u, v, w where Blender's triangle
+                          projects, the hit point, the labels with t; each of the eight steps alone;
+                          a drag: the ball in that quadrant only, v_i and v_i+1 on the hemisphere in
+                          the other three, the axis and the angle the lecture predicts in all four;
+                          off, a file load and disabling remove its draw handlers
     two_views_two_windows the viewport split in two 3D views, the same; then a second window, which
                           draws nothing of a drag in the first
 
@@ -97,6 +106,7 @@ import numpy as np
 from bl_ui.space_toolsystem_toolbar import VIEW3D_PT_tools_active
 from bpy_extras import view3d_utils
 from mathutils import Euler, Matrix, Quaternion, Vector
+from mathutils import geometry as mathutils_geometry
 
 ui = SimpleNamespace(**runpy.run_path(str(Path(__file__).with_name("uiloop.py"))))
 
@@ -123,6 +133,23 @@ def overlay_module():
 
 def overlay_handlers():
     return overlay_module().handlers()
+
+
+def lecture_module():
+    return sys.modules[MODULE + ".operators.lecture"]
+
+
+def lecture_draw_module():
+    return sys.modules[MODULE + ".operators.lecture_draw"]
+
+
+def reports_module():
+    return sys.modules[MODULE + ".operators.reports"]
+
+
+def palette():
+    """The lecture's colours (sRGB), as the figures and the viewport draw them."""
+    return sys.modules[MODULE + ".addon.lecture.style"]
 
 
 def session():
@@ -262,7 +289,7 @@ class Driver:
                  "burst_of_moves", "esc_restores", "constraint_x", "ctrl_snaps", "nothing_left_behind",
                  "undo_redo", "drag_from_same_spot", "file_load_mid_drag", "delete_mid_drag", "undo_mid_drag",
                  "disable_mid_drag", "autokey_esc", "tool_icon", "select_rules", "redo_and_repeat", "typed_angle",
-                 "quad_view", "two_views_two_windows")
+                 "quad_view", "lecture_quad_view", "two_views_two_windows")
 
     def __init__(self):
         self.checks = []
@@ -1767,6 +1794,431 @@ class Driver:
         finally:
             self.area = keep_area
 
+    # --- issue #12: the lecture, live in the viewport -----------------------------------------------
+
+    def project(self, region, p):
+        """World point p in region's own view (view3d_utils), as window pixels, or None (outside)."""
+        r2d = view3d_utils.location_3d_to_region_2d(region, region.data, Vector(p))
+        if r2d is None or not (4 < r2d.x < region.width - 4 and 4 < r2d.y < region.height - 4):
+            return None
+        return (region.x + r2d.x, region.y + r2d.y)
+
+    def blender_pick(self, region, px, clip_start):
+        """Blender's own answers for a click at region point px of a perspective region: the eye and
+        the unit ray (view3d_utils), the ray's start on the near plane (n = clip_start along the view
+        axis), Scene.ray_cast's hit, the loop triangle of its polygon that the ray goes through (world
+        corners), and t with hit = start + t·D, D the lecture's direction (camera z = −1: the unit ray
+        over its depth along the view axis)."""
+        rv3d = region.data
+        eye = view3d_utils.region_2d_to_origin_3d(region, rv3d, px)
+        v = view3d_utils.region_2d_to_vector_3d(region, rv3d, px)
+        forward = -(rv3d.view_matrix.inverted().to_3x3() @ Vector((0.0, 0.0, 1.0)))
+        depth = v.dot(forward)
+        start = eye + v * (clip_start / depth)
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        ok, loc, _, index, ob, _ = bpy.context.scene.ray_cast(depsgraph, eye, v)
+        tri = None
+        if ok:
+            me = ob.evaluated_get(depsgraph).data
+            m = ob.matrix_world
+            for lt in me.loop_triangles:
+                if lt.polygon_index == index:
+                    corners = [m @ me.vertices[i].co for i in lt.vertices]
+                    if mathutils_geometry.intersect_ray_tri(*corners, v, eye, True) is not None:
+                        tri = corners
+        return SimpleNamespace(eye=eye, v=v, depth=depth, start=start, hit=loc if ok else None,
+                               obj=ob if ok else None, triangle=tri, t=(loc - start).length * depth if ok else None)
+
+    def colour_at(self, name, window_xy, rgb, tol, r=2):
+        """How many of the (2r + 1)² pixels around window_xy in screenshot name are rgb (within tol);
+        None for a point outside the region (``project`` gave None)."""
+        if window_xy is None:
+            return None
+        return near_colour(self.block(name, window_xy, r), rgb255(rgb), tol)
+
+    def lecture_regions(self):
+        """The quadrants, the perspective one (where the clicks go) first."""
+        return sorted(self.quad_regions(), key=lambda r: r.data.view_perspective != 'PERSP')
+
+    def lecture_record(self):
+        """What each quadrant drew of the lecture: region -> its record (parts, dots, labels), and the
+        parts' names alone."""
+        drawn, ov = lecture_draw_module().drawn, overlay_module()
+        out = {}
+        for r in self.lecture_regions():
+            rec = drawn.get(ov.where(SimpleNamespace(window=self.win, region=r)),
+                            {"parts": set(), "dots": {}, "labels": {}})
+            out[r] = SimpleNamespace(**rec, names={p for _, p, _ in rec["parts"]})
+        return out
+
+    @staticmethod
+    def interior(tri, weights=((0.2, 0.4, 0.4), (0.34, 0.33, 0.33), (0.3, 0.5, 0.2), (0.3, 0.2, 0.5),
+                               (0.15, 0.6, 0.25), (0.15, 0.25, 0.6), (0.25, 0.375, 0.375))):
+        """Points inside triangle tri (world), away from its first corner (p, where dots sit)."""
+        return [sum((w * Vector(c) for w, c in zip(ws, tri, strict=True)), Vector()) for ws in weights]
+
+    def zoom(self, regions, at, distance):
+        """Each region's view centred on world point at, from distance (the viewport's clip start
+        nearer for a perspective one: what the pick drew stays as it is); returns what to restore."""
+        space = self.area.spaces.active
+        saved = [(r, r.data.view_location.copy(), r.data.view_distance) for r in regions], space.clip_start
+        space.clip_start = min(space.clip_start, distance / 4)
+        for r in regions:
+            r.data.view_location, r.data.view_distance = at, distance
+        return saved
+
+    def unzoom(self, saved):
+        views, self.area.spaces.active.clip_start = saved
+        for r, location, distance in views:
+            r.data.view_location, r.data.view_distance = location, distance
+
+    def uncovered(self, rec, region, points):
+        """The window points not under a label's panel (nor within 3 pixels of one) in region's record."""
+        boxes = [box for *_, box in rec.labels.values()]
+        return [q for q in points if q is not None and not any(
+            box[0] - 3 <= q[0] - region.x <= box[2] + 3 and box[1] - 3 <= q[1] - region.y <= box[3] + 3
+            for box in boxes)]
+
+    @staticmethod
+    def area_px(points):
+        """The area (pixels²) of a triangle of window points, 0 if one is missing."""
+        if any(q is None for q in points):
+            return 0.0
+        (ax, ay), (bx, by), (cx, cy) = points
+        return abs((bx - ax) * (cy - ay) - (cx - ax) * (by - ay)) / 2
+
+    def ring(self, shot, regions, centre, radius):
+        """Per orthographic region, how many of 12 points of the circle of radius around centre (in
+        the view's plane) show the passed volume's colour, and how many are in the region and under
+        no label nor Adjust Last Operation's panel (both drawn over the volumes: nothing sound to look
+        for there; that panel sits in the bottom left quadrant after a click)."""
+        rec = self.lecture_record()
+        huds = [h for h in self.area.regions if h.type == "HUD" and h.width > 1 and h.height > 1]
+        out = []
+        for r in regions:
+            inv = r.data.view_matrix.inverted().to_3x3()
+            right, up = inv @ Vector((1, 0, 0)), inv @ Vector((0, 1, 0))
+            pts = self.uncovered(rec[r], r, [self.project(r, centre + radius * (math.cos(a) * right + math.sin(a) * up))
+                                             for a in np.radians(np.arange(0, 360, 30) + 15)])
+            pts = [q for q in pts if not any(h.x - 3 <= q[0] <= h.x + h.width + 3
+                                             and h.y - 3 <= q[1] <= h.y + h.height + 3 for h in huds)]
+            out.append((sum((self.colour_at(shot, q, palette().PASS, 40) or 0) >= 2 for q in pts), len(pts)))
+        return out
+
+    def tints(self, shot, regions, parts):
+        """Per part name (u, v, w), per region: the most pixels of its colour (of 9) at its interior
+        points that no label covers; None where the part projects to less than 300 pixels² (seen
+        edge on) or labels cover all but two of them: nothing sound to look for."""
+        style = palette()
+        rec = self.lecture_record()
+        seen = {}
+        for name, part in parts.items():
+            colour = style.tint((style.U_COL, style.V_COL, style.W_COL)["uvw".index(name)])
+            for r in regions:
+                pts = self.uncovered(rec[r], r, [self.project(r, q) for q in self.interior(part)])
+                if self.area_px([self.project(r, q) for q in part]) < 300 or len(pts) < 3:
+                    seen.setdefault(name, []).append(None)
+                    continue
+                seen.setdefault(name, []).append(max(self.colour_at(shot, q, colour, 12, r=1) for q in pts))
+        return seen
+
+    def lecture_quad_view(self):
+        """The lecture in the viewport (issue #12), in quad view: off it costs nothing; on, a click,
+        each of its steps, and a drag, drawn where the lecture and Blender put them; its exits."""
+        draw, reports = lecture_draw_module(), reports_module()
+        blend = os.path.join(bpy.app.tempdir, "before-lecture.blend")
+        with bpy.context.temp_override(window=self.win, area=self.area, region=self.region):
+            bpy.ops.wm.save_as_mainfile(filepath=blend, copy=True, check_existing=False)
+        # from the file as it is now, loaded: the live pick scene starts afresh, whatever the
+        # scenarios before left in it (after two_views_two_windows' last undo a click's snapshot
+        # was seen to hold a removed object: a report of it fails, with the lecture on or off)
+        yield from self.from_timer(lambda: bpy.ops.wm.open_mainfile(filepath=blend))
+        yield from ui.ticks(3)
+        self.find_viewport()
+        yield from self.redraw(2)
+        wm, space = bpy.context.window_manager, self.area.spaces.active
+        # off: no handler, a click makes no report, nothing is drawn of the lecture
+        yield from self.click(self.sphere_px)
+        yield from self.redraw(2)
+        self.check("lecture off: no draw handler of it, a click makes no report and draws nothing of it",
+                   not wm.pickball_show_lecture and draw.handlers() == [] and callable(reports._last["pick"])
+                   and draw.drawn == {},
+                   f"toggle {wm.pickball_show_lecture}, handlers {draw.handlers()}, report made: "
+                   f"{not callable(reports._last['pick'])}")
+        keep = (self.region, self.rv3d, self.w, self.h, self.view_matrix, self.cube_px, self.sphere_px)
+        clip_before = space.clip_start
+        space.clip_start = 2.0  # the near plane 2 from the eye: seen in the other quadrants
+        with bpy.context.temp_override(**self.override()):
+            bpy.ops.screen.region_quadview()
+        yield from self.redraw(3)
+        regions = self.lecture_regions()
+        user = regions[0]
+        if len(regions) != 4 or user.data.view_perspective != 'PERSP':
+            self.fail(f"quad view: {len(regions)} regions")
+        for r in regions[1:]:
+            r.data.view_distance = 16.0  # far enough out to show the eye and the near plane
+        self.region, self.rv3d = user, user.data
+        self.w, self.h, self.view_matrix = user.width, user.height, user.data.view_matrix.copy()
+        self.cube_px = Vector([round(v) for v in self.to_region(self.cube.matrix_world.translation)])
+        self.sphere_px = Vector([round(v) for v in self.to_region(self.sphere.matrix_world.translation)])
+        try:
+            wm.pickball_show_lecture = True
+            yield from self.redraw(2)
+            self.check("lecture on: its two draw handlers in place, overlay's markers give way",
+                       draw.handlers() == ["lecture_2d", "lecture_3d"] and overlay_module()._give_way["on"],
+                       f"{draw.handlers()}")
+            yield from self.lecture_pick(regions, user)
+            yield from self.lecture_steps(regions, user)
+            yield from self.lecture_drag(regions, user)
+            # off again: both handlers gone, overlay's own markers back
+            wm.pickball_show_lecture = False
+            yield from self.click(self.sphere_px)
+            yield from self.redraw(2)
+            self.screenshot("lecture-off")
+            ov = overlay_module()
+            self.check("lecture off again: no handler of it, overlay's hit point drawn again",
+                       draw.handlers() == [] and "hit point" in ov.drawn and draw.drawn == {}, f"{draw.handlers()}")
+        finally:
+            self.region, self.rv3d, self.w, self.h, self.view_matrix, self.cube_px, self.sphere_px = keep
+        # a file load with it on: the handlers go, the toggle is off
+        wm.pickball_show_lecture = True
+        yield from self.redraw(1)
+        yield from self.from_timer(lambda: bpy.ops.wm.open_mainfile(filepath=blend))
+        yield from ui.ticks(3)
+        self.find_viewport()
+        yield from self.redraw(2)
+        wm = bpy.context.window_manager
+        self.check("lecture: a file load removes its draw handlers and turns it off",
+                   draw.handlers() == [] and not wm.pickball_show_lecture, f"{draw.handlers()}")
+        # disabling the extension with it on: the handlers go with it; enabled again, it is off
+        wm.pickball_show_lecture = True
+        yield from self.redraw(1)
+        addon_utils.disable(MODULE, default_set=True)
+        yield from self.redraw(1)
+        gone = draw.handlers() == [] and not hasattr(bpy.types.WindowManager, "pickball_show_lecture")
+        addon_utils.enable(MODULE, default_set=True)
+        with bpy.context.temp_override(**self.override()):
+            bpy.ops.wm.tool_set_by_id(name=TOOL_ID)  # (the tool went with the extension)
+        yield from self.redraw(1)
+        self.check("lecture: disabling the extension removes its draw handlers and its toggle; enabled again, off",
+                   gone and not bpy.context.window_manager.pickball_show_lecture
+                   and lecture_draw_module().handlers() == [],
+                   f"gone {gone}, toggle {bpy.context.window_manager.pickball_show_lecture}")
+        self.area.spaces.active.clip_start = clip_before
+
+    def lecture_pick(self, regions, user):
+        """A click on the sphere in the perspective quadrant, the whole pick drawn in all four."""
+        style = palette()
+        # the click: at the middle of the triangle Blender hits at the sphere's centre (u, v, w near
+        # a third each: each part big enough to find)
+        middle = sum(self.blender_pick(user, self.sphere_px, 2.0).triangle, Vector()) / 3
+        click = Vector([round(v) for v in self.to_region(middle)])
+        yield from self.click(click)
+        yield from self.redraw(3)
+        shot = "lecture-pick"
+        self.screenshot(shot)
+        rec = self.lecture_record()
+        report = reports_module().last_pick()
+        b = self.blender_pick(user, click, 2.0)
+        self.lecture_b = b
+        origin = Vector(report["world_ray"]["origin"])
+        self.check("lecture: the report's ray starts where Blender's ray meets the near plane (clip start 2)",
+                   (origin - b.start).length < 1e-4 and b.obj == self.sphere and report["hit"]["object"] == "Sphere",
+                   f"{tuple(round(c, 5) for c in origin)} vs view3d_utils {tuple(round(c, 5) for c in b.start)}")
+        # the drawn ray start and hit point: at Blender's points in each quadrant's own view
+        found = []
+        for r in regions:
+            row = []
+            for part, obj, want in (("ray start", None, b.start), ("hit point", "Sphere", b.hit)):
+                at, got = self.project(r, want), rec[r].dots.get((part, obj))
+                row.append(min((math.dist((r.x + x, r.y + y), at) for x, y in got), default=None)
+                           if got and at else None)
+            found.append(row)
+        ok = all(row[1] is not None and row[1] < 1.5 for row in found) and \
+            sum(row[0] is not None and row[0] < 1.5 for row in found) >= 3
+        self.check("lecture: the drawn ray start and hit point are where view3d_utils projects Blender's "
+                   "near-plane point and hit, in each quadrant", ok,
+                   f"pixels off (start, hit) per quadrant: {[[d and round(d, 2) for d in row] for row in found]}")
+        # the ray, in the orthographic quadrants, from the near plane to the hit
+        along = []
+        for r in regions[1:]:
+            pts = self.uncovered(rec[r], r, [self.project(r, b.start.lerp(b.hit, f))
+                                             for f in np.linspace(0.05, 0.95, 19)])
+            along.append((sum((self.colour_at(shot, q, style.RAY, 40) or 0) >= 3 for q in pts), len(pts)))
+        self.check("lecture: the ray drawn from the near plane to the hit in the orthographic quadrants",
+                   all(n >= c - 1 and c >= 8 for n, c in along),
+                   f"(found, not under a label) of 19 points along it: {along}")
+        # labels: the hit's t (Blender's), at the hit's projection, on a panel, in each quadrant
+        got = []
+        for r in regions:
+            text, anchor, at, _ = rec[r].labels.get(("hit label", "Sphere"), ("", None, None, None))
+            if not text.startswith("8. hit: Sphere, t = "):
+                continue
+            want = self.project(r, b.hit)
+            off = math.dist((r.x + anchor[0], r.y + anchor[1]), want) if want else math.inf
+            paper = self.colour_at(shot, (r.x + at[0] + 30, r.y + at[1] - 1), style.PAPER, 10, r=1)
+            got.append((float(text.rsplit("= ", 1)[1]), round(off, 2), paper))
+        self.check("lecture: the hit's label says Blender's t, at the hit's projection, on its panel, in all four",
+                   len(got) == 4 and all(abs(t - b.t) <= 5e-4 * b.t and off < 1.5 and paper >= 2
+                                         for t, off, paper in got),
+                   f"t = {b.t:.5f} (Blender's); labels (t, pixels off, panel pixels): {got}")
+        action = [r for r in regions if "clicked pixel" in rec[r].names]
+        cross = self.colour_at(shot, self.to_window(click + Vector((0, -11))), style.RAY, 30, r=1)
+        ov = overlay_module()
+        self.check("lecture: the clicked pixel's cross in the clicked quadrant only; overlay's own markers gave way",
+                   action == [user] and cross >= 3 and "hit point" not in ov.drawn and "hit triangle" not in ov.drawn,
+                   f"cross drawn in {len(action)} quadrant(s), {cross}/9 pixels of it; overlay drew {sorted(ov.drawn)}")
+        # close up: the sphere's volumes (its report's, checked against the mesh and Blender's bound_box)
+        obj = next(o for o in report["objects"] if o["label"] == "Sphere")
+        centre, radius = self.sphere.matrix_world @ Vector(obj["sphere"]["centre"]), obj["sphere"]["radius"]
+        holds = max((v.co - Vector(obj["sphere"]["centre"])).length for v in self.sphere.data.vertices) \
+            <= radius * (1 + 1e-6)
+        bb = [Vector(c) for c in self.sphere.bound_box]
+        box_ok = (Vector(obj["box"]["min"]) - bb[0]).length < 1e-5 and (Vector(obj["box"]["max"]) - bb[6]).length < 1e-5
+        saved = self.zoom(regions[1:], centre, 4.0)
+        yield from self.redraw(2)
+        self.screenshot("lecture-pick-sphere")
+        rings = self.ring("lecture-pick-sphere", regions[1:], centre, radius)
+        hit_px = [self.colour_at("lecture-pick-sphere", self.project(r, b.hit), style.HIT, 20) for r in regions]
+        self.unzoom(saved)
+        self.check("lecture: the sphere's bounding sphere (holding every vertex; its box Blender's bound_box) drawn "
+                   "as passed at its radius in the orthographic quadrants; the hit point's colour at Blender's hit",
+                   holds and box_ok and all(c >= 8 and n >= c - 1 for n, c in rings)
+                   and all(n is not None and n >= 12 for n in hit_px),
+                   f"(found, in view and under no label) of 12 points on each circle {rings}; hit colour {hit_px}/25")
+        # closer: the triangle, Blender's, split at the hit into u's, v's and w's parts in all four
+        tri = report["triangle"]
+        corners = [Vector(tri[k]) for k in ("a_world", "b_world", "c_world")]
+        same = b.triangle is not None and all(min((c - t).length for t in b.triangle) < 1e-5 for c in corners)
+        p = b.hit
+        self.lecture_parts = {"u": (p, corners[1], corners[2]), "v": (p, corners[2], corners[0]),
+                              "w": (p, corners[0], corners[1])}
+        saved = self.zoom(regions, p, 0.5)
+        yield from self.redraw(2)
+        self.screenshot("lecture-pick-triangle")
+        seen = self.tints("lecture-pick-triangle", regions, self.lecture_parts)
+        self.unzoom(saved)
+        yield from self.redraw(1)
+        looked = [n for ns in seen.values() for n in ns if n is not None]
+        self.check("lecture: the hit triangle is Blender's (the loop triangle the ray goes through), its parts "
+                   "(p,b,c), (p,c,a), (p,a,b) in u's, v's and w's colours where they project, in all four",
+                   same and len(looked) >= 9 and all(n >= 5 for n in looked),
+                   f"corners as Blender's: {same}; most pixels of each colour (/9) per quadrant: {seen} (None: "
+                   "seen edge on)")
+
+    def lecture_steps(self, regions, user):
+        """Each of the eight steps alone (the sidebar's Next button's operator): only its marks."""
+        b = self.lecture_b
+        report = reports_module().last_pick()
+        obj = next(o for o in report["objects"] if o["label"] == "Sphere")
+        centre = self.sphere.matrix_world @ Vector(obj["sphere"]["centre"])
+        radius = obj["sphere"]["radius"]
+        wm = bpy.context.window_manager
+        wm.pickball_lecture_step = 0
+        for k in range(1, 9):
+            with bpy.context.temp_override(**self.override(region=user)):
+                bpy.ops.pickball.lecture_step(action='NEXT')
+            yield from self.redraw(2)
+            self.screenshot(f"lecture-step-{k}")
+            rec = self.lecture_record()
+            steps = {s for r in regions for s, _, _ in rec[r].parts}
+            detail = ""
+            ok = steps == {k} and wm.pickball_lecture_step == k
+            if k in (6, 7):  # close up: the bounding sphere at step 6 only, u's part at step 7 only
+                saved = self.zoom(regions[1:], centre, 4.0)
+                yield from self.redraw(2)
+                self.screenshot(f"lecture-step-{k}-sphere")
+                rings = self.ring(f"lecture-step-{k}-sphere", regions[1:], centre, radius)
+                self.unzoom(saved)
+                saved = self.zoom(regions, b.hit, 0.5)
+                yield from self.redraw(2)
+                self.screenshot(f"lecture-step-{k}-triangle")
+                u = self.tints(f"lecture-step-{k}-triangle", regions, {"u": self.lecture_parts["u"]})["u"]
+                self.unzoom(saved)
+                yield from self.redraw(1)
+                ring_found = sum(n for n, _ in rings)
+                u = [n for n in u if n is not None]
+                ok = ok and ((ring_found >= 30) if k == 6 else ring_found <= 2) and len(u) >= 3 and \
+                    (all(n >= 5 for n in u) if k == 7 else max(u) <= 1)
+                detail = f"; close up: bounding-sphere points {rings}, u's colour {u}"
+            self.check(f"lecture step {k} ({lecture_module().lecture_marks.PICK_STEPS[k - 1][1]}): only its own "
+                       "marks drawn", ok, f"steps drawn {sorted(steps)}{detail}")
+        # the near plane (steps 1 to 3 draw it): where the region's corner rays meet the clip start
+        wm.pickball_lecture_step = 3
+        rv3d = user.data
+        forward = -(rv3d.view_matrix.inverted().to_3x3() @ Vector((0.0, 0.0, 1.0)))
+        near = []
+        for x, y in ((0, 0), (user.width, 0), (user.width, user.height), (0, user.height)):
+            v = view3d_utils.region_2d_to_vector_3d(user, rv3d, (x, y))
+            near.append(view3d_utils.region_2d_to_origin_3d(user, rv3d, (x, y)) + v * (2.0 / v.dot(forward)))
+        saved = self.zoom(regions[1:], sum(near, Vector()) / 4, 3.0)
+        yield from self.redraw(2)
+        self.screenshot("lecture-near-plane")
+        seen = []
+        for r in regions[1:]:
+            pts = [self.project(r, near[i].lerp(near[(i + 1) % 4], f)) for i in range(4) for f in (0.25, 0.5, 0.75)]
+            seen.append((sum((self.colour_at("lecture-near-plane", q, palette().NEAR, 40) or 0) >= 2 for q in pts),
+                         sum(q is not None for q in pts)))
+        self.unzoom(saved)
+        self.check("lecture step 3: the near plane drawn where the region's corner rays (view3d_utils) meet the "
+                   "clip start", all(n >= c - 3 for n, c in seen) and sum(c for _, c in seen) >= 24,
+                   f"(found, in view) of 12 points per orthographic quadrant: {seen}")
+        wm.pickball_lecture_step = 0
+        yield from self.redraw(1)
+
+    def lecture_drag(self, regions, user):
+        """A drag of the cube in the perspective quadrant: the ball there only, v_i and v_i+1 on the
+        hemisphere in the three others, the axis and the angle (the lecture's, predicted here) in all."""
+        style = palette()
+        o = self.cube_px
+        path = [o + Vector(d) for d in ((20, 15), (60, 35), (100, 45), (130, 40))]
+        d = yield from self.drag("lecture-drag", o, path, shot=3, release=False)
+        shot = "lecture-drag"
+        rec = self.lecture_record()
+        used = [(x, self.h - y) for x, y in (d.points or [])]  # the operator's points, region (y up)
+        axis_w, angle = self.predict(used).to_axis_angle()
+        cube = self.cube
+        origin = cube.matrix_world.translation.copy()
+        size = max([0.25] + [(cube.matrix_world @ Vector(c) - origin).length for c in cube.bound_box])
+        to_world = self.view_matrix.to_3x3().transposed()
+        on_ball = [origin + size * (to_world @ ball_vector(x, y, self.w, self.h)) for x, y in used[-2:]]
+        dots = [[self.colour_at(shot, self.project(r, x), style.ARC, 30) for x in on_ball] for r in regions[1:]]
+        self.check("lecture drag: v_i and v_i+1 on the hemisphere around the cube in the three other quadrants",
+                   all(n is not None and n >= 12 for row in dots for n in row) and "v_i" not in rec[user].names,
+                   f"pixels of the arc's colour at them (/25) per quadrant: {dots}")
+        mine = self.lifted(shot, "lecture-pick", self.rim_points(user))
+        theirs = [self.lifted(shot, "lecture-pick", self.rim_points(r)) for r in regions[1:]]
+        ball_in = [r for r in regions if "ball rim" in rec[r].names]
+        self.check("lecture drag: the lecture's ball (the ellipse of the 2 x 2 square) in the dragged quadrant only",
+                   mine >= 3 and max(theirs) == 0 and ball_in == [user],
+                   f"rim {mine}/4 where dragged, {theirs} in the others' own rims; drawn in {len(ball_in)}")
+        axis_hits = []
+        for r in regions:
+            pts = [self.project(r, origin + axis_w * (f * size)) for f in (-0.35, 0.4, 0.9, 1.4)]
+            axis_hits.append(sum((self.colour_at(shot, q, style.AXIS, 40) or 0) >= 2 for q in pts))
+        angles = [float(rec[r].labels[("angle label", None)][0].split("= ")[1].rstrip("°")) for r in regions
+                  if ("angle label", None) in rec[r].labels]
+        self.check("lecture drag: the axis through the cube's origin, and the accumulated angle, in all four",
+                   all(n >= 2 for n in axis_hits) and len(angles) == 4
+                   and all(abs(a - math.degrees(angle)) < 0.06 for a in angles),
+                   f"axis colour at {axis_hits} of 4 points per quadrant; angle labels {angles} vs "
+                   f"{math.degrees(angle):.3f}° predicted")
+        ov = overlay_module()
+        self.check("lecture drag: overlay's own ball and axis gave way",
+                   "ball" not in ov.drawn and "axis" not in ov.drawn, f"{sorted(ov.drawn)}")
+        self.send('LEFTMOUSE', 'RELEASE')
+        yield from self.redraw(2)
+        self.screenshot("lecture-after-drag")
+        rec = self.lecture_record()
+        kept = [r for r in regions[1:] if "hemisphere" in rec[r].names]
+        self.check("lecture drag: after the release the drag stays drawn until the next pick",
+                   len(kept) == 3 and session() is None, f"hemisphere in {len(kept)} quadrants")
+        yield from self.click(self.sphere_px)
+        yield from self.redraw(2)
+        rec = self.lecture_record()
+        self.check("lecture: the next pick is drawn again, the drag no longer",
+                   all("hit point" in rec[r].names and "hemisphere" not in rec[r].names for r in regions), "")
+        yield from self.undo()
 
 driver = Driver()
 driver.loop.run(driver.steps(), tick=TICK)
