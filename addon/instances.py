@@ -22,6 +22,7 @@ from . import clusters, rays
 
 LEAF = 8       # rows a leaf box holds
 FANOUT = 16    # boxes a box of the level above holds
+FLAT_ROWS = 2048  # rows up to which candidates are the slab test of every box (no hierarchy)
 PAD_REL = 1e-6  # world boxes padded by this much of their size (and rounded outward to float32)
 
 
@@ -162,7 +163,9 @@ class InstanceTree:
 
     The hierarchy is made when a second ray asks for candidates: the first (a click on a scene just
     gathered) is answered by the slab test of every box, which costs a fraction of making it, so a
-    first click pays for the boxes alone."""
+    first click pays for the boxes alone.  Up to ``FLAT_ROWS`` rows it is never made: the slab
+    test of every box is the quicker (measured, bpy 5.3: 101 boxes 36 µs against the walk's 68;
+    they cross near 2,000; 10,000 boxes 447 µs against 82)."""
 
     def __init__(self, box_lo, box_hi):
         self.box_lo, self.box_hi = box_lo, box_hi  # (N, 3) float32, per row (not in Morton order)
@@ -210,7 +213,7 @@ class InstanceTree:
         if self._last is not None and self._last[0] == ray:
             return self._last[1]
         self.asked += 1
-        if self.order is None and self.asked > 1:
+        if self.order is None and self.asked > 1 and n > FLAT_ROWS:
             self._make()
         with np.errstate(divide="ignore"):
             inv_d = 1.0 / direction

@@ -101,6 +101,10 @@ class Hit:
 #: Blender's box, padded, and a sphere about the box's centre this many half-diagonals wide (the
 #: tight sphere's centre lies in the box and its radius is at most about one half-diagonal).
 STAND_IN_SPHERE = 2.2
+#: rows up to which a scene keeps every row's M_world⁻¹ once one is asked for (128 bytes a row)
+KEEP_INVERSES = 4096
+#: rows whose world boxes a geometry's first reading tightens at once (``PickScene._tighten``)
+TIGHTEN_ROWS = 4096
 
 
 class PickScene:
@@ -177,7 +181,25 @@ class PickScene:
         todo = np.flatnonzero(wanted & ~self.slot_loaded)
         for j in todo:
             self._fill_slot(int(j))
+        if len(todo):
+            self._tighten(todo)
         return len(todo)
+
+    def _tighten(self, slots):
+        """The world boxes of the rows showing these just-read geometries made from their own
+        volumes, not the stand-in's (2.2 half-diagonals wide: later rays reach fewer rows).  Not
+        past ``TIGHTEN_ROWS`` rows: a geometry 100,000 instances share keeps its looser boxes,
+        which still contain it."""
+        read = np.zeros(len(self.slot_loaded), dtype=bool)
+        read[slots] = True
+        ks = np.flatnonzero(read[self.slot_of])
+        if not len(ks) or len(ks) > TIGHTEN_ROWS:
+            return
+        slot = self.slot_of[ks]
+        r = self.slot_radius[slot][:, None]
+        lo = np.minimum(self.slot_lo[slot], self.slot_centre[slot] - r)
+        hi = np.maximum(self.slot_hi[slot], self.slot_centre[slot] + r)
+        self.tree.refit(ks, *instances.world_boxes(self.table.entries[:, self.rows[ks]], lo, hi))
 
     # per-row views of the slots' volumes
     centres = property(lambda self: self.slot_centre[self.slot_of])
@@ -197,7 +219,11 @@ class PickScene:
         return self._inverse
 
     def inverse_of(self, ks):
-        """M_world⁻¹ of the rows ``ks`` (the same numbers as ``inverse[ks]``)."""
+        """M_world⁻¹ of the rows ``ks`` (the same numbers as ``inverse[ks]``): from every row's,
+        made once, in a scene of up to ``KEEP_INVERSES`` rows (a warm pick then inverts nothing);
+        in a bigger one, of these rows alone (128 bytes a row kept would pass the 200 of a row)."""
+        if self._inverse is None and len(self.rows) <= KEEP_INVERSES:
+            _ = self.inverse  # (made and kept by the property)
         if self._inverse is not None:
             return self._inverse[ks]
         return rays.inverse_world_many(self.table.matrices[self.rows[ks]])[0]

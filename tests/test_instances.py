@@ -69,3 +69,27 @@ def test_candidates_are_every_box_the_ray_passes(pb, rng):
         assert again[0] is rows
         reached += len(rows)
     assert reached > 200  # the rays do reach boxes
+
+
+def test_few_rows_stay_flat(pb, rng):
+    """Up to FLAT_ROWS rows no hierarchy is made (the slab test of every box is the quicker), and
+    the candidates are still every box the ray passes, nearest first."""
+    instances, clusters = pb.addon.instances, pb.addon.clusters
+    for n in (1, 101, instances.FLAT_ROWS):
+        centre = rng.uniform(-20, 20, (n, 3))
+        size = rng.uniform(0.1, 3.0, (n, 3))
+        box_lo, box_hi = clusters.outward(centre - size, -np.inf), clusters.outward(centre + size, np.inf)
+        tree = instances.InstanceTree.build(box_lo.copy(), box_hi.copy())
+        reached = 0
+        for _ in range(50):
+            o = rng.uniform(-30, 30, 3)
+            d = centre[rng.integers(n)] + rng.normal(size=3) - o  # toward a box, or near it
+            d /= np.linalg.norm(d)
+            rows, entry = tree.candidates(o, d)
+            t_in, t_out = clusters.slab(o, 1.0 / d, box_lo.astype(np.float64), box_hi.astype(np.float64),
+                                        clusters.rounding_pad(o))
+            np.testing.assert_array_equal(np.sort(rows), np.flatnonzero((t_in <= t_out) & (t_out > 0.0)))
+            assert np.all(np.diff(entry) >= 0)
+            reached += len(rows)
+        assert tree.order is None
+        assert reached >= 10  # the rays do reach boxes
