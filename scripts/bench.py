@@ -245,16 +245,17 @@ def bench_scene(name, build, args, rng_seed, report):
     bvh_build = time.perf_counter() - t0
     big_item = [i for i in pscene.items if i.object == big][0]
     big_name = big.name
+    one = picking.PickScene([big_item])  # (made once, as the BVHTree is: a script would keep both)
     bvh_warm, ours_big = [], []
     for o, d in ray_list:
         t0 = time.perf_counter()
         tree.ray_cast(Vector(o), Vector(d))
         bvh_warm.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        picking.pick([big_item], o, d)
+        picking.pick(one, o, d)
         ours_big.append(time.perf_counter() - t0)
 
-    small = first_on_one_small_object(bpy, build, rng_seed, pscene, args) if name == "A" else None
+    small = first_on_one_small_object(bpy, build, rng_seed, args) if name == "A" else None
 
     rows = [
         ("first pick (builds what it needs), median", median_ms(ours_first),
@@ -271,16 +272,19 @@ def bench_scene(name, build, args, rng_seed, report):
     report.append(f"{'Pickball':46s} {'ms':>9s}   {'Blender':38s} {'ms':>9s}  ratio")
     for ours, ours_v, theirs, theirs_v in rows:
         report.append(f"{ours:46s} {ours_v:9.3f}   {theirs:38s} {theirs_v:9.3f}  {ours_v / theirs_v:6.1f}×")
+    if name == "A" and small is None:
+        report.append("(no ray found whose world boxes reach one small sphere alone: that row is missing)")
     report.append(f"BVHTree.FromObject({big_name}): {bvh_build * 1e3:.1f} ms")
     report.append(f"geometries read by the first pick: {built_first}; read by {args.rays - 1} warm picks: "
                   f"{built_warm - built_first}; cache {per_tri:.1f} bytes per triangle; "
                   f"same object as Blender on {agree}/{args.rays} rays")
 
 
-def first_on_one_small_object(bpy, build, rng_seed, pscene, args):
+def first_on_one_small_object(bpy, build, rng_seed, args):
     """First picks (and Blender's first ray_casts), each on the scene built anew, of a ray whose
-    world boxes reach one object alone, one of the small ones (through its centre): what a pick
-    costs that has nothing to do with the geometry.  (ours, Blender's) seconds."""
+    world boxes (as a scene just gathered has them) reach one object alone, one of the small ones
+    (toward its centre or a point near it): what a pick costs that has nothing to do with the
+    geometry.  (ours, Blender's) seconds, or None if no such ray is found."""
     import numpy as np
     from mathutils import Vector
 
@@ -289,16 +293,21 @@ def first_on_one_small_object(bpy, build, rng_seed, pscene, args):
     from pickball.addon.blender import pickables
 
     o = np.array(bpy.context.scene.camera.matrix_world.translation, dtype=float)  # the eye
+    # the boxes of a scene just gathered (the stand-ins' volumes: what a first pick tests)
+    fresh = picking.PickScene(pickables.gather(bpy.context.evaluated_depsgraph_get(),
+                                               cache=geometry_cache.GeometryCache()))
+    rng = np.random.default_rng(rng_seed)
     ray = None
-    for k in range(len(pscene)):
-        if pscene.label(k) == "Icosphere":
+    for k in range(len(fresh)):
+        if fresh.label(k) == "Icosphere" or ray is not None:
             continue
-        centre = pscene.items[k].matrix_world[:3, 3]
-        d = (centre - o) / np.linalg.norm(centre - o)
-        reached, _ = pscene.tree.candidates(o, d)
-        if len(reached) == 1 and reached[0] == k:
-            ray = (o, d)
-            break
+        centre, radius = fresh.items[k].matrix_world[:3, 3], float(fresh.radii[k])
+        for target in [centre, *(centre + rng.uniform(-0.5, 0.5, (24, 3)) * radius)]:
+            d = (target - o) / np.linalg.norm(target - o)
+            reached, _ = fresh.tree.candidates(o, d)
+            if len(reached) == 1 and reached[0] == k:
+                ray = (o, d)
+                break
     if ray is None:
         return None
     ours, theirs = [], []
