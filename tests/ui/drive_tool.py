@@ -147,6 +147,10 @@ def reports_module():
     return sys.modules[MODULE + ".operators.reports"]
 
 
+def live_module():
+    return sys.modules[MODULE + ".addon.blender.live"]
+
+
 def palette():
     """The lecture's colours (sRGB), as the figures and the viewport draw them."""
     return sys.modules[MODULE + ".addon.lecture.style"]
@@ -289,7 +293,7 @@ class Driver:
                  "burst_of_moves", "esc_restores", "constraint_x", "ctrl_snaps", "nothing_left_behind",
                  "undo_redo", "drag_from_same_spot", "file_load_mid_drag", "delete_mid_drag", "undo_mid_drag",
                  "disable_mid_drag", "autokey_esc", "tool_icon", "select_rules", "redo_and_repeat", "typed_angle",
-                 "quad_view", "lecture_quad_view", "two_views_two_windows")
+                 "quad_view", "lecture_quad_view", "warmup_in_idle", "two_views_two_windows")
 
     def __init__(self):
         self.checks = []
@@ -1731,6 +1735,49 @@ class Driver:
         self.find_viewport()
         self.check("quad view: off again, one region with the view as before",
                    len(self.quad_regions()) == 1 and self.rv3d.view_matrix == self.view_matrix, "")
+
+    def idle(self, seconds):
+        """Let the event loop run for that long, as a user doing nothing does (timers fire)."""
+        import time
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            yield
+
+    def warmup_in_idle(self):
+        """Issue #10: after a file load, with the Pickball tool active, the live pick scene is
+        gathered in idle time (operators/warmup.py) without a click; with another tool active
+        nothing is done; the click after the warm-up gathers nothing and answers as Blender's
+        Scene.ray_cast does."""
+        live = live_module().LIVE
+        blend = os.path.join(bpy.app.tempdir, "before-warmup.blend")
+        with bpy.context.temp_override(window=self.win, area=self.area, region=self.region):
+            bpy.ops.wm.save_as_mainfile(filepath=blend, copy=True, check_existing=False)
+        for tool, wanted in (("builtin.select_box", False), (TOOL_ID, True)):
+            with bpy.context.temp_override(**self.override()):
+                bpy.ops.wm.tool_set_by_id(name=tool)
+            with bpy.context.temp_override(window=self.win, area=self.area, region=self.region):
+                bpy.ops.wm.save_as_mainfile(filepath=blend, copy=True, check_existing=False)
+            yield from self.from_timer(lambda: bpy.ops.wm.open_mainfile(filepath=blend))
+            builds = live.builds
+            stale_after_load = live.stale or live.scene is None
+            yield from self.idle(1.5)
+            self.find_viewport()
+            warmed = live.builds > builds and not live.stale and live.scene is not None
+            self.check(f"warm-up: after a file load with {tool} active, 1.5 s of idle time "
+                       f"{'gathers the pick scene without a click' if wanted else 'gathers nothing'}",
+                       stale_after_load and warmed == wanted,
+                       f"stale after the load {stale_after_load}, builds {builds} -> {live.builds}, "
+                       f"stale now {live.stale}")
+        self.find_viewport()
+        yield from self.redraw(1)
+        builds = live.builds
+        blender = self.blender_pick(self.region, self.sphere_px, 0.0)
+        yield from self.click(self.sphere_px)
+        picked = [o.name for o in bpy.context.selected_objects]
+        self.check("warm-up: the click after it gathers nothing and picks what Scene.ray_cast hits",
+                   live.builds == builds and blender.obj is not None and picked == [blender.obj.name],
+                   f"builds {builds} -> {live.builds}, picked {picked}, Blender "
+                   f"{blender.obj.name if blender.obj is not None else None}")
 
     def two_views_two_windows(self):
         """The 3D viewport split in two (two 3D views side by side), then a second window: a drag in
