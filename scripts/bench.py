@@ -260,7 +260,7 @@ def bench_scene(name, build, args, rng_seed, report):
     rows = [
         ("first pick (builds what it needs), median", median_ms(ours_first),
          "first Scene.ray_cast (builds BVHs), median", median_ms(blender_first)),
-        *([("first pick reaching one small sphere alone", median_ms(small[0]),
+        *([("first pick passing one small sphere alone", median_ms(small[0]),
             "first Scene.ray_cast on that ray, median", median_ms(small[1]))] if small else []),
         ("warm pick, median", median_ms(ours_warm), "warm Scene.ray_cast, median", median_ms(blender_warm)),
         ("warm pick with the items gathered again", median_ms(per_click),
@@ -273,7 +273,7 @@ def bench_scene(name, build, args, rng_seed, report):
     for ours, ours_v, theirs, theirs_v in rows:
         report.append(f"{ours:46s} {ours_v:9.3f}   {theirs:38s} {theirs_v:9.3f}  {ours_v / theirs_v:6.1f}×")
     if name == "A" and small is None:
-        report.append("(no ray found whose world boxes reach one small sphere alone: that row is missing)")
+        report.append("(no ray found whose volumes pass one small sphere alone: that row is missing)")
     report.append(f"BVHTree.FromObject({big_name}): {bvh_build * 1e3:.1f} ms")
     report.append(f"geometries read by the first pick: {built_first}; read by {args.rays - 1} warm picks: "
                   f"{built_warm - built_first}; cache {per_tri:.1f} bytes per triangle; "
@@ -282,9 +282,10 @@ def bench_scene(name, build, args, rng_seed, report):
 
 def first_on_one_small_object(bpy, build, rng_seed, args):
     """First picks (and Blender's first ray_casts), each on the scene built anew, of a ray whose
-    world boxes (as a scene just gathered has them) reach one object alone, one of the small ones
-    (toward its centre or a point near it): what a pick costs that has nothing to do with the
-    geometry.  (ours, Blender's) seconds, or None if no such ray is found."""
+    bounding volumes (as a scene just gathered has them: Blender's boxes, padded, stand in for the
+    geometry not read yet) pass one object alone, one of the small ones (toward its centre or a
+    point near it): what a pick costs that has little to do with the geometry.  (ours, Blender's)
+    seconds, or None if no such ray is found."""
     import numpy as np
     from mathutils import Vector
 
@@ -304,8 +305,8 @@ def first_on_one_small_object(bpy, build, rng_seed, args):
         centre, radius = fresh.items[k].matrix_world[:3, 3], float(fresh.radii[k])
         for target in [centre, *(centre + rng.uniform(-0.5, 0.5, (24, 3)) * radius)]:
             d = (target - o) / np.linalg.norm(target - o)
-            reached, _ = fresh.tree.candidates(o, d)
-            if len(reached) == 1 and reached[0] == k:
+            passed = fresh.passing(o, d, "exact")[0]  # (reads what passes: this sphere alone, if it is)
+            if len(passed) == 1 and passed[0] == k:
                 ray = (o, d)
                 break
     if ray is None:

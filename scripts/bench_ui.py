@@ -11,10 +11,11 @@ Blender (or $BLENDER) under Xvfb (``scripts/xvfb_blender.sh``), as
 
     blender ... --python scripts/bench_ui.py -- OUT PARTS FIRST CLICKS
 
-For each scene: the first click after a file load, cold (the idle-time warm-up held back) and
-after a second of idle time (as a user's first click comes), against Blender's first ray_cast
-after a load; then CLICKS clicks half a second apart (medians).  Prints its table and writes
-OUT/bench_ui.json.  The steps run from a timer (``tests/ui/uiloop.py``).
+For each scene: the first click after a file load, cold (the idle-time warm-up held back; also
+``pick_at`` alone, without the undo step Blender adds to the operator) and after a second of
+idle time (as a user's first click comes), against Blender's first ray_cast after a load; then
+CLICKS clicks half a second apart (medians).  Prints its table and writes OUT/bench_ui.json.
+The steps run from a timer (``tests/ui/uiloop.py``).
 """
 
 import json
@@ -140,13 +141,24 @@ def scene_steps(name, results):
         yield from wait(0.3)
         cold.append(operator(viewport(), bpy.ops.pickball.pick, x=int(centre[0]), y=int(centre[1]))[0])
         warmup.DELAY = delay
+    pick_at = sys.modules[MODULE + ".operators.pick"].pick_at
+    cold_work = []
+    for _ in range(FIRST):  # the same, without the operator's undo step (what Blender adds to it)
+        warmup.DELAY = 1e9
+        load(blend)
+        yield from wait(0.3)
+        where = viewport()
+        with bpy.context.temp_override(**where):
+            t0 = time.perf_counter()
+            pick_at(bpy.context, int(centre[0]), int(centre[1]))
+            cold_work.append(time.perf_counter() - t0)
+        warmup.DELAY = delay
     loop.log(f"scene {name}: first clicks after idle time")
     for _ in range(FIRST):
         load(blend)
         yield from wait(1.0)
         after_idle.append(operator(viewport(), bpy.ops.pickball.pick, x=int(centre[0]), y=int(centre[1]))[0])
     live = sys.modules[MODULE + ".addon.blender.live"].LIVE
-    pick_at = sys.modules[MODULE + ".operators.pick"].pick_at
     builds = live.builds
     where = viewport()
     loop.log(f"scene {name}: {CLICKS} clicks")
@@ -174,7 +186,8 @@ def scene_steps(name, results):
     rows = len(live.scene.table) if live.scene is not None else 0
     results[name] = {
         "rows": rows, "clicks": CLICKS, "first": FIRST,
-        "first_click_cold_ms": ms(cold), "first_click_after_idle_ms": ms(after_idle),
+        "first_click_cold_ms": ms(cold),
+        "first_pick_at_cold_ms": ms(cold_work), "first_click_after_idle_ms": ms(after_idle),
         "blender_first_ray_cast_ms": ms(blender_first), "click_ms": ms(ours), "pick_at_ms": ms(work),
         "blender_warm_ray_cast_ms": ms(warm),
         "blender_view3d_select_ms": ms(select), "blender_undo_push_ms": ms(undo_push),
@@ -184,6 +197,8 @@ def scene_steps(name, results):
     loop.log(f"scene {name}: {rows:,} rows, Blender {bpy.app.version_string}, {CLICKS} clicks, {FIRST} loads")
     for ours_name, ours_v, theirs_name, theirs_v, target in (
             ("first click after a load, cold", r["first_click_cold_ms"], "first Scene.ray_cast",
+             r["blender_first_ray_cast_ms"], 3.0),
+            ("first click, cold, without the undo step", r["first_pick_at_cold_ms"], "first Scene.ray_cast",
              r["blender_first_ray_cast_ms"], 3.0),
             ("first click after 1 s idle", r["first_click_after_idle_ms"], "first Scene.ray_cast",
              r["blender_first_ray_cast_ms"], 3.0),
