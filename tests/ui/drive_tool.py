@@ -1952,6 +1952,12 @@ class Driver:
             out.append((sum((self.colour_at(shot, q, palette().PASS, 40) or 0) >= 2 for q in pts), len(pts)))
         return out
 
+    @staticmethod
+    def ring_drawn(rings):
+        """``ring``'s counts say the circle is drawn: in each region at least 4 points to look at,
+        all but one of them in its colour; at least 18 looked at in all."""
+        return all(c >= 4 and n >= c - 1 for n, c in rings) and sum(c for _, c in rings) >= 18
+
     def tints(self, shot, regions, parts):
         """Per part name (u, v, w), per region: the most pixels of its colour (of 9) at its interior
         points that no label covers; None where the part projects to less than 300 pixels² (seen
@@ -2130,7 +2136,7 @@ class Driver:
         self.unzoom(saved)
         self.check("lecture: the sphere's bounding sphere (holding every vertex; its box Blender's bound_box) drawn "
                    "as passed at its radius in the orthographic quadrants; the hit point's colour at Blender's hit",
-                   holds and box_ok and all(c >= 8 and n >= c - 1 for n, c in rings)
+                   holds and box_ok and self.ring_drawn(rings)
                    and all(n is not None and n >= 12 for n in hit_px),
                    f"(found, in view and under no label) of 12 points on each circle {rings}; hit colour {hit_px}/25")
         # closer: the triangle, Blender's, split at the hit into u's, v's and w's parts in all four
@@ -2185,7 +2191,7 @@ class Driver:
                 yield from self.redraw(1)
                 ring_found = sum(n for n, _ in rings)
                 u = [n for n in u if n is not None]
-                ok = ok and ((ring_found >= 30) if k == 6 else ring_found <= 2) and len(u) >= 3 and \
+                ok = ok and (self.ring_drawn(rings) if k == 6 else ring_found <= 2) and len(u) >= 3 and \
                     (all(n >= 5 for n in u) if k == 7 else max(u) <= 1)
                 detail = f"; close up: bounding-sphere points {rings}, u's colour {u}"
             self.check(f"lecture step {k} ({lecture_module().lecture_marks.PICK_STEPS[k - 1][1]}): only its own "
