@@ -16,6 +16,7 @@ import runpy
 import statistics
 import sys
 import time
+import zipfile
 from pathlib import Path
 
 cli = runpy.run_path(str(Path(__file__).with_name("cli.py")))["load"]("pick.py")
@@ -187,12 +188,18 @@ def write_pick_map(path, items, view, mode, out):
     obj, poly, depth, picked = batch.pick_map(items, view, bar, mode)
     bar.done()
 
+    arrays = {"object": obj, "polygon": poly, "depth": depth, "objects": np.array([i.name for i in picked]),
+              "instances": np.array([i.instance_name or "" for i in picked]),
+              "resolution": np.array([int(view.width), int(view.height)])}
+
     def write(tmp):
-        with open(tmp, "wb") as f:  # a file object: numpy appends no ".npz" to the name
-            np.savez_compressed(
-                f, object=obj, polygon=poly, depth=depth, objects=np.array([i.name for i in picked]),
-                instances=np.array([i.instance_name or "" for i in picked]),
-                resolution=np.array([int(view.width), int(view.height)]))
+        # what np.savez_compressed writes (a zip of .npy members, np.load reads it), deflated at
+        # level 1 instead of 6: half the time (0.22 s against 0.41 s for 1920 x 1080 here), 4 %
+        # larger
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as zf:
+            for name, array in arrays.items():
+                with zf.open(name + ".npy", "w", force_zip64=True) as member:
+                    np.lib.format.write_array(member, np.asanyarray(array), allow_pickle=False)
     try:
         cli.write_atomic(path, write)
     except OSError as exc:
