@@ -125,12 +125,14 @@ def outward(values, direction):
 def slab(s, inv_d, lo, hi, pad=0.0):
     """The slab test of one ray against boxes: (t_enter, t_exit) per box (inv_d = 1/d, with ±inf
     for a zero component; a start on a slab plane of a parallel axis is inside).  ``pad`` widens
-    every box by that much on every side (``rounding_pad``).  The box planes are taken to float64
-    by their difference with s before the pad is applied: float32 boxes minus a float64 scalar
-    stay float32 under numpy 1.x (Blender 4.2's), where a pad below their step would vanish."""
+    every box by that much on every side (``rounding_pad``), moving the start instead of the
+    boxes (three additions, not 3 N; s ± pad rounds by half a unit of s, far below the pad).  The
+    planes are taken to float64 by their difference with that float64 vector: float32 boxes minus
+    a float64 scalar stay float32 under numpy 1.x (Blender 4.2's), where a pad would vanish."""
+    s = np.asarray(s, dtype=float)
     with np.errstate(invalid="ignore"):
-        t0 = ((lo - s) - pad) * inv_d
-        t1 = ((hi - s) + pad) * inv_d
+        t0 = (lo - (s + pad)) * inv_d
+        t1 = (hi - (s - pad)) * inv_d
     t0 = np.where(np.isnan(t0), -np.inf, t0)
     t1 = np.where(np.isnan(t1), np.inf, t1)
     return max3(np.minimum(t0, t1)), min3(np.maximum(t0, t1))

@@ -189,6 +189,14 @@ class InstanceTree:
         self.lows, self.highs = clusters.box_levels(clusters.chunk_reduce(lo_sorted, LEAF, np.min).T.copy(),
                                                     clusters.chunk_reduce(hi_sorted, LEAF, np.max).T.copy(), FANOUT)
 
+    def entry(self, origin, direction, rows):
+        """Where the world ray enters the world boxes of ``rows`` (t ≥ 0), as ``candidates``
+        computes it."""
+        with np.errstate(divide="ignore"):
+            inv_d = 1.0 / direction
+        t_in, _ = clusters.slab(origin, inv_d, self.box_lo[rows], self.box_hi[rows], clusters.rounding_pad(origin))
+        return np.maximum(t_in, 0.0)
+
     def refit(self, rows, lo, hi):
         """Rows moved: their new world boxes in, and every box above them grown or shrunk to fit
         (the Morton order stays: a click after a few moves walks the same tree)."""

@@ -103,6 +103,8 @@ class Hit:
 STAND_IN_SPHERE = 2.2
 #: rows up to which a scene keeps every row's M_world⁻¹ once one is asked for (128 bytes a row)
 KEEP_INVERSES = 4096
+#: rows up to which a ray's step 4 tests every row's volumes, without the world boxes first
+FLAT_VOLUMES = 192
 #: rows whose world boxes a geometry's first reading tightens at once (``PickScene._tighten``)
 TIGHTEN_ROWS = 4096
 
@@ -253,16 +255,29 @@ class PickScene:
     def passing(self, origin_w, direction_w, mode):
         """The rows whose bounding volumes the ray passes (steps 3 and 4, stand-ins read and
         tested again), nearest world-box entry first: (ks, entry t, s, d) for those rows.  Only
-        the rows whose world box the ray reaches are tested (``instances.InstanceTree``)."""
-        ks, entry = self.tree.candidates(origin_w, direction_w)
-        s, d = self.object_rays(origin_w, direction_w, ks)
-        t_sphere, t_box = self.bounds_t(s, d, mode, ks)
+        the rows whose world box the ray reaches are tested (``instances.InstanceTree``); in a
+        scene of up to ``FLAT_VOLUMES`` rows every row is, as the lecture's step 4 has it, which
+        is quicker there than finding them first (a row's world box holds its volumes: the same
+        rows pass either way), and the world-box entries are found for the rows that pass."""
+        if len(self.rows) <= FLAT_VOLUMES:
+            ks, entry = np.arange(len(self.rows)), None
+            s, d = self.object_rays(origin_w, direction_w)
+            t_sphere, t_box = self.bounds_t(s, d, mode)
+        else:
+            ks, entry = self.tree.candidates(origin_w, direction_w)
+            s, d = self.object_rays(origin_w, direction_w, ks)
+            t_sphere, t_box = self.bounds_t(s, d, mode, ks)
         passed = np.isfinite(t_sphere) & np.isfinite(t_box)
         stand_ins = np.flatnonzero(passed & ~self.slot_loaded[self.slot_of[ks]])
         if len(stand_ins):  # read what the ray may hit, and test its own volumes
             self.load(ks[stand_ins])
             ts, tb = self.bounds_t(s[stand_ins], d[stand_ins], mode, ks[stand_ins])
             passed[stand_ins] = np.isfinite(ts) & np.isfinite(tb)
+        if entry is None:  # nearest world-box entry first, as the candidates come
+            ks, s, d = ks[passed], s[passed], d[passed]
+            entry = self.tree.entry(origin_w, direction_w, ks) if len(ks) > 1 else np.zeros(len(ks))
+            order = np.lexsort((ks, entry))
+            return ks[order], entry[order], s[order], d[order]
         return ks[passed], entry[passed], s[passed], d[passed]
 
     def move_rows(self, rows, matrices):

@@ -93,3 +93,41 @@ def test_few_rows_stay_flat(pb, rng):
             reached += len(rows)
         assert tree.order is None
         assert reached >= 10  # the rays do reach boxes
+
+
+@pytest.mark.parametrize("mode", ["exact", "sphere", "box"])
+def test_flat_step_4_picks_as_the_world_boxes_do(pb, rng, monkeypatch, mode):
+    """A scene of up to FLAT_VOLUMES rows tests every row's volumes without the world boxes first:
+    the same hit, bit for bit, and the same objects passed as through the world boxes, on 150
+    overlapping objects (shared geometries, any invertible transform) and rays through them, and
+    the nearest of hits_along, which solves every passed object."""
+    picking, geometry = pb.addon.picking, pb.addon.geometry
+    shapes = []
+    for _ in range(3):
+        v = rng.normal(size=(40, 3))
+        shapes.append(geometry.Geometry.from_arrays(v, rng.integers(0, 40, (60, 3))))
+    items = []
+    for k, m in enumerate(random_matrices(rng, 150)):
+        m[:3, 3] = rng.uniform(-8, 8, 3)
+        items.append(picking.Pickable(f"o{k}", f"o{k}", None, None, m, shapes[k % 3]))
+    assert len(items) <= picking.FLAT_VOLUMES
+    flat = picking.PickScene(items)
+    monkeypatch.setattr(picking, "FLAT_VOLUMES", 0)
+    boxed = picking.PickScene(items)
+    hits = 0
+    for _ in range(120):
+        o = rng.normal(size=3) * 15
+        d = rng.uniform(-8, 8, 3) - o
+        monkeypatch.setattr(picking, "FLAT_VOLUMES", len(items))
+        a, passed_a = picking.pick(flat, o, d, mode)
+        found, _ = picking.hits_along(flat, o, d, mode)
+        monkeypatch.setattr(picking, "FLAT_VOLUMES", 0)
+        b, passed_b = picking.pick(boxed, o, d, mode)
+        assert passed_a == passed_b
+        assert (a is None) == (b is None) == (not found)
+        if a is not None:
+            hits += 1
+            assert (a.name, a.polygon, a.t, a.distance) == (b.name, b.polygon, b.t, b.distance)
+            np.testing.assert_array_equal(a.location, b.location)
+            assert a.distance == min(h.distance for h in found)
+    assert hits > 20
