@@ -17,6 +17,7 @@ from mathutils import Matrix, Quaternion, Vector
 
 import commands
 import oracle
+from standins import Recorder, event
 
 W, H = 640, 480
 
@@ -280,24 +281,6 @@ def test_shoemake_ball_on_the_object(pb, camera_view):
 
 
 # --- the operator's state machine, with stand-in events ----------------------------------------
-
-class Recorder:
-    def __init__(self):
-        self.calls = []
-
-    def header_text_set(self, text):
-        self.calls.append(text)
-
-    def status_text_set(self, text):
-        self.calls.append(text)
-
-    def tag_redraw(self):
-        pass
-
-
-def event(kind, value="NOTHING", x=0, y=0, ctrl=False, shift=False):
-    return SimpleNamespace(type=kind, value=value, mouse_region_x=x, mouse_region_y=y, ctrl=ctrl, shift=shift)
-
 
 @pytest.fixture
 def session(pb, camera_view):

@@ -12,30 +12,10 @@ import addon_utils
 import bpy
 import pytest
 
+from standins import Recorder, event
+
 MODULE = "bl_ext.user_default.pickball"
 W, H = 640, 480
-
-
-def event(kind, value="NOTHING", x=0, y=0, ctrl=False, shift=False, oskey=False):
-    return SimpleNamespace(type=kind, value=value, mouse_region_x=x, mouse_region_y=y, ctrl=ctrl,
-                           shift=shift, oskey=oskey)
-
-
-class Recorder:
-    def __init__(self):
-        self.calls = []
-
-    def header_text_set(self, text):
-        self.calls.append(text)
-
-    def status_text_set(self, text):
-        self.calls.append(text)
-
-    def event_timer_remove(self, timer):
-        self.calls.append(("timer removed", timer))
-
-    def tag_redraw(self):
-        pass
 
 
 def fcurves(action):

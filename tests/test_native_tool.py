@@ -19,6 +19,7 @@ import pytest
 from bpy_extras import view3d_utils
 from mathutils import Matrix, Quaternion, Vector
 
+from standins import Recorder, event
 from test_rays import open_live_view
 
 REPO = Path(__file__).resolve().parent.parent
@@ -147,25 +148,6 @@ def test_execute_auto_keys(pb, clean_scene):
 
 
 # --- the drag records what execute() applies ------------------------------------------------------
-
-class Recorder:
-    def __init__(self):
-        self.calls = []
-
-    def header_text_set(self, text):
-        self.calls.append(text)
-
-    def status_text_set(self, text):
-        self.calls.append(text)
-
-    def tag_redraw(self):
-        pass
-
-
-def event(kind, value="NOTHING", x=0, y=0, ctrl=False, shift=False, unicode=""):
-    return SimpleNamespace(type=kind, value=value, mouse_region_x=x, mouse_region_y=y, ctrl=ctrl,
-                           shift=shift, oskey=False, unicode=unicode)
-
 
 def key(s, context, kind, char="", **mods):
     return s.handle(context, event(kind, "PRESS", unicode=char, **mods))
