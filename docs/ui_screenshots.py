@@ -51,7 +51,7 @@ def steps():
     yield from ui.ticks(4)
     win = bpy.context.window_manager.windows[0]
     mouse = ui.Mouse(win)
-    event, move = mouse.send, mouse.move
+    event = mouse.send
     ui.close_splash(mouse)
     yield
     addon_utils.enable(MODULE, default_set=True)
@@ -68,12 +68,7 @@ def steps():
     yield from ui.ticks(3)
     hit = view3d_utils.location_3d_to_region_2d(region, rv3d, Vector(DEMO["hit"]["location"]))
     x, y = region.x + hit.x, region.y + hit.y
-    move(x, y)
-    yield
-    event("LEFTMOUSE", "PRESS")
-    yield
-    event("LEFTMOUSE", "RELEASE")
-    yield from ui.ticks(6)
+    yield from click_at(mouse, x, y)
     shot("ui-demo-pick.png")
     # the drag: the demo's, in the viewport's pixels (y up here)
     yield from demo_drag(mouse, region, rv3d, x, y)
@@ -84,14 +79,19 @@ def steps():
     hud = next((r for r in area.regions if r.type == "HUD" and r.width > 1), None)
     if hud is None:
         loop.fail("no Adjust Last Operation panel after the drag")
-    move(hud.x + 40, hud.y + hud.height - 12)
-    yield
-    event("LEFTMOUSE", "PRESS")
-    yield
-    event("LEFTMOUSE", "RELEASE")
-    yield from ui.ticks(6)
+    yield from click_at(mouse, hud.x + 40, hud.y + hud.height - 12)
     shot("ui-demo-after.png")
     yield from lecture(win, area, mouse)
+
+
+def click_at(mouse, x, y):
+    """A click at window point (x, y), and the window's next passes (what it shows settles)."""
+    mouse.move(x, y)
+    yield
+    mouse.send("LEFTMOUSE", "PRESS")
+    yield
+    mouse.send("LEFTMOUSE", "RELEASE")
+    yield from ui.ticks(6)
 
 
 def demo_drag(mouse, region, rv3d, x, y):
@@ -152,12 +152,7 @@ def lecture(win, area, mouse):
     yield from ui.ticks(4)
     hit = view3d_utils.location_3d_to_region_2d(camera, camera.data, Vector(DEMO["hit"]["location"]))
     x, y = camera.x + hit.x, camera.y + hit.y
-    move(x, y)
-    yield
-    event("LEFTMOUSE", "PRESS")
-    yield
-    event("LEFTMOUSE", "RELEASE")
-    yield from ui.ticks(6)
+    yield from click_at(mouse, x, y)
     shot("ui-lecture-pick.png")
     crop_to(area, "ui-lecture-pick.png")
     for k in (3, 6):

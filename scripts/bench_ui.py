@@ -27,7 +27,6 @@ import time
 from pathlib import Path
 from types import SimpleNamespace
 
-import addon_utils
 import bpy
 import numpy as np
 from bpy_extras import view3d_utils
@@ -216,10 +215,7 @@ def scene_steps(name, results):
 
 
 def steps():
-    yield from ui.ticks(4)
-    ui.close_splash(ui.Mouse(bpy.context.window_manager.windows[0]))
-    yield
-    addon_utils.enable(MODULE, default_set=True)
+    yield from ui.window_open_with(MODULE)
     results = {}
     for name in PARTS:
         yield from scene_steps(name, results)

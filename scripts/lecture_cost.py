@@ -54,7 +54,6 @@ def launch():
 
 def measure():
     """Inside Blender's UI."""
-    import addon_utils
     import bpy
     import numpy as np
     from bpy_extras import view3d_utils
@@ -149,10 +148,7 @@ def measure():
                  f"{row['redraw_off_ms']} / {row['redraw_on_ms']} ms; the lecture drawn in {regions} region(s)")
 
     def steps():
-        yield from ui.ticks(4)
-        ui.close_splash(ui.Mouse(bpy.context.window_manager.windows[0]))
-        yield
-        addon_utils.enable(MODULE, default_set=True)
+        yield from ui.window_open_with(MODULE)
         where = viewport()
         with bpy.context.temp_override(**where):
             bench["build_scene_a"](bpy, np.random.default_rng(1))

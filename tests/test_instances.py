@@ -22,6 +22,23 @@ def corners(lo, hi):
     return np.where(pick[None], hi[:, None, :], lo[:, None, :])
 
 
+def random_boxes(clusters, rng, n, extent, smallest):
+    """n boxes about centres in [-extent, extent]³, half-sizes from ``smallest`` to 3, stored as
+    the world boxes are (float32, rounded outward): (centres, lo, hi)."""
+    centre = rng.uniform(-extent, extent, (n, 3))
+    size = rng.uniform(smallest, 3.0, (n, 3))
+    return centre, clusters.outward(centre - size, -np.inf), clusters.outward(centre + size, np.inf)
+
+
+def every_box_passed(clusters, o, d, lo, hi):
+    """The brute force: the rows whose box (in float64, padded as the walks pad) the ray passes
+    beyond its start, and every box's entry t."""
+    with np.errstate(divide="ignore"):
+        t_in, t_out = clusters.slab(o, 1.0 / d, lo.astype(np.float64), hi.astype(np.float64),
+                                    clusters.rounding_pad(o))
+    return np.flatnonzero((t_in <= t_out) & (t_out > 0.0)), t_in
+
+
 @pytest.mark.parametrize("slots", [1, 3, "per row"])
 def test_world_boxes_hold_every_corner(pb, rng, slots):
     instances, rays = pb.addon.instances, pb.addon.rays
@@ -45,10 +62,7 @@ def test_candidates_are_every_box_the_ray_passes(pb, rng):
     first by the all-boxes test, then by the tree: the same rows at the same entries, nearest
     first; and nothing missed, the boxes padded as the walk pads them."""
     instances, clusters = pb.addon.instances, pb.addon.clusters
-    n = 5000
-    centre = rng.uniform(-50, 50, (n, 3))
-    size = rng.uniform(0.01, 3.0, (n, 3))
-    box_lo, box_hi = clusters.outward(centre - size, -np.inf), clusters.outward(centre + size, np.inf)
+    centre, box_lo, box_hi = random_boxes(clusters, rng, 5000, 50, 0.01)
     tree = instances.InstanceTree.build(box_lo.copy(), box_hi.copy())
     reached = 0
     for k in range(200):
@@ -59,10 +73,7 @@ def test_candidates_are_every_box_the_ray_passes(pb, rng):
         d /= np.linalg.norm(d)
         rows, entry = tree.candidates(o, d)
         assert (tree.order is None) == (k == 0)  # the tree is made by the second ray
-        with np.errstate(divide="ignore"):
-            t_in, t_out = clusters.slab(o, 1.0 / d, box_lo.astype(np.float64), box_hi.astype(np.float64),
-                                        clusters.rounding_pad(o))
-        want = np.flatnonzero((t_in <= t_out) & (t_out > 0.0))
+        want, t_in = every_box_passed(clusters, o, d, box_lo, box_hi)
         np.testing.assert_array_equal(np.sort(rows), want)
         np.testing.assert_array_equal(entry, np.sort(np.maximum(t_in[rows], 0.0)))
         again = tree.candidates(o, d)  # the same ray again (a click's report): the same answer
@@ -76,9 +87,7 @@ def test_few_rows_stay_flat(pb, rng):
     the candidates are still every box the ray passes, nearest first."""
     instances, clusters = pb.addon.instances, pb.addon.clusters
     for n in (1, 101, instances.FLAT_ROWS):
-        centre = rng.uniform(-20, 20, (n, 3))
-        size = rng.uniform(0.1, 3.0, (n, 3))
-        box_lo, box_hi = clusters.outward(centre - size, -np.inf), clusters.outward(centre + size, np.inf)
+        centre, box_lo, box_hi = random_boxes(clusters, rng, n, 20, 0.1)
         tree = instances.InstanceTree.build(box_lo.copy(), box_hi.copy())
         reached = 0
         for _ in range(50):
@@ -86,9 +95,8 @@ def test_few_rows_stay_flat(pb, rng):
             d = centre[rng.integers(n)] + rng.normal(size=3) - o  # toward a box, or near it
             d /= np.linalg.norm(d)
             rows, entry = tree.candidates(o, d)
-            t_in, t_out = clusters.slab(o, 1.0 / d, box_lo.astype(np.float64), box_hi.astype(np.float64),
-                                        clusters.rounding_pad(o))
-            np.testing.assert_array_equal(np.sort(rows), np.flatnonzero((t_in <= t_out) & (t_out > 0.0)))
+            want, _ = every_box_passed(clusters, o, d, box_lo, box_hi)
+            np.testing.assert_array_equal(np.sort(rows), want)
             assert np.all(np.diff(entry) >= 0)
             reached += len(rows)
         assert tree.order is None

@@ -20,7 +20,8 @@ each script loads this file by its path, as a namespace of its globals:
 - ``exit_now(code)``: leave Blender at once, output flushed.
 - ``Mouse(window)``: events through ``window.event_simulate`` (needs ``--enable-event-simulate``,
   which xvfb_blender.sh passes), each at the mouse's position.
-- ``ticks(n)``: ``yield`` n times; ``close_splash(mouse)``: factory startup's splash screen away.
+- ``ticks(n)``: ``yield`` n times; ``close_splash(mouse)``: factory startup's splash screen away;
+  ``window_open_with(module)``: those first steps, and the installed extension enabled.
 """
 
 import ctypes
@@ -145,3 +146,13 @@ def close_splash(mouse):
     mouse.move(mouse.window.width // 2, mouse.window.height // 2)
     mouse.send('ESC', 'PRESS')
     mouse.send('ESC', 'RELEASE')
+
+
+def window_open_with(module):
+    """A script's first steps: the window open (4 passes), the splash closed, the installed
+    extension ``module`` enabled (in a generator: ``yield from window_open_with(MODULE)``)."""
+    import addon_utils
+    yield from ticks(4)
+    close_splash(Mouse(bpy.context.window_manager.windows[0]))
+    yield
+    addon_utils.enable(module, default_set=True)
