@@ -16,6 +16,11 @@ mkdir -p "$root/tmp" && chmod 1777 "$root/tmp"
 case "$repo/" in
     /tmp/*) ;;
     *) mkdir -p "$root$repo"
+       # A mount left by an earlier checkout at this path that has since been removed and cloned
+       # again shows the old, deleted folder: the same path, another inode. Unmount it first.
+       while mounted "$root$repo" && [ "$(stat -c %d:%i "$root$repo")" != "$(stat -c %d:%i "$repo")" ]; do
+           umount -l "$root$repo"
+       done
        mounted "$root$repo" || mount --bind "$repo" "$root$repo" ;;
 esac
 # The shared lecture folder and temp files the tests write live outside the repo: share /tmp too.
