@@ -15,8 +15,13 @@ object's space (step 3), take the object's sphere and box tests (step 4).  Then 
 projected, and the rays it is tested against (step 5) are the packet of pixels whose centres lie
 in its projected rectangle: a ray through a pixel centre meets a triangle only if the centre lies
 in the triangle's projection, so no hit is lost, and a triangle meets a handful of rays instead of
-all of them.  (The single ray walks the cluster hierarchy instead: ``clusters``.)
+all of them.  The triangles come nearest first, and a pixel with a hit no longer takes those
+wholly behind it (the back of a closed mesh is mostly never solved).  The rays' own volume tests
+(step 4) are made for the rays that hit a triangle: a ray its volumes stop has no hit, and each
+ray's test is its own.  (The single ray walks the cluster hierarchy instead: ``clusters``.)
 """
+
+import functools
 
 import numpy as np
 
@@ -24,7 +29,7 @@ from . import bounds, rays, triangles
 from .picking import IEEE_SPECIALS_ARE_DATA, MODES, PickScene, distance, volume_point
 from .vec3 import dot3
 
-TILE = 64                # pixels: the image is worked through in tiles of TILE × TILE
+TILE = 128                # pixels: the image is worked through in tiles of TILE × TILE
 PAIRS_PER_CHUNK = 200_000  # (pixel, triangle) pairs solved at once
 #: Memory a pick map holds per pixel: its answers (object, polygon, depth: 16 bytes) and, for
 #: writing them, as much again; everything else is per tile (rays, pairs), bounded by TILE and
@@ -96,43 +101,66 @@ def _pairs(x0, x1, y0, y1, width, leaves):
     return py * width + px, leaf
 
 
-def _object_hits(view, item, progress=None):
-    """For one object, tile by tile over the pixels its box may cover: the pixels its triangles
-    may be hit at and, for each, the nearest (t, sorted triangle index, u, v), as the single ray
-    finds it (step 3, step 4, step 5 from the start near the geometry).  Yields (pixels, t, k, u,
-    v) per tile (pixels as flat image indices; t = inf: no hit)."""
+def _object_tiles(view, item):
+    """For one object, the work of each tile its box may cover, as functions of no arguments
+    (independent of each other), each giving the
+    pixels its triangles are hit at, their polygons and the hits' distances from the rays' starts,
+    as the single ray finds them (step 3, step 4, step 5 from the start near the geometry), or
+    None.  The setup shared by the tiles (the triangles' image rectangles, binned by tile,
+    nearest first) is done here."""
     geo = item.geometry
     bx0, bx1, by0, by1 = (int(v[0]) for v in _rectangles(view, item, geo.box_min[None], geo.box_max[None]))
     if bx1 <= bx0 or by1 <= by0:
-        return
+        return []
     width = int(view.width)
-    x0, x1, y0, y1 = _triangle_rectangles(view, item)
+    x0, x1, y0, y1, nearest = _triangle_rectangles(view, item)
     x0, x1, y0, y1 = np.clip(x0, bx0, bx1), np.clip(x1, bx0, bx1), np.clip(y0, by0, by1), np.clip(y1, by0, by1)
     tris = np.flatnonzero((x1 > x0) & (y1 > y0))
+    tris = tris[np.argsort(nearest[tris], kind="stable")]  # nearest first (and so in every tile)
+    # a pixel's view depth along its ray, z(t) = z_start + t z_rate, to compare hits with
+    # triangles' nearest depths; and what rounding may move either by (far more than it does)
+    forward = -np.asarray(view.view_matrix, dtype=float)[2]
+    slack = 1e-9 * (np.abs(rays.transform_points(item.matrix_world, geo.sphere_centre)).max()
+                    + abs(forward[3]) + abs(float(view.near))
+                    + float(np.abs(item.matrix_world[:3, :3]).max()) * geo.sphere_radius)
     bins, starts = _bin_by_tile(tris, x0, x1, y0, y1, width, int(view.height))
-    tiles = list(_tiles(bx0, bx1, by0, by1))
-    for done, tile in enumerate(tiles):
-        tid = (tile[2] // TILE) * _tiles_across(width) + tile[0] // TILE
-        in_tile = bins[starts[tid]:starts[tid + 1]]
-        if not len(in_tile):
-            continue
+
+    def tile_hits(tile, in_tile):
         pixels, xs, ys = _tile_pixels(tile, width)
         origins, directions = pixel_rays(view, xs, ys)
         s = rays.transform_points(item.inverse_world, origins)   # step 3, for the tile's rays
         d = rays.transform_vectors(item.inverse_world, directions)
-        # the object's own volumes (step 4), as PickScene.bounds_t tests them for the single ray
-        t_sphere, t_box = bounds.ray_volumes(s, d, geo.sphere_centre, geo.sphere_radius, geo.box_min, geo.box_max)
-        ok = np.isfinite(t_sphere) & np.isfinite(t_box)
-        if not ok.any():
-            continue
         # step 5 from a start near the geometry, as clusters.nearest solves it for the single ray
         t_shift, s_near = rays.start_near(s, d, geo.sphere_centre)
-        found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), geo, s_near, d, t_shift, ok)
-        if progress:
-            progress(done + 1, len(tiles))
-        if found is not None:
-            local, t, k, u, v = found
-            yield pixels[local], t, k, u, v
+        z_start, z_rate = dot3(origins, forward[:3]) + forward[3], dot3(directions, forward[:3])
+        found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), geo, s_near, d, t_shift,
+                                   (nearest, z_start, z_rate, slack))
+        if found is None:
+            return None
+        local, _t, k, u, v = found
+        # the object's own volumes (step 4), as PickScene.bounds_t tests them for the single ray,
+        # for the rays that hit a triangle (a ray its volumes stop never reaches the triangles;
+        # each ray's test is its own, so testing only these answers as testing them all)
+        t_sphere, t_box = bounds.ray_volumes(s[local], d[local], geo.sphere_centre, geo.sphere_radius,
+                                             geo.box_min, geo.box_max)
+        passed = np.isfinite(t_sphere) & np.isfinite(t_box)
+        if not passed.all():
+            local, k, u, v = local[passed], k[passed], u[passed], v[passed]
+        p = triangles.barycentric_point(geo.tri_a[k], geo.tri_b[k], geo.tri_c[k], u, v)
+        return pixels[local], geo.polygon[k], _distances(item, p, origins[local])
+
+    jobs = []
+    for tile in _tiles(bx0, bx1, by0, by1):
+        tid = (tile[2] // TILE) * _tiles_across(width) + tile[0] // TILE
+        in_tile = bins[starts[tid]:starts[tid + 1]]
+        if len(in_tile):
+            jobs.append(functools.partial(tile_hits, tile, in_tile))
+    return jobs
+
+
+def _distances(item, p, origins):
+    """The world distances from the rays' starts ``origins`` to hits ``p`` (object space)."""
+    return distance(rays.transform_points(item.matrix_world, p), origins)
 
 
 def _tiles_across(width):
@@ -157,26 +185,36 @@ def _bin_by_tile(tris, x0, x1, y0, y1, width, height):
     return tri[order], starts
 
 
-def _nearest_per_pixel(tile, tris, rects, geo, s_near, d, t_shift, ok):
+def _nearest_per_pixel(tile, tris, rects, geo, s_near, d, t_shift, depths):
     """The nearest triangle hit at each pixel of ``tile`` among triangles ``tris`` (their image
     rectangles ``rects``), as ``triangles.nearest_hit`` orders hits: (local pixels, t, k, u, v),
-    or None.  s_near, d, t_shift, ok: the tile's rays in the object's space, per local pixel."""
+    or None.  s_near, d, t_shift: the tile's rays in the object's space, per local pixel.
+
+    ``tris`` come nearest first and are solved in chunks: ``depths`` = (each triangle's nearest
+    view depth, each pixel's ray's view depth at t = 0 and its rate per t, a rounding slack).  A
+    pixel that has a hit no longer takes the triangles wholly behind it (a triangle whose nearest
+    point is deeper than the hit cannot be hit nearer), so the back of a closed mesh is mostly
+    never solved; what the slack keeps is solved and loses."""
+    nearest, z_start, z_rate, slack = depths
     tx0, tx1, ty0, ty1 = tile
     tw = tx1 - tx0
     x0, x1, y0, y1 = (np.clip(r[tris], lo, hi) - lo for r, lo, hi in zip(rects, (tx0, tx0, ty0, ty0),
                                                                         (tx1, tx1, ty1, ty1), strict=True))
-    n = len(ok)
+    n = len(t_shift)
     best_t, best_k, best_depth = np.full(n, np.inf), np.full(n, -1, dtype=np.int64), np.full(n, np.inf)
     best_u, best_v = np.zeros(n), np.zeros(n)
+    deepest = np.full(n, np.inf)   # per pixel: the view depth a triangle must reach to be solved
     area = (x1 - x0) * (y1 - y0)
     total = np.cumsum(area)
-    cuts = np.searchsorted(total, np.arange(PAIRS_PER_CHUNK, total[-1] if len(total) else 0, PAIRS_PER_CHUNK))
+    step = min(PAIRS_PER_CHUNK, max(2 * n, 4096))
+    cuts = np.searchsorted(total, np.arange(step, total[-1] if len(total) else 0, step))
     for chunk in np.split(np.arange(len(tris)), cuts):
         if not len(chunk):
             continue
         pix, which = _pairs(x0, x1, y0, y1, tw, chunk)   # local pixel, index into tris
-        keep = ok[pix]
-        pix, tri = pix[keep], tris[which[keep]]
+        tri = tris[which]
+        keep = nearest[tri] <= deepest[pix]
+        pix, tri = pix[keep], tri[keep]
         a, b, c = geo.tri_a[tri], geo.tri_b[tri], geo.tri_c[tri]
         t, u, v = triangles.ray_triangles(s_near[pix], d[pix], a, b, c, -t_shift[pix])
         hit = np.isfinite(t)
@@ -186,26 +224,41 @@ def _nearest_per_pixel(tile, tris, rects, geo, s_near, d, t_shift, ok):
         depth = triangles.depth_along(d[pix], a[hit], b[hit], c[hit], u, v)
         # per pixel the smallest (depth, index), as triangles.nearest_hit orders them, merged
         # with what it had
-        order = np.lexsort((tri, depth, pix))
-        pix, tri, t, u, v, depth = pix[order], tri[order], t[order], u[order], v[order], depth[order]
-        first = np.r_[True, pix[1:] != pix[:-1]]
+        first = _smallest_per_pixel(n, pix, depth, tri)
         pix, tri, t, u, v, depth = pix[first], tri[first], t[first], u[first], v[first], depth[first]
         better = (depth < best_depth[pix]) | ((depth == best_depth[pix]) & (tri < best_k[pix]))
         pp = pix[better]
         best_t[pp], best_k[pp] = t_shift[pp] + t[better], tri[better]
         best_u[pp], best_v[pp] = u[better], v[better]
         best_depth[pp] = depth[better]
+        z = z_start[pp] + best_t[pp] * z_rate[pp]
+        deepest[pp] = z + (slack + 1e-9 * np.abs(z))
     found = np.flatnonzero(np.isfinite(best_t))
     if not len(found):
         return None
     return found, best_t[found], best_k[found], best_u[found], best_v[found]
 
 
+def _smallest_per_pixel(n, pix, depth, tri):
+    """Of (pixel, triangle) hits, the one each pixel keeps: the smallest depth, and of those the
+    lowest triangle index (a mask; ``pix`` in [0, n), each (pixel, triangle) once).  Two
+    per-pixel minima instead of a sort: linear in the hits."""
+    least = np.full(n, np.inf)
+    np.minimum.at(least, pix, depth)
+    tied = np.flatnonzero(depth == least[pix])
+    lowest = np.full(n, np.iinfo(np.int64).max)
+    np.minimum.at(lowest, pix[tied], tri[tied])
+    keep = np.zeros(len(pix), bool)
+    keep[tied[tri[tied] == lowest[pix[tied]]]] = True
+    return keep
+
+
 def _triangle_rectangles(view, item):
     """Each triangle projected onto the image: the pixel columns and rows [x0, x1) × [y0, y1) whose
     centres its projection may contain (a ray through a pixel centre meets the triangle only if
     the centre lies in the triangle's projection).  A triangle reaching behind the start plane of
-    a perspective view gets the whole image; one wholly nearer than the near plane, none."""
+    a perspective view gets the whole image; one wholly nearer than the near plane, none.  Also
+    each triangle's nearest view depth (the least of its corners')."""
     geo = item.geometry
     pv = view.projection @ view.view_matrix
     w, h = int(view.width), int(view.height)
@@ -233,13 +286,13 @@ def _triangle_rectangles(view, item):
     x0, x1 = np.nan_to_num(x0, nan=0), np.nan_to_num(x1, nan=w)
     y0, y1 = np.nan_to_num(y0, nan=0), np.nan_to_num(y1, nan=h)
     return (np.clip(x0, 0, w).astype(np.int64), np.clip(x1, 0, w).astype(np.int64),
-            np.clip(y0, 0, h).astype(np.int64), np.clip(y1, 0, h).astype(np.int64))
+            np.clip(y0, 0, h).astype(np.int64), np.clip(y1, 0, h).astype(np.int64), depth.min(axis=0))
 
 
-def _volume_hits(view, item, mode, progress=None):
-    """For one object in a bounding-volume mode ("sphere", "box"), tile by tile over the pixels
-    its volume may cover: the pixels hit and the points (object space) where their rays meet it,
-    as the single ray's ``picking.item_hit`` finds them.  Yields (pixels, points) per tile."""
+def _volume_tiles(view, item, mode):
+    """``_object_tiles`` in a bounding-volume mode ("sphere", "box"): per tile the pixels hit,
+    -1 for their polygons and the distances to where their rays meet the volume, as the single
+    ray's ``picking.item_hit`` finds them."""
     geo = item.geometry
     if mode == "sphere":  # the pixels inside the projection of the sphere's own box
         lo, hi = geo.sphere_centre - geo.sphere_radius, geo.sphere_centre + geo.sphere_radius
@@ -247,19 +300,20 @@ def _volume_hits(view, item, mode, progress=None):
         lo, hi = geo.box_min, geo.box_max
     bx0, bx1, by0, by1 = (int(v[0]) for v in _rectangles(view, item, lo[None], hi[None]))
     if bx1 <= bx0 or by1 <= by0:
-        return
-    tiles = list(_tiles(bx0, bx1, by0, by1))
-    for done, tile in enumerate(tiles):
+        return []
+
+    def tile_hits(tile):
         pixels, xs, ys = _tile_pixels(tile, int(view.width))
         origins, directions = pixel_rays(view, xs, ys)
         s = rays.transform_points(item.inverse_world, origins)   # step 3, for the tile's rays
         d = rays.transform_vectors(item.inverse_world, directions)
         t, p = volume_point(s, d, geo, mode)
-        found = np.isfinite(t)
-        if progress:
-            progress(done + 1, len(tiles))
-        if found.any():
-            yield pixels[found], p[found]
+        found = np.flatnonzero(np.isfinite(t))
+        if not len(found):
+            return None
+        return pixels[found], np.full(len(found), -1, dtype=np.int32), _distances(item, p[found], origins[found])
+
+    return [functools.partial(tile_hits, tile) for tile in _tiles(bx0, bx1, by0, by1)]
 
 
 def pick_map(items, view, progress=None, mode="exact"):
@@ -280,28 +334,25 @@ def _pick_map(scene, view, progress, mode):
     poly = np.full(w * h, -1, dtype=np.int32)
     dist = np.full(w * h, np.inf)
     empty = scene.empty
+
     for i, item in enumerate(scene.items):
         if empty[i]:
             continue
-        geo = item.geometry
-        report = (lambda done, total, i=i: progress(i, len(scene.items), done, total)) if progress else None
-        if mode == "exact":
-            for pixels, _t, k, u, v in _object_hits(view, item, report):
-                p = triangles.barycentric_point(geo.tri_a[k], geo.tri_b[k], geo.tri_c[k], u, v)
-                _merge(obj, poly, dist, i, pixels, p, geo.polygon[k], item, view)
-        else:
-            for pixels, p in _volume_hits(view, item, mode, report):
-                _merge(obj, poly, dist, i, pixels, p, np.full(len(pixels), -1, dtype=np.int32), item, view)
+        jobs = _object_tiles(view, item) if mode == "exact" else _volume_tiles(view, item, mode)
+        for done, job in enumerate(jobs, 1):
+            found = job()
+            if found is not None:
+                _merge(obj, poly, dist, i, *found)
+            if progress:
+                progress(i, len(scene.items), done, len(jobs))
     shape = (h, w)
     return obj.reshape(shape), poly.reshape(shape), dist.reshape(shape), scene.items
 
 
-def _merge(obj, poly, dist, i, pixels, p, polygons, item, view):
-    """Object i's hits at ``pixels`` (points ``p`` in its space) into the image: where they are
-    nearer than what the pixel has (of equal distances the first object keeps it, as the single
-    ray's ``hits_along`` orders them)."""
-    origins, _ = pixel_rays(view, pixels % int(view.width), pixels // int(view.width))
-    dd = distance(rays.transform_points(item.matrix_world, p), origins)
+def _merge(obj, poly, dist, i, pixels, polygons, dd):
+    """Object i's hits at ``pixels`` (their polygons, their distances ``dd``) into the image:
+    where they are nearer than what the pixel has (the objects are merged in index order, and of
+    equal distances the first object keeps it, as the single ray's ``hits_along`` orders them)."""
     closer = dd < dist[pixels]
     sel = pixels[closer]
     obj[sel], poly[sel], dist[sel] = i, polygons[closer], dd[closer]

@@ -97,6 +97,70 @@ def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
     assert hits > 500
 
 
+def test_pick_map_nearest_first_answers_as_every_triangle(pb, clean_scene, monkeypatch):
+    """The pick map solves a tile's triangles nearest first and a pixel with a hit no longer
+    takes those wholly behind it.  One mesh: a coarse plane steep to the view (its big triangles
+    come first, by their nearest corners, and are hit far behind them), a fine plane 0.001 in front
+    of it (small triangles that come later and must still win) and a closed sphere (its back is
+    behind every hit on its front); a second object on that mesh at the same place (hits at equal
+    distances, decided as the single ray decides them).  In an image of several tiles every pixel is the
+    single ray's answer, and far fewer (pixel, triangle) pairs are solved than are made."""
+    from mathutils import Euler, Vector
+    batch = pb.addon.batch
+    turn = (0.15, 0.0, 0.2)  # nearly level, seen from just above it: steep to the view
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=4, radius=1.5, location=(1.5, 0.0, 0.5))
+    body = bpy.context.object
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=3, y_subdivisions=3, size=7.0, rotation=turn)
+    coarse = bpy.context.object
+    normal = Euler(turn).to_matrix() @ Vector((0.0, 0.0, 1.0))
+    eye = Vector((0.5, -9.0, 1.5))
+    front = normal if normal.dot(eye) > 0 else -normal  # toward the camera
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=60, y_subdivisions=60, size=7.0, rotation=turn,
+                                    location=0.001 * front)
+    body.select_set(True)
+    coarse.select_set(True)
+    bpy.context.view_layer.objects.active = body
+    bpy.ops.object.join()
+    assert len(bpy.context.scene.objects) == 1
+    twin = bpy.data.objects.new("Twin", body.data)
+    bpy.context.scene.collection.objects.link(twin)
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    bpy.context.scene.collection.objects.link(cam)
+    cam.location, cam.rotation_euler = eye, (1.45, 0.0, 0.05)
+    bpy.context.view_layer.update()
+    w, h = batch.TILE + 40, 60
+    view = pb.addon.blender.views.view_from_camera(bpy.context.scene, cam, w, h)
+    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    counts = {"made": 0, "solved": 0}
+    pairs, solve = batch._pairs, batch.triangles.ray_triangles
+
+    def counted_pairs(*args):
+        out = pairs(*args)
+        counts["made"] += len(out[0])
+        return out
+
+    def counted_solve(s, *args):
+        counts["solved"] += len(s)
+        return solve(s, *args)
+    monkeypatch.setattr(batch, "_pairs", counted_pairs)
+    monkeypatch.setattr(batch.triangles, "ray_triangles", counted_solve)
+    obj, poly, depth, picked = batch.pick_map(items, view)
+    monkeypatch.undo()
+    seen = set()
+    for row in range(h):
+        for col in range(w):
+            o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
+            hit, _ = pb.addon.picking.pick(items, o, d)
+            if hit is None:
+                assert obj[row, col] == -1 and poly[row, col] == -1 and depth[row, col] == np.inf
+                continue
+            seen.add(hit.item.name)
+            assert picked[obj[row, col]] is hit.item, (row, col)
+            assert poly[row, col] == hit.polygon and depth[row, col] == hit.distance, (row, col)
+    assert body.name in seen
+    assert counts["solved"] < 0.8 * counts["made"], counts  # (it is 0.725 here)
+
+
 def test_cache_follows_the_depsgraph(pb, rng):
     """Moving an object or the view reuses the object-space caches; editing a mesh or its
     modifiers rebuilds only that object's; deleted objects and file loads free theirs."""
