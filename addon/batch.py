@@ -124,6 +124,7 @@ def _object_tiles(view, item):
                     + abs(forward[3]) + abs(float(view.near))
                     + float(np.abs(item.matrix_world[:3, :3]).max()) * geo.sphere_radius)
     bins, starts = _bin_by_tile(tris, x0, x1, y0, y1, width, int(view.height))
+    terms = triangles.triangle_terms(geo.tri_a, geo.tri_b, geo.tri_c)  # (what no ray changes, once)
 
     def tile_hits(tile, in_tile):
         pixels, xs, ys = _tile_pixels(tile, width)
@@ -131,9 +132,9 @@ def _object_tiles(view, item):
         s = rays.transform_points(item.inverse_world, origins)   # step 3, for the tile's rays
         d = rays.transform_vectors(item.inverse_world, directions)
         # step 5 from a start near the geometry, as clusters.nearest solves it for the single ray
-        t_shift, s_near = rays.start_near(s, d, geo.sphere_centre)
+        t_shift, s_near = rays.start_near(s, d, geo.sphere_centre)   # (as ray_volumes writes them)
         z_start, z_rate = dot3(origins, forward[:3]) + forward[3], dot3(directions, forward[:3])
-        found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), geo, s_near, d, t_shift,
+        found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), geo, terms, s_near, d, t_shift,
                                    (nearest, z_start, z_rate, slack))
         if found is None:
             return None
@@ -141,8 +142,8 @@ def _object_tiles(view, item):
         # the object's own volumes (step 4), as PickScene.bounds_t tests them for the single ray,
         # for the rays that hit a triangle (a ray its volumes stop never reaches the triangles;
         # each ray's test is its own, so testing only these answers as testing them all)
-        t_sphere, t_box = bounds.ray_volumes(s[local], d[local], geo.sphere_centre, geo.sphere_radius,
-                                             geo.box_min, geo.box_max)
+        t_sphere, t_box = bounds.volumes_from_near(t_shift[local], s_near[local], d[local], geo.sphere_centre,
+                                                   geo.sphere_radius, geo.box_min, geo.box_max)
         passed = np.isfinite(t_sphere) & np.isfinite(t_box)
         if not passed.all():
             local, k, u, v = local[passed], k[passed], u[passed], v[passed]
@@ -185,10 +186,11 @@ def _bin_by_tile(tris, x0, x1, y0, y1, width, height):
     return tri[order], starts
 
 
-def _nearest_per_pixel(tile, tris, rects, geo, s_near, d, t_shift, depths):
+def _nearest_per_pixel(tile, tris, rects, geo, terms, s_near, d, t_shift, depths):
     """The nearest triangle hit at each pixel of ``tile`` among triangles ``tris`` (their image
     rectangles ``rects``), as ``triangles.nearest_hit`` orders hits: (local pixels, t, k, u, v),
-    or None.  s_near, d, t_shift: the tile's rays in the object's space, per local pixel.
+    or None.  ``terms``: ``triangles.triangle_terms`` of the geometry's triangles.  s_near, d,
+    t_shift: the tile's rays in the object's space, per local pixel.
 
     ``tris`` come nearest first and are solved in chunks: ``depths`` = (each triangle's nearest
     view depth, each pixel's ray's view depth at t = 0 and its rate per t, a rounding slack).  A
@@ -196,6 +198,7 @@ def _nearest_per_pixel(tile, tris, rects, geo, s_near, d, t_shift, depths):
     point is deeper than the hit cannot be hit nearer), so the back of a closed mesh is mostly
     never solved; what the slack keeps is solved and loses."""
     nearest, z_start, z_rate, slack = depths
+    s_cols, d_cols = (tuple(np.ascontiguousarray(x[:, k]) for k in range(3)) for x in (s_near, d))
     tx0, tx1, ty0, ty1 = tile
     tw = tx1 - tx0
     x0, x1, y0, y1 = (np.clip(r[tris], lo, hi) - lo for r, lo, hi in zip(rects, (tx0, tx0, ty0, ty0),
@@ -215,13 +218,13 @@ def _nearest_per_pixel(tile, tris, rects, geo, s_near, d, t_shift, depths):
         tri = tris[which]
         keep = nearest[tri] <= deepest[pix]
         pix, tri = pix[keep], tri[keep]
-        a, b, c = geo.tri_a[tri], geo.tri_b[tri], geo.tri_c[tri]
-        t, u, v = triangles.ray_triangles(s_near[pix], d[pix], a, b, c, -t_shift[pix])
+        t, u, v = triangles.ray_triangle_terms(tuple(x[pix] for x in s_cols), tuple(x[pix] for x in d_cols),
+                                               terms.take(tri), -t_shift[pix])
         hit = np.isfinite(t)
         pix, tri, t, u, v = pix[hit], tri[hit], t[hit], u[hit], v[hit]
         if not len(pix):
             continue
-        depth = triangles.depth_along(d[pix], a[hit], b[hit], c[hit], u, v)
+        depth = triangles.depth_along(d[pix], geo.tri_a[tri], geo.tri_b[tri], geo.tri_c[tri], u, v)
         # per pixel the smallest (depth, index), as triangles.nearest_hit orders them, merged
         # with what it had
         first = _smallest_per_pixel(n, pix, depth, tri)

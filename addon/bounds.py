@@ -171,6 +171,12 @@ def ray_volumes(s, d, centre, radius, lo, hi, mode="exact"):
     rays' start near the sphere's centre (``rays.start_near``), so that a small volume seen from
     far keeps its digits; returns t along the rays as given."""
     t_shift, near = rays.start_near(s, d, centre)
+    return volumes_from_near(t_shift, near, d, centre, radius, lo, hi, mode)
+
+
+def volumes_from_near(t_shift, near, d, centre, radius, lo, hi, mode="exact"):
+    """``ray_volumes`` for rays already written from their start near ``centre``
+    (``rays.start_near``'s (t_shift, near)): the same numbers."""
     zero = np.zeros(np.shape(t_shift))
     with np.errstate(over="ignore", invalid="ignore"):
         t_sphere = ray_sphere(near, d, centre, radius, -t_shift) + t_shift if mode != "box" else zero

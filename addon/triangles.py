@@ -17,6 +17,8 @@ u + v ≤ 1", and among the hits "choose the point with the smallest positive t"
 ray casts the test is two-sided: the sign of |d A B| (which side the ray comes from) is not used.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .rays import start_near
@@ -29,28 +31,57 @@ PARALLEL_EPS = 1e-12
 
 
 def _columns(x):
-    """The x, y, z columns of (..., 3) values as three float64 arrays."""
+    """The x, y, z columns of (..., 3) values as three float64 arrays (a tuple of three columns
+    is taken as it is)."""
+    if isinstance(x, tuple):
+        return x
     x = np.asarray(x)
     return tuple(np.asarray(x[..., k], dtype=np.float64) for k in range(3))
 
 
-def _cramer(s, d, a, b, c):
-    """The determinants, coordinate by coordinate (three arrays a vector: no (…, 3) temporaries,
-    no strided access), and |A|²|B|² for the parallel test."""
-    sx, sy, sz = _columns(s)
-    dx, dy, dz = _columns(d)
+@dataclass(frozen=True)
+class TriangleTerms:
+    """What Cramer's rule needs of triangles that no ray changes, column by column (float64):
+    A = c − a, B = c − b, A × B, c and |A|²|B|² (for the parallel test).  Made once for many rays
+    (the pick map's), or for one ray's triangles; either way the same numbers."""
+    A: tuple
+    B: tuple
+    n: tuple
+    c: tuple
+    ab2: np.ndarray
+
+    def take(self, k):
+        """The terms of triangles ``k`` (indices), in that order."""
+        return TriangleTerms(*(tuple(x[k] for x in xs) for xs in (self.A, self.B, self.n, self.c)), self.ab2[k])
+
+
+def triangle_terms(a, b, c):
+    """``TriangleTerms`` of triangles <a, b, c> ((T, 3), float32 or float64)."""
     ax, ay, az = _columns(a)
     bx, by, bz = _columns(b)
     cx, cy, cz = _columns(c)
     Ax, Ay, Az = cx - ax, cy - ay, cz - az          # A = c − a
     Bx, By, Bz = cx - bx, cy - by, cz - bz          # B = c − b
-    Sx, Sy, Sz = cx - sx, cy - sy, cz - sz          # S = c − s
     nx, ny, nz = Ay * Bz - Az * By, Az * Bx - Ax * Bz, Ax * By - Ay * Bx      # A × B
+    ab2 = (Ax * Ax + Ay * Ay + Az * Az) * (Bx * Bx + By * By + Bz * Bz)
+    return TriangleTerms((Ax, Ay, Az), (Bx, By, Bz), (nx, ny, nz), (cx, cy, cz), ab2)
+
+
+def _cramer(s, d, terms):
+    """The determinants, coordinate by coordinate (three arrays a vector: no (…, 3) temporaries,
+    no strided access), and |A|²|B|²|d|² for the parallel test."""
+    sx, sy, sz = _columns(s)
+    dx, dy, dz = _columns(d)
+    Ax, Ay, Az = terms.A
+    Bx, By, Bz = terms.B
+    nx, ny, nz = terms.n
+    cx, cy, cz = terms.c
+    Sx, Sy, Sz = cx - sx, cy - sy, cz - sz          # S = c − s
     det = nx * dx + ny * dy + nz * dz                                          # |d A B| = d · (A × B)
     det_t = Sx * nx + Sy * ny + Sz * nz                                        # |S A B| = S · (A × B)
     det_u = (Sy * Bz - Sz * By) * dx + (Sz * Bx - Sx * Bz) * dy + (Sx * By - Sy * Bx) * dz  # d · (S × B)
     det_v = (Ay * Sz - Az * Sy) * dx + (Az * Sx - Ax * Sz) * dy + (Ax * Sy - Ay * Sx) * dz  # d · (A × S)
-    norms = (Ax * Ax + Ay * Ay + Az * Az) * (Bx * Bx + By * By + Bz * Bz) * (dx * dx + dy * dy + dz * dz)
+    norms = terms.ab2 * (dx * dx + dy * dy + dz * dz)
     return det, det_t, det_u, det_v, norms
 
 
@@ -62,7 +93,7 @@ def cramer_determinants(s, d, a, b, c):
     det = |d A B|, det_t = |S A B|, det_u = |d S B|, det_v = |d A S|
     (each 3 × 3 determinant of columns x, y, z as the triple product x · (y × z)).
     """
-    return _cramer(s, d, a, b, c)[:4]
+    return _cramer(s, d, triangle_terms(a, b, c))[:4]
 
 
 def ray_triangles(s, d, a, b, c, t_min=0.0):
@@ -73,7 +104,13 @@ def ray_triangles(s, d, a, b, c, t_min=0.0):
     u + v ≤ 1 and t > ``t_min`` (0: "the smallest positive t"; −t_shift for ``rays.start_near``).
     Barycentric weights of the hit point p = u a + v b + w c are (u, v, 1 − u − v).
     """
-    det, det_t, det_u, det_v, norms = _cramer(s, d, a, b, c)
+    return ray_triangle_terms(s, d, triangle_terms(a, b, c), t_min)
+
+
+def ray_triangle_terms(s, d, terms, t_min=0.0):
+    """``ray_triangles`` against triangles given by their ``TriangleTerms`` (s and d may also be
+    tuples of their three columns)."""
+    det, det_t, det_u, det_v, norms = _cramer(s, d, terms)
     with np.errstate(divide="ignore", invalid="ignore"):
         solvable = np.abs(det) > PARALLEL_EPS * np.sqrt(norms)
         inv = np.where(solvable, 1.0 / np.where(solvable, det, 1.0), 0.0)

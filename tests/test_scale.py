@@ -132,7 +132,7 @@ def test_pick_map_nearest_first_answers_as_every_triangle(pb, clean_scene, monke
     view = pb.addon.blender.views.view_from_camera(bpy.context.scene, cam, w, h)
     items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
     counts = {"made": 0, "solved": 0}
-    pairs, solve = batch._pairs, batch.triangles.ray_triangles
+    pairs, solve = batch._pairs, batch.triangles.ray_triangle_terms
 
     def counted_pairs(*args):
         out = pairs(*args)
@@ -140,10 +140,10 @@ def test_pick_map_nearest_first_answers_as_every_triangle(pb, clean_scene, monke
         return out
 
     def counted_solve(s, *args):
-        counts["solved"] += len(s)
+        counts["solved"] += len(s[0])
         return solve(s, *args)
     monkeypatch.setattr(batch, "_pairs", counted_pairs)
-    monkeypatch.setattr(batch.triangles, "ray_triangles", counted_solve)
+    monkeypatch.setattr(batch.triangles, "ray_triangle_terms", counted_solve)
     obj, poly, depth, picked = batch.pick_map(items, view)
     monkeypatch.undo()
     seen = set()
