@@ -263,17 +263,20 @@ def _triangle_rectangles(view, item):
     a perspective view gets the whole image; one wholly nearer than the near plane, none.  Also
     each triangle's nearest view depth (the least of its corners')."""
     geo = item.geometry
-    pv = view.projection @ view.view_matrix
+    # object space straight to clip space and to view depth: one 4 × 4 each, row by row on the
+    # coordinate columns (the rectangles' slack and the depths' are far above its rounding)
+    pvm = view.projection @ view.view_matrix @ item.matrix_world
+    vm = -(view.view_matrix @ item.matrix_world)[2]
     w, h = int(view.width), int(view.height)
     xs, ys, ws, depth = [], [], [], []
     for tri in (geo.tri_a, geo.tri_b, geo.tri_c):
-        p = rays.transform_points(item.matrix_world, tri.astype(np.float64))
-        clip = [dot3(p, pv[k, :3]) + pv[k, 3] for k in (0, 1, 3)]
+        px, py, pz = (tri[:, k].astype(np.float64) for k in range(3))
+        cx, cy, cw = (px * r[0] + py * r[1] + pz * r[2] + r[3] for r in (pvm[0], pvm[1], pvm[3]))
         with np.errstate(divide="ignore", invalid="ignore"):
-            xs.append((clip[0] / clip[2] + 1.0) * w / 2.0)
-            ys.append((1.0 - clip[1] / clip[2]) * h / 2.0)
-        ws.append(clip[2])
-        depth.append(-(dot3(p, view.view_matrix[2, :3]) + view.view_matrix[2, 3]))
+            xs.append((cx / cw + 1.0) * (w / 2.0))
+            ys.append((1.0 - cy / cw) * (h / 2.0))
+        ws.append(cw)
+        depth.append(px * vm[0] + py * vm[1] + pz * vm[2] + vm[3])
     xs, ys, ws, depth = np.array(xs), np.array(ys), np.array(ws), np.array(depth)
     eps = 1e-3  # pixels: far more than the projection's round-off
     x0 = np.ceil(xs.min(axis=0) - 0.5 - eps)
