@@ -54,12 +54,15 @@ SELECTION_ITEMS = [
 
 class Pick:
     """A pick's outcome: ``obj`` (the object selected by it, or None), ``hit``, and what it did to the
-    selection: ``action`` (a ``SELECTION_ITEMS`` key) on ``target`` (the object clicked, or None)."""
+    selection: ``action`` (a ``SELECTION_ITEMS`` key) on ``target`` (the object clicked, or None).
+    ``done``: whether Blender's click-select would count the click as done (an undo step): an
+    object under the mouse, even one already selected ("so undo pushes are predictable", as
+    view3d.select has it), or a click on nothing that deselected something."""
 
-    __slots__ = ("obj", "hit", "action", "target")
+    __slots__ = ("obj", "hit", "action", "target", "done")
 
-    def __init__(self, obj, hit, action, target):
-        self.obj, self.hit, self.action, self.target = obj, hit, action, target
+    def __init__(self, obj, hit, action, target, done=True):
+        self.obj, self.hit, self.action, self.target, self.done = obj, hit, action, target, done
 
     def __iter__(self):  # obj, hit = pick_at(...)
         return iter((self.obj, self.hit))
@@ -134,9 +137,10 @@ def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle=
     if not targets:
         PickState.same_spot = False
         action = "KEEP" if (extend or deselect) else "CLEAR"
+        done = action == "CLEAR" and bool(context.selected_objects)
         apply_selection(context, action, None)
         overlay.show_pick(context, None)
-        return Pick(None, None, action, None)
+        return Pick(None, None, action, None, done)
     k = 0
     PickState.same_spot = near_last and active in targets and not (extend or deselect)
     if PickState.same_spot:
@@ -185,12 +189,14 @@ class PICKBALL_OT_pick(bpy.types.Operator):
         if view_of(context) is None:
             self.report({"ERROR"}, "Pickball Pick runs in a 3D viewport")
             return {"CANCELLED"}
-        obj, hit = pick_at(context, self.x, self.y, extend=self.extend, deselect=self.deselect, mode=self.mode)
+        picked = pick_at(context, self.x, self.y, extend=self.extend, deselect=self.deselect, mode=self.mode)
+        hit = picked.hit
         if hit is None:
             self.report({"INFO"}, "Nothing under the mouse")
         else:
             self.report({"INFO"}, f"Picked {selection_target(hit).name} at {np.round(hit.location, 4).tolist()}")
-        return {"FINISHED"}
+        # as view3d.select: nothing under the mouse and nothing deselected is no undo step
+        return {"FINISHED"} if picked.done else {"CANCELLED"}
 
 
 classes = (PICKBALL_OT_pick,)

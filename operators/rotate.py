@@ -327,8 +327,8 @@ class PICKBALL_OT_arcball_rotate(bpy.types.Operator):
                                   cycle="keep")
             self.record_pick(picked)
             obj, hit = picked
-            if obj is None or event.ctrl:
-                return {"FINISHED"}  # a click on nothing, or a deselect: the pick was all
+            if obj is None or event.ctrl:  # a click on nothing, or a deselect: the pick was all
+                return {"FINISHED"} if picked.done else {"CANCELLED"}  # (as pickball.pick)
         else:  # the menu or F3 search: turn the active object
             obj, hit = context.active_object, None
             if obj is None or not obj.select_get():

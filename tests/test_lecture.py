@@ -289,7 +289,9 @@ def test_live_viewport_near_plane_is_view3d_utils(pb):
             rv3d = area.spaces.active.region_3d
             x, y = region.width // 3, region.height // 2
             with bpy.context.temp_override(screen=screen, area=area, region=region):
-                assert bpy.ops.pickball.pick(x=x, y=y) == {"FINISHED"}
+                # (a click on nothing with nothing to deselect is no undo step: CANCELLED; the
+                # lecture draws its ray all the same)
+                assert bpy.ops.pickball.pick(x=x, y=y) in ({"FINISHED"}, {"CANCELLED"})
             report = reports.last_pick()
             assert not callable(reports._last["pick"])  # with the lecture on, made with the pick
             marks = marks_of.pick_marks(report)

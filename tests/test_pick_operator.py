@@ -60,9 +60,16 @@ def test_click_select_shift_ctrl_nothing_and_cycling(pb, viewport):
     cube.select_set(True)
     click(viewport, xy[0] + 1, xy[1] + 1, deselect=True)
     assert selected() == ["Aside"]
-    # a click on nothing: deselect all
-    click(viewport, 2, 2)
+    # a click on nothing: deselect all (an undo step); again, or with Shift, nothing is left to
+    # change: no undo step (CANCELLED), as view3d.select returns then
+    assert click(viewport, 2, 2) == {"FINISHED"}
     assert selected() == []
+    assert click(viewport, 2, 2) == {"CANCELLED"}
+    assert click(viewport, 2, 2, extend=True) == {"CANCELLED"}
+    # an object under the mouse is an undo step even when it is selected already ("so undo
+    # pushes are predictable", view3d.select's comment says)
+    assert click(viewport, *xy) == {"FINISHED"} and selected() == ["Cube"]
+    assert click(viewport, xy[0] + 20, xy[1] + 10) == {"FINISHED"} and selected() == ["Cube"]
 
 
 def test_pick_outside_a_viewport_reports_and_cancels(pb, clean_scene):

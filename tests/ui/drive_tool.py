@@ -46,9 +46,10 @@ far) and has one method per scenario, each a generator that ``uiloop.Loop`` runs
                           Pickball button has its own icon (the hit colour in it), not Rotate's
     select_rules          on each of five pixels (cube, sphere, a filled curve, a collection
                           instance, the backdrop), what pickball.pick selects is what view3d.select
-                          selects: as drawn; meshes, curves, empties not selectable or hidden; the
-                          cube's hide_select; local view; the clipping region (Alt+B) cutting the
-                          cube's front half, the cube away, the sphere away
+                          selects, and it finishes (an undo step) when view3d.select does: as
+                          drawn; meshes, curves, empties not selectable or hidden; the cube's
+                          hide_select; local view; the clipping region (Alt+B) cutting the cube's
+                          front half, the cube away, the sphere away
     redo_and_repeat       a drag, then Adjust Last Operation: the properties are the turn; 30 typed
                           into the panel's Angle re-applies from before the drag; Shift+R repeats it
                           exactly; each one undo step; execute() with the drag's properties gives
@@ -1311,7 +1312,8 @@ class Driver:
 
     def compare_select(self, pixels):
         """At each region pixel: what Blender's view3d.select selects, and what pickball.pick does,
-        each from nothing selected and no active object (no cycling)."""
+        each from nothing selected and no active object (no cycling), and whether each counts the
+        click as done (FINISHED: an undo step; a click on nothing that deselects nothing is not)."""
         pick_state = sys.modules[MODULE + ".operators.pick"].PickState
         out = {}
         for name, px in pixels.items():
@@ -1323,18 +1325,19 @@ class Driver:
                 pick_state.last = None
                 with bpy.context.temp_override(**self.override()):
                     if op == "view3d":
-                        bpy.ops.view3d.select(location=(int(px.x), int(px.y)))
+                        result = bpy.ops.view3d.select(location=(int(px.x), int(px.y)))
                     else:
-                        bpy.ops.pickball.pick(x=int(px.x), y=int(px.y))
-                answers.append(selected())
+                        result = bpy.ops.pickball.pick(x=int(px.x), y=int(px.y))
+                answers.append((selected(), "FINISHED" in result))
             out[name] = answers
         return out
 
     def select_rules(self):
         """What a click selects is what Blender's own click-select (view3d.select) selects on the same
-        pixel, pixel by pixel: as drawn; with the Selectable or Visibility toggle of meshes, curves,
-        empties off; an object's hide_select; local view; the clipping region (Alt+B) cutting the
-        cube's front half, the cube away, and a side plane."""
+        pixel, pixel by pixel, and it is an undo step when Blender's is (FINISHED): as drawn; with
+        the Selectable or Visibility toggle of meshes, curves, empties off; an object's
+        hide_select; local view; the clipping region (Alt+B) cutting the cube's front half, the
+        cube away, and a side plane."""
         scene, space, rv3d = bpy.context.scene, self.area.spaces.active, self.rv3d
         cube, sphere = self.cube, self.sphere
         tools_w = next(r.width for r in self.area.regions if r.type == 'TOOLS')
@@ -1423,6 +1426,7 @@ class Driver:
                    ("clipped to the cube's back half", *clip((*d, -d.dot(centre)))),
                    ("clipped beyond the cube", *clip((*d, -d.dot(far)))),
                    ("clipped to x < 1.5", *clip((-1.0, 0.0, 0.0, 1.5)))]
+        nothing = set()  # the pixels where some configuration selects nothing
         yield from self.redraw(2)
         for name, on, off in configs:
             on()
@@ -1433,9 +1437,13 @@ class Driver:
             off()
             yield from self.redraw(1)
             wrong = {k: v for k, v in answers.items() if v[0] != v[1]}
-            self.check(f"select: {name}: a click selects what view3d.select selects, on each pixel",
-                       not wrong and (name != "as drawn" or answers["cube"][0] == ["Cube"]),
+            self.check(f"select: {name}: a click selects what view3d.select selects, on each pixel, and "
+                       "finishes (an undo step) when it does",
+                       not wrong and (name != "as drawn" or answers["cube"][0] == (["Cube"], True)),
                        "; ".join(f"{k}: Blender {v[0]}, Pickball {v[1]}" for k, v in answers.items()))
+            nothing.update(k for k, v in answers.items() if not v[0][0])
+        self.check("select: some clicks select nothing (each, from nothing selected: no undo step)",
+                   len(nothing) >= 2, f"pixels that selected nothing somewhere: {sorted(nothing)}")
         self.check("select: the toggles, hide_select, local view and clipping are off again",
                    space.show_object_select_mesh and not rv3d.use_clip_planes and space.local_view is None
                    and not cube.hide_select, f"local view {space.local_view}, clipping {rv3d.use_clip_planes}")
