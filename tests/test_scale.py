@@ -97,14 +97,16 @@ def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
     assert hits > 500
 
 
-def test_pick_map_nearest_first_answers_as_every_triangle(pb, clean_scene, monkeypatch):
+@pytest.mark.parametrize("lens", ["PERSP", "ORTHO"])
+def test_pick_map_nearest_first_answers_as_every_triangle(pb, clean_scene, monkeypatch, lens):
     """The pick map solves a tile's triangles nearest first and a pixel with a hit no longer
     takes those wholly behind it.  One mesh: a coarse plane steep to the view (its big triangles
     come first, by their nearest corners, and are hit far behind them), a fine plane 0.001 in front
     of it (small triangles that come later and must still win) and a closed sphere (its back is
     behind every hit on its front); a second object on that mesh at the same place (hits at equal
     distances, decided as the single ray decides them).  In an image of several tiles every pixel is the
-    single ray's answer, and far fewer (pixel, triangle) pairs are solved than are made."""
+    single ray's answer, and far fewer (pixel, triangle) pairs are solved than are made; through a
+    perspective camera and an orthographic one (their rays' depths grow alike along t)."""
     from mathutils import Euler, Vector
     batch = pb.addon.batch
     turn = (0.15, 0.0, 0.2)  # nearly level, seen from just above it: steep to the view
@@ -127,6 +129,7 @@ def test_pick_map_nearest_first_answers_as_every_triangle(pb, clean_scene, monke
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
     bpy.context.scene.collection.objects.link(cam)
     cam.location, cam.rotation_euler = eye, (1.45, 0.0, 0.05)
+    cam.data.type, cam.data.ortho_scale = lens, 9.0
     bpy.context.view_layer.update()
     w, h = batch.TILE + 40, 60
     view = pb.addon.blender.views.view_from_camera(bpy.context.scene, cam, w, h)
