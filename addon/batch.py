@@ -103,11 +103,10 @@ def _pairs(x0, x1, y0, y1, width, leaves):
 
 def _object_tiles(view, item):
     """For one object, the work of each tile its box may cover, as functions of no arguments
-    (independent of each other), each giving the
-    pixels its triangles are hit at, their polygons and the hits' distances from the rays' starts,
-    as the single ray finds them (step 3, step 4, step 5 from the start near the geometry), or
-    None.  The setup shared by the tiles (the triangles' image rectangles, binned by tile,
-    nearest first) is done here."""
+    (independent of each other), each giving the pixels its triangles are hit at, their polygons
+    and the hits' distances from the rays' starts, as the single ray finds them (step 3, step 4,
+    step 5 from the start near the geometry), or None.  The setup shared by the tiles (the
+    triangles' image rectangles, binned by tile, nearest first) is done here."""
     geo = item.geometry
     bx0, bx1, by0, by1 = (int(v[0]) for v in _rectangles(view, item, geo.box_min[None], geo.box_max[None]))
     if bx1 <= bx0 or by1 <= by0:
