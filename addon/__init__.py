@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The lecture's math, one module a step, numpy and mathutils only (never bpy):
+"""The lecture's math, one module a step, numpy and the standard library only (never bpy):
 
 ==============  ===========================================================================
 conventions     where Blender's frame (column vectors, camera −Z) meets the slides' (row, +z)
@@ -31,10 +31,12 @@ from . import (
            arcball,
            batch,
            bounds,
+           clipping,
            clusters,
            conventions,
            geometry,
            instances,
+           numinput,
            picking,
            projection,
            rays,
@@ -42,5 +44,5 @@ from . import (
            vec3,
 )
 
-__all__ = ["arcball", "batch", "bounds", "clusters", "conventions", "geometry", "instances", "picking", "projection",
-           "rays", "triangles", "vec3"]
+__all__ = ["arcball", "batch", "bounds", "clipping", "clusters", "conventions", "geometry", "instances", "numinput",
+           "picking", "projection", "rays", "triangles", "vec3"]

@@ -68,6 +68,11 @@ class InstanceTable:
     def __iter__(self):
         return (self[k] for k in range(len(self)))
 
+    def forget(self, rows):
+        """Rows whose matrices changed: their items are made again when next asked for."""
+        for r in rows:
+            self._made.pop(int(r), None)
+
     def label(self, k):
         """Row k's name in reports: "instancer/object" for an instance, else the object's."""
         inst, owner = int(self.instancer[k]), int(self.owner[k])

@@ -291,8 +291,7 @@ class PickScene:
             return False
         table = self.table
         table.entries[:, rows] = e
-        for r in rows:
-            table._made.pop(int(r), None)
+        table.forget(rows)
         ks, e = ks[kept], e[:, kept]
         if self._inverse is not None:
             self._inverse[ks] = rays.inverse_world_many(matrices[kept])[0]

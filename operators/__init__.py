@@ -1,17 +1,20 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """What the user touches, one module each: ``preferences``, the operators ``pick`` and ``rotate``
-(the modal arcball), the toolbar ``tool``, the ``overlay`` drawing, the sidebar ``panel`` and the
-``reports`` it shows, ``viewports`` (finding and redrawing 3D views), ``warmup`` (the live pick
-scene brought up to date in idle time).  Registered here in order,
-unregistered in reverse, with the handlers that end a drag when a file loads or an undo runs."""
+(the modal arcball), the toolbar ``tool`` (its icon in ``icons/``), the ``overlay`` drawing, the
+sidebar's two panels: ``lecture`` (the lecture drawn live in the viewport, step by step; its gpu
+drawing in ``lecture_draw``) and ``panel`` (the last pick's and drag's numbers, kept by
+``reports``; how both show numbers in ``display``), ``viewports`` (finding and redrawing 3D
+views), ``warmup`` (the live pick scene brought up to date in idle time).  Their classes are
+registered here in order and unregistered in reverse, with the handlers that end a drag when a
+file loads or an undo runs."""
 
 import bpy
 from bpy.app.handlers import persistent
 
 from ..addon.blender import cache
-from . import panel, pick, preferences, rotate, tool, warmup
+from . import lecture, panel, pick, preferences, rotate, tool, warmup
 
-_modules = (preferences, pick, rotate, panel)
+_modules = (preferences, pick, rotate, lecture, panel)
 
 
 @persistent

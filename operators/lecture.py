@@ -30,10 +30,8 @@ from mathutils import Vector
 from ..addon import arcball
 from ..addon.lecture import labels
 from ..addon.lecture import marks as lecture_marks
-from . import lecture_draw, overlay, reports, viewports
+from . import display, lecture_draw, overlay, reports, viewports
 
-# (``panel`` registers this module's classes with its own, and imports it: this module reaches
-# ``panel`` inside its functions)
 PROP = "pickball_show_lecture"   # on the WindowManager, per session
 STEP_PROP = "pickball_lecture_step"
 STEPS = len(lecture_marks.PICK_STEPS)
@@ -46,10 +44,13 @@ def is_on():
     return _state["on"]
 
 
-def _form(context):
-    """The form the numbers take: the report panel's switch."""
-    from . import panel
-    return "lecture" if getattr(context.window_manager, panel.PROP, True) else "blender"
+def step_drawn(context):
+    """The lecture's step drawn in the viewport now (1 to 8), or None (the lecture is off, or
+    draws the whole pick)."""
+    wm = context.window_manager
+    if not getattr(wm, PROP, False):
+        return None
+    return getattr(wm, STEP_PROP, 0) or None
 
 
 def start(context=None):
@@ -128,7 +129,7 @@ def make_report():
     if _state["on"] and reports.latest()[0] == "pick":
         bpy.context.evaluated_depsgraph_get()  # (the click changed the selection: evaluated first)
         reports.last_pick()
-        reports.form("pick", _form(bpy.context))
+        reports.form("pick", display.form(bpy.context))
         lecture_draw.changed()
         viewports.tag_redraw()
     return None
@@ -155,7 +156,7 @@ def _source():
     if kind == "pick":
         if not reports.made("pick"):
             return None  # made after the click (``make_report``): never in a draw callback
-        form = _form(context)
+        form = display.form(context)
         step = int(getattr(context.window_manager, STEP_PROP, 0))
         r, numbers = reports.last_pick(), reports.form("pick", form)
         if r is None or numbers is None:
@@ -299,7 +300,6 @@ class PICKBALL_PT_lecture(bpy.types.Panel):
                 delattr(bpy.types.WindowManager, name)
 
     def draw(self, context):
-        from . import panel
         layout = self.layout
         wm = context.window_manager
         on = bool(getattr(wm, PROP, False))
@@ -320,16 +320,16 @@ class PICKBALL_PT_lecture(bpy.types.Panel):
         if overlay.live_drag() is not None or kind == "drag":
             layout.label(text="Drawing the drag; a click: the pick", icon="ORIENTATION_GIMBAL")
             return
-        numbers = reports.form("pick", _form(context)) if kind == "pick" else None
+        numbers = reports.form("pick", display.form(context)) if kind == "pick" else None
         if numbers is None:
             layout.label(text="Pick an object with the Pickball tool", icon="INFO")
             return
         if step:
             box = layout.box()
-            box.label(text=f"Step {step}: {lecture_marks.PICK_STEPS[step - 1][1]}", icon=panel.MARK)
+            box.label(text=f"Step {step}: {lecture_marks.PICK_STEPS[step - 1][1]}", icon=display.MARK)
             col = box.column(align=True)
             col.alert = True
-            for name, value in labels.step_rows(numbers, step, panel.DIGITS):
+            for name, value in labels.step_rows(numbers, step, display.DIGITS):
                 split = col.split(factor=ROW_SPLIT)
                 split.label(text=name)
                 split.label(text=value)

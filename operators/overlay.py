@@ -8,7 +8,7 @@ only, never in the other quadrants of a quad view, another 3D view or another wi
 parts (the hit triangle, the axis) are in the scene: they are drawn in every 3D view of the
 window the action happens in, each in its own view.  A ``SpaceView3D`` draw callback runs for
 every WINDOW region of every 3D view; each one asks ``bpy.context`` which region it draws
-(``_where``) and compares it with the region and window the operator ran in.
+(``where``) and compares it with the region and window the operator ran in.
 
 Drawing is kept apart from the operators: they say what to draw (``show_pick`` with a Hit,
 ``show_drag`` with an ``ArcballDrag``); this module owns the draw handlers (``_handlers``: a name

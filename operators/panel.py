@@ -5,7 +5,7 @@ WindowManager, per session); and the operators that copy the reports to the clip
 them as Markdown.  The reports themselves are kept by ``reports``.
 
 The tab's other panel is the lecture's (``lecture.PICKBALL_PT_lecture``: the lecture drawn live
-in the viewport), registered here with this one's classes.  While it draws one step at a time,
+in the viewport, above this one).  While it draws one step at a time,
 the sections and rows of that step are highlighted here (``STEP_SECTIONS``: marked, and their
 numbers in the alert colour).
 """
@@ -16,11 +16,9 @@ import bpy
 from bpy_extras.io_utils import ExportHelper
 
 from ..addon.lecture import text as lecture_text
-from . import lecture, reports
+from . import display, lecture, reports
 
-PROP = "pickball_lecture_conventions"  # on the WindowManager: per session, never saved in a file
 MAX_PAIRS = 12        # drag pairs shown in the panel (the last ones; the Markdown has them all)
-DIGITS = 4            # significant digits in the panel (the Markdown has lecture_text.DIGITS)
 DEFAULT_CLOSED = True  # the steps' sections start closed (the hit and the drag's total open)
 
 #: The sections' titles in the panel (short: the sidebar is narrow); the Markdown has
@@ -33,7 +31,6 @@ DRAG_TITLES = ("1. The drag", "2. Pairs p_i, p_i+1", "3. The whole drag")
 #: (indices of PICK_TITLES) that hold their numbers: NDC is a row of section 4, object space and
 #: the bounding volumes are rows of each object's section.
 STEP_SECTIONS = {1: (0,), 2: (1, 2), 3: (3,), 4: (4,), 5: (5,), 6: (5,), 7: (6,), 8: (7,)}
-MARK = "RIGHTARROW"  # the icon of a highlighted section
 
 CONVENTION_ITEMS = [
     ("both", "Both", "The slides' form, then Blender's, where they differ"),
@@ -43,15 +40,15 @@ CONVENTION_ITEMS = [
 
 
 def _text(x):
-    return lecture_text.fmt(x, DIGITS)
+    return lecture_text.fmt(x, display.DIGITS)
 
 
 def _vec(x):
-    return lecture_text.vec(x, DIGITS)
+    return lecture_text.vec(x, display.DIGITS)
 
 
 def _verdict(volume):
-    return lecture_text.verdict(volume, DIGITS)
+    return lecture_text.verdict(volume, display.DIGITS)
 
 
 LABEL_FACTOR = 0.26  # the labels' share of the sidebar's width
@@ -80,7 +77,7 @@ def _matrix(layout, label, rows):
     col = layout.column(align=True)
     col.label(text=label)
     box = col.box().column(align=True)
-    for cells in lecture_text.matrix_cells(rows, DIGITS):
+    for cells in lecture_text.matrix_cells(rows, display.DIGITS):
         row = box.row(align=True)
         for text in cells:
             row.label(text=text)
@@ -91,15 +88,6 @@ def _section(layout, idname, title, closed=None, icon="NONE"):
     header, body = layout.panel(idname, default_closed=DEFAULT_CLOSED if closed is None else closed)
     header.label(text=title, icon=icon)
     return body
-
-
-def lecture_step(context):
-    """The lecture's step drawn in the viewport now (1 to 8), or None (the lecture is off, or
-    draws the whole pick)."""
-    wm = context.window_manager
-    if not getattr(wm, lecture.PROP, False):
-        return None
-    return getattr(wm, lecture.STEP_PROP, 0) or None
 
 
 def _lit(layout, on):
@@ -115,7 +103,7 @@ def _draw_pick(layout, r, form, step=None):
 
     def section(parent, idname, index, title, closed=None):
         """A step's section, marked and in the alert colour when its step is drawn."""
-        b = _section(parent, idname, title, closed, icon=MARK if index in lit else "NONE")
+        b = _section(parent, idname, title, closed, icon=display.MARK if index in lit else "NONE")
         return b if b is None else _lit(b, index in lit and step not in (5, 6))
     hit = r["hit"]
     title = f"Pick: {hit['label'] if hit else 'nothing hit'}"
@@ -270,7 +258,7 @@ class PICKBALL_PT_report(bpy.types.Panel):
 
     @classmethod
     def register(cls):  # (bpy.utils.register_class calls this first)
-        setattr(bpy.types.WindowManager, PROP, bpy.props.BoolProperty(
+        setattr(bpy.types.WindowManager, display.CONVENTIONS_PROP, bpy.props.BoolProperty(
             name="Lecture Conventions",
             description="Show the numbers in the slides' form (row vectors, camera looking down +z, "
                         "depth in [0, 1], y down) instead of Blender's (column vectors, camera "
@@ -280,16 +268,15 @@ class PICKBALL_PT_report(bpy.types.Panel):
     @classmethod
     def unregister(cls):  # (and bpy.utils.unregister_class this)
         reports.clear()
-        if hasattr(bpy.types.WindowManager, PROP):
-            delattr(bpy.types.WindowManager, PROP)
+        if hasattr(bpy.types.WindowManager, display.CONVENTIONS_PROP):
+            delattr(bpy.types.WindowManager, display.CONVENTIONS_PROP)
 
     def draw(self, context):
         layout = self.layout
         wm = context.window_manager
-        lecture = bool(getattr(wm, PROP, True))
-        form = "lecture" if lecture else "blender"
-        layout.prop(wm, PROP)
-        layout.label(text="Row vectors, +z, depth [0, 1], y down" if lecture
+        form = display.form(context)
+        layout.prop(wm, display.CONVENTIONS_PROP)
+        layout.label(text="Row vectors, +z, depth [0, 1], y down" if form == "lecture"
                      else "Column vectors, −Z, NDC z [−1, 1], y up")
         row = layout.row(align=True)
         row.enabled = bool(reports.reports())
@@ -299,7 +286,7 @@ class PICKBALL_PT_report(bpy.types.Panel):
             layout.label(text="Pick an object with the Pickball tool", icon="INFO")
             return
         if (pick := reports.form("pick", form)) is not None:
-            _draw_pick(layout, pick, form, lecture_step(context) if reports.latest()[0] == "pick" else None)
+            _draw_pick(layout, pick, form, lecture.step_drawn(context) if reports.latest()[0] == "pick" else None)
         if (drag := reports.form("drag", form)) is not None:
             _draw_drag(layout, drag, form)
 
@@ -377,4 +364,4 @@ class PICKBALL_OT_report_save(bpy.types.Operator, ExportHelper):
         return {"FINISHED"}
 
 
-classes = (PICKBALL_PT_report, PICKBALL_OT_report_copy, PICKBALL_OT_report_save, *lecture.classes)
+classes = (PICKBALL_PT_report, PICKBALL_OT_report_copy, PICKBALL_OT_report_save)

@@ -77,7 +77,7 @@ def _made(make):
     never the cause of a pick or drag failing (the failure is printed)."""
     try:
         return make()
-    except Exception:  # noqa: BLE001 -- see the docstring
+    except Exception:  # any failure: see the docstring
         traceback.print_exc()
         return None
 

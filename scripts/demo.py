@@ -67,7 +67,7 @@ def parse(argv):
 def ensure_bpy(argv):
     """Run under Blender: in this Python if it has bpy, else set up bpy 4.2 LTS and run there."""
     try:
-        import bpy  # noqa: F401
+        import bpy  # noqa: F401 -- imported only to learn whether this Python has Blender
         return
     except ImportError:
         pass

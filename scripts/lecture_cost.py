@@ -182,7 +182,7 @@ def measure():
 
 if __name__ == "__main__":
     try:
-        import bpy  # noqa: F401
+        import bpy  # noqa: F401 -- imported only to learn whether this runs inside Blender
     except ImportError:
         launch()
     else:

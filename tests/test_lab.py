@@ -324,13 +324,12 @@ def test_cramer_ratios_and_the_hit_point(pb, lab_scene):
         s, d = np.array(tri["start"]), np.array(tri["direction"])
         A, B, S = c - a, c - b, c - s
         np.testing.assert_allclose([tri["A"], tri["B"], tri["S"]], [A, B, S])
-        cols = lambda *vs: np.column_stack(vs)  # noqa: E731
-        for key, m in (("det", cols(d, A, B)), ("det_t", cols(S, A, B)), ("det_u", cols(d, S, B)),
-                       ("det_v", cols(d, A, S))):
-            assert tri[key] == pytest.approx(np.linalg.det(m), rel=1e-9, abs=1e-12)
+        for key, m in (("det", (d, A, B)), ("det_t", (S, A, B)), ("det_u", (d, S, B)),
+                       ("det_v", (d, A, S))):
+            assert tri[key] == pytest.approx(np.linalg.det(np.column_stack(m)), rel=1e-9, abs=1e-12)
         assert (tri["t"], tri["u"], tri["v"]) == (tri["det_t"] / tri["det"], tri["det_u"] / tri["det"],
                                                  tri["det_v"] / tri["det"])
-        np.testing.assert_allclose(np.linalg.solve(cols(d, A, B), S), [tri["t"], tri["u"], tri["v"]],
+        np.testing.assert_allclose(np.linalg.solve(np.column_stack((d, A, B)), S), [tri["t"], tri["u"], tri["v"]],
                                    rtol=1e-9, atol=1e-9)
         assert tri["w"] == pytest.approx(1 - tri["u"] - tri["v"]) and tri["inside"]
         assert min(tri["u"], tri["v"], tri["w"]) >= 0
@@ -627,9 +626,9 @@ class Layout:
 
 
 def draw_panel(pb, lecture):
-    panel = pb.operators.panel
+    panel, display = pb.operators.panel, pb.operators.display
     wm = bpy.context.window_manager
-    setattr(wm, panel.PROP, lecture)
+    setattr(wm, display.CONVENTIONS_PROP, lecture)
     log = []
     panel.PICKBALL_PT_report.draw(SimpleNamespace(layout=Layout(log)), SimpleNamespace(window_manager=wm))
     return log
@@ -637,6 +636,7 @@ def draw_panel(pb, lecture):
 
 def test_panel_draws_the_report_in_both_forms(pb, lab_scene, drag_setup):
     panel, reports, lecture = pb.operators.panel, pb.operators.reports, pb.addon.lecture
+    display = pb.operators.display
     reports.clear()
     assert "Pick an object with the Pickball tool" in draw_panel(pb, True)
     view, items, _ = lab_scene
@@ -658,8 +658,8 @@ def test_panel_draws_the_report_in_both_forms(pb, lab_scene, drag_setup):
         assert any(x.startswith(panel.PICK_TITLES[5] + ": ") for x in log)
         assert not [x for x in log if "nan" in x.lower()]
     form = lecture.report.lecture_form(pick)
-    assert lecture.text.fmt(form["camera"]["start"][2], panel.DIGITS) in logs[True]       # z = +n
-    assert lecture.text.fmt(pick["camera"]["start"][2], panel.DIGITS) in logs[False]      # z = −n
+    assert lecture.text.fmt(form["camera"]["start"][2], display.DIGITS) in logs[True]       # z = +n
+    assert lecture.text.fmt(pick["camera"]["start"][2], display.DIGITS) in logs[False]      # z = −n
     reports.clear()
     assert reports.reports() == []
 
@@ -764,20 +764,20 @@ def test_panel_property_and_classes_come_and_go(pb):
     disabling removes it with the panel and operators, twice over."""
     import addon_utils
     module = "bl_ext.user_default.pickball"
-    panel, reports = pb.operators.panel, pb.operators.reports
-    classes = panel.classes
+    panel, reports, display = pb.operators.panel, pb.operators.reports, pb.operators.display
+    classes = (*pb.operators.lecture.classes, *panel.classes)
     try:
         for _ in range(2):
-            assert hasattr(bpy.types.WindowManager, panel.PROP)
+            assert hasattr(bpy.types.WindowManager, display.CONVENTIONS_PROP)
             assert all(c.is_registered for c in classes)
             assert bpy.ops.pickball.report_save.idname() == "PICKBALL_OT_report_save"
             reports.remember_pick({"kind": "pick"})
             addon_utils.disable(module, default_set=True)
-            assert not hasattr(bpy.types.WindowManager, panel.PROP)
+            assert not hasattr(bpy.types.WindowManager, display.CONVENTIONS_PROP)
             assert not any(c.is_registered for c in classes)
             assert reports.reports() == []
             addon_utils.enable(module, default_set=True)
     finally:
         if module not in bpy.context.preferences.addons:
             addon_utils.enable(module, default_set=True)
-    assert getattr(bpy.context.window_manager, panel.PROP) is True
+    assert getattr(bpy.context.window_manager, display.CONVENTIONS_PROP) is True

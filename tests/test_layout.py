@@ -10,6 +10,7 @@
 """
 
 import ast
+import re
 import sys
 from pathlib import Path
 
@@ -60,10 +61,16 @@ def test_the_folders_hold_what_the_layout_says(pb):
     assert {n.split("/")[0] for n in names} <= {"__init__.py", "addon", "operators"}, names
     assert {"addon/batch.py", "addon/rays.py", "addon/lecture/report.py", "addon/lecture/teapot.py",
             "addon/blender/pickables.py", "addon/blender/drag.py", "operators/reports.py"} <= names
-    listed = pb.addon.__doc__ + pb.addon.lecture.__doc__ + pb.addon.blender.__doc__
+    tables = {"addon": pb.addon.__doc__, "addon/lecture": pb.addon.lecture.__doc__,
+              "addon/blender": pb.addon.blender.__doc__}
     for n in names:
-        if n.startswith("addon/") and not n.endswith("__init__.py"):
-            assert f"\n{Path(n).stem} " in listed, f"{n} is not in its package's table"
+        folder, stem = n.rsplit("/", 1)[0] if "/" in n else "", Path(n).stem
+        if stem == "__init__":
+            continue
+        if folder == "operators":  # its docstring names each module as ``name``
+            assert f"``{stem}``" in pb.operators.__doc__, f"{n} is not named in operators/__init__.py"
+        else:
+            assert f"\n{stem} " in tables[folder], f"{n} is not in its own package's table ({folder}/__init__.py)"
 
 
 def test_math_and_lecture_import_numpy_and_mathutils_only(pb):
@@ -104,3 +111,22 @@ def test_relative_imports_and_no_sys_path(pb):
         assert "bgl" not in {m.split(".")[0] for _, m, _ in imports(path)}, path
         for level, module, _ in imports(path):
             assert level or module.split(".")[0] not in {"addon", "operators", "pickball"}, (path, module)
+
+
+NOQA = "# " + "noqa"  # (written so that this file's own lines are not one)
+
+
+def test_every_noqa_names_its_rule_and_a_reason():
+    """ruff (``ruff.toml``: PGH004, RUF100) makes each ``noqa`` name a rule that is broken there;
+    the reason beside it is this test's: after the rule, ``--`` or a parenthesis with words."""
+    repo = Path(__file__).resolve().parents[1]
+    files = [p for p in repo.rglob("*.py") if not {".git", "__pycache__", "dist"} & set(p.parts)]
+    assert len(files) > 50
+    found = []
+    for path in files:
+        for k, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            if NOQA in line:
+                found.append(path)
+                m = re.search(NOQA + r": [A-Z]+[0-9]+(?:, [A-Z]+[0-9]+)*\s+(?:--\s*\S|\(\w)", line)
+                assert m, f"{path.relative_to(repo)}:{k}: a noqa without its reason: {line.strip()}"
+    assert found  # (the test reads the files it means to)

@@ -502,6 +502,7 @@ def test_the_panels_highlight_the_steps_numbers(pb, scene):
     form the report panel's switch says, and the report panel marks that step's section; the tool's
     header has the toggle."""
     lecture, panel, reports = pb.operators.lecture, pb.operators.panel, pb.operators.reports
+    display = pb.operators.display
     report, b = pick(pb, scene, "Sphere")
     wm = bpy.context.window_manager
     reports.remember_pick(report)
@@ -511,7 +512,7 @@ def test_the_panels_highlight_the_steps_numbers(pb, scene):
         assert log == [("prop", "pickball_show_lecture", False, "HIDE_ON")]  # off: the toggle alone
         wm.pickball_show_lecture = True
         for form_on in (True, False):
-            setattr(wm, panel.PROP, form_on)
+            setattr(wm, display.CONVENTIONS_PROP, form_on)
             for k in range(1, 9):
                 wm.pickball_lecture_step = k
                 log = draw(lecture.PICKBALL_PT_lecture, wm)
@@ -519,18 +520,18 @@ def test_the_panels_highlight_the_steps_numbers(pb, scene):
                 steps = [d for kind, idname, _, d in log if kind == "op" and idname == "pickball.lecture_step"]
                 assert steps.count(True) == 1  # the step's button pressed (and the whole pick's not)
                 if k == 1:
-                    assert pb.addon.lecture.text.fmt(report["screen"]["x_s"], panel.DIGITS) in " ".join(lit)
+                    assert pb.addon.lecture.text.fmt(report["screen"]["x_s"], display.DIGITS) in " ".join(lit)
                 if k == 3:  # the start's z: +n in the slides' form, −n in Blender's
-                    z = pb.addon.lecture.text.fmt(CLIP if form_on else -CLIP, panel.DIGITS)
+                    z = pb.addon.lecture.text.fmt(CLIP if form_on else -CLIP, display.DIGITS)
                     assert any(t.endswith(f", {z})") for t in lit), lit
                 if k == 8:
-                    assert "Sphere" in lit and pb.addon.lecture.text.fmt(report["hit"]["t"], panel.DIGITS) in lit
+                    assert "Sphere" in lit and pb.addon.lecture.text.fmt(report["hit"]["t"], display.DIGITS) in lit
                 marked = [text for kind, text, _, icon in draw(panel.PICKBALL_PT_report, wm)
-                          if kind == "label" and icon == panel.MARK]
+                          if kind == "label" and icon == display.MARK]
                 assert marked == [panel.PICK_TITLES[i] if i != 5 else marked[0]
                                   for i in panel.STEP_SECTIONS[k] if i != 3 or k != 2], (k, marked)
         wm.pickball_lecture_step = 0
-        assert not [x for x in draw(panel.PICKBALL_PT_report, wm) if x[3] == panel.MARK]
+        assert not [x for x in draw(panel.PICKBALL_PT_report, wm) if x[3] == display.MARK]
         # the tool's header: the arcball's options and the toggle
         log = []
         props = SimpleNamespace(ball="lecture", mode="exact")

@@ -110,6 +110,11 @@ class _Gather:
             self.objects.append(original)
         return k
 
+    def add_new_objects(self, originals):
+        """Objects known to be new (the view layer's, each once): their places follow on."""
+        self.objects.extend(originals)
+        self._index = None
+
     def object_slot(self, original):
         """The slot of an object's own evaluated geometry (shared by the objects showing one
         mesh as it is), cached under the object's key, read when a ray first reaches it."""
@@ -276,8 +281,7 @@ def _objects(g):
         slots = g.object_slots(originals, shows, uids[rows].tolist())
         g.add(_stored_entries(world, n)[:, rows], slots, np.arange(len(g.objects), len(g.objects) + len(rows)),
               -1, False)
-        g.objects.extend(originals)  # (each a new object: the rows are the view layer's objects, once each)
-        g._index = None
+        g.add_new_objects(originals)
     return makes_instances
 
 

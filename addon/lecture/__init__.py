@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The teaching material, numpy and mathutils only like the math it explains:
+"""The teaching material, numpy and the standard library only, like the math it explains:
 
 ==============  ===========================================================================
 report          every number of the slides for one pick or one drag, by the pipeline's own

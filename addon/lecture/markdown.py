@@ -3,8 +3,9 @@
 each with the slide's formula quoted and the step's numbers, in the slides' conventions, Blender's,
 or both side by side where they differ.
 
-``PICK_STEPS`` and ``DRAG_STEPS`` list the sections in order, each a heading and the function that
-writes it; a writer gets a ``Document``, which knows the forms to show and how to write numbers.
+``PICK_SECTIONS`` and ``DRAG_SECTIONS`` list the sections in order, each a heading and the
+function that writes it; a writer gets a ``Document``, which knows the forms to show and how to
+write numbers.  (The viewport draws the pick in steps of its own: ``marks.PICK_STEPS``.)
 """
 
 from .report import FORMS, kind_of, lecture_form
@@ -279,7 +280,7 @@ def _chosen_hit(md, r):
                + ", ".join(f"{x['label']} ({md.f(x['distance'])})" for x in r["hits"]), "")
 
 
-PICK_STEPS = (
+PICK_SECTIONS = (
     ("1. The screen point (x_s, y_s)", _screen_point),
     ("2. m11 and m22 from fovy and aspect", _m11_m22),
     ("3. The projection and viewport matrices", _matrices),
@@ -369,17 +370,17 @@ def _whole_drag(md, r):
            f"θ = {md.f(t['angle_object_degrees'])}°", "")
 
 
-DRAG_STEPS = (
+DRAG_SECTIONS = (
     ("1. The drag", _the_drag),
     ("2. Each pair of successive points p_i, p_i+1", _pairs),
     ("3. The whole drag", _whole_drag),
 )
 
-PICK_HEADINGS = tuple(heading for heading, _ in PICK_STEPS)
-DRAG_HEADINGS = tuple(heading for heading, _ in DRAG_STEPS)
+PICK_HEADINGS = tuple(heading for heading, _ in PICK_SECTIONS)
+DRAG_HEADINGS = tuple(heading for heading, _ in DRAG_SECTIONS)
 
 #: per kind of report: its title, whether a one-form document says its form, and its steps
 DOCUMENTS = {
-    "pick": (lambda r: f"# Pickball: picking step by step (mode: {r['mode']})", True, PICK_STEPS),
-    "drag": (lambda r: f"# Pickball: the arcball drag step by step ({r['ball']} ball)", False, DRAG_STEPS),
+    "pick": (lambda r: f"# Pickball: picking step by step (mode: {r['mode']})", True, PICK_SECTIONS),
+    "drag": (lambda r: f"# Pickball: the arcball drag step by step ({r['ball']} ball)", False, DRAG_SECTIONS),
 }

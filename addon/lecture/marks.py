@@ -35,6 +35,7 @@ import numpy as np
 
 from .. import rays
 from . import labels, shapes
+from .report import array, kind_of
 from .style import ARC, AXIS, BALL, FAIL, GREY, HIT, INK, NEAR, PASS, RAY, U_COL, V_COL, W_COL, tint
 
 PICK_STEPS = (
@@ -107,10 +108,6 @@ def report_view(report):
                      np.array(report["view"]["matrix"], dtype=float), sc["w"], sc["h"])
 
 
-def _arr(x):
-    return np.asarray([np.nan if v is None else v for v in x], dtype=float)
-
-
 def _loop(points):
     """Segments (pairs) round a closed polygon."""
     p = np.asarray(points, dtype=float)
@@ -134,9 +131,9 @@ class _Pick:
         self.form = numbers["conventions"]
         self.view = report_view(report)
         self.corners = shapes.near_plane(self.view)   # top-left, top-right, bottom-right, bottom-left
-        self.origin = _arr(report["world_ray"]["origin"])
-        self.direction = _arr(report["world_ray"]["direction"])
-        self.eye = _arr(report["view"]["eye"])
+        self.origin = array(report["world_ray"]["origin"])
+        self.direction = array(report["world_ray"]["direction"])
+        self.eye = array(report["view"]["eye"])
         self.t_far = self._t_far()
         self.far = self.at(self.t_far)
         order = sorted(range(len(report["objects"])), key=lambda k: not report["objects"][k]["passed"])
@@ -158,7 +155,7 @@ class _Pick:
             if obj["passed"] and obj["box"]["exit"] is not None:
                 ts.append(obj["box"]["exit"])
             m = np.array(obj["matrix_world"], dtype=float)
-            centre = rays.transform_points(m, _arr(obj["sphere"]["centre"]))
+            centre = rays.transform_points(m, array(obj["sphere"]["centre"]))
             scale = float(np.linalg.norm(m[:3, :3], axis=0).max())
             ts.append(((centre - self.origin) @ d + obj["sphere"]["radius"] * scale * math.sqrt(dd)) / dd)
         ts = [t for t in ts if t is not None and math.isfinite(t) and t > 0]
@@ -244,7 +241,7 @@ class _Pick:
                           labels.step(4, labels.world_ray(self.r["world_ray"]["origin"],
                                                           self.r["world_ray"]["direction"])), offset=(10.0, -22.0))]
         for name in ("u", "v", "n"):
-            tip = self.eye + length * _arr(axes[name])
+            tip = self.eye + length * array(axes[name])
             out += [Mark(4, f"camera axis {name}", LINES, np.array([self.eye, tip]), GREY, 2.0),
                     self.label(4, f"camera axis {name} label", tip, labels.camera_axis(name), GREY, (4.0, 4.0))]
         return out
@@ -253,7 +250,7 @@ class _Pick:
         out = []
         for obj in self.r["objects"]:
             m = np.array(obj["matrix_world"], dtype=float)
-            lo, hi = _arr(obj["box"]["min"]), _arr(obj["box"]["max"])
+            lo, hi = array(obj["box"]["min"]), array(obj["box"]["max"])
             reach = np.maximum(np.maximum(np.abs(lo), np.abs(hi)), 1e-6) * 1.15
             origin = m[:3, 3]
             tips = rays.transform_points(m, np.diag(reach))
@@ -279,14 +276,14 @@ class _Pick:
         outline = None
         if sp["tested"]:
             if eye.point is not None:
-                outline = shapes.sphere_outline(m, _arr(sp["centre"]), sp["radius"], eye.point, 96)
+                outline = shapes.sphere_outline(m, array(sp["centre"]), sp["radius"], eye.point, 96)
             else:
-                outline = shapes.sphere_outline_along(m, _arr(sp["centre"]), sp["radius"], eye.towards, 96)
+                outline = shapes.sphere_outline_along(m, array(sp["centre"]), sp["radius"], eye.towards, 96)
             if outline is not None:
                 out.append(Mark(6, "sphere", STRIP, outline, PASS if sp["passed"] else FAIL,
                                 2.5 if sp["passed"] else 2.0, obj=name))
         if bx["tested"]:
-            edges, seen = shapes.box_edges(m, _arr(bx["min"]), _arr(bx["max"]), eye.point, towards=eye.towards)
+            edges, seen = shapes.box_edges(m, array(bx["min"]), array(bx["max"]), eye.point, towards=eye.towards)
             colour, width = (PASS, 2.5) if bx["passed"] else (FAIL, 2.0)
             if seen.any():
                 out.append(Mark(6, "box", LINES, edges[seen].reshape(-1, 3), colour, width, obj=name))
@@ -301,7 +298,7 @@ class _Pick:
                                    PASS, (10.0, 8.0) if k == 0 else (10.0, -22.0), obj=name)]
         if name in self.labelled:
             # the verdict above the outline if passed, below it if culled (as the figure puts them)
-            at = rays.transform_points(m, _arr(sp["centre"]))
+            at = rays.transform_points(m, array(sp["centre"]))
             if outline is not None and eye.up is not None:
                 height = outline @ np.asarray(eye.up, dtype=float)
                 at = outline[int(np.argmax(height) if obj["passed"] else np.argmin(height))]
@@ -318,7 +315,7 @@ class _Pick:
         if tri is None:
             why = labels.no_hit() if self.r["hit"] is None else labels.no_triangle(self.r["mode"])
             return [self.label(7, "no triangle", self.far, labels.step(7, why))]
-        a, b, c, p = (_arr(tri[k]) for k in ("a_world", "b_world", "c_world", "point_world"))
+        a, b, c, p = (array(tri[k]) for k in ("a_world", "b_world", "c_world", "point_world"))
         parts = shapes.barycentric_triangles(a, b, c, p)
         out = [Mark(7, name, TRIS, part, tint(colour), obj=tri["label"])
                for name, part, colour in zip("uvw", parts, (U_COL, V_COL, W_COL), strict=True)]
@@ -337,7 +334,7 @@ class _Pick:
         if hit is None:
             return [Mark(8, "ray", LINES, np.array([self.origin, self.far]), RAY, 2.0),
                     self.label(8, "hit label", self.far, labels.step(8, labels.no_hit()))]
-        at = _arr(hit["location"])
+        at = array(hit["location"])
         return [Mark(8, "ray", LINES, np.array([self.origin, at]), RAY, 3.0),
                 Mark(8, "ray beyond", LINES, dashes(at, self.far), RAY, 2.0),
                 Mark(8, "hit ring", DOTS, at[None], INK, 7.0, obj=hit["label"]),
@@ -363,7 +360,7 @@ def pick_marks(report, numbers=None, step=WHOLE, eye=None):
     ``report`` (``report.pick_report``, Blender's form: the shapes are drawn from it) as a view
     from ``eye`` sees them (default: the picking view's own eye), labelled with the numbers of
     ``numbers`` (the same report in the form to show; default ``report``)."""
-    if report.get("kind") != "pick" or report.get("conventions") != "blender":
+    if kind_of(report) != "pick" or report.get("conventions") != "blender":
         raise ValueError("pick_marks draws a pick report in Blender's form (``report.pick_report``)")
     p = _Pick(report, numbers if numbers is not None else report)
     if eye is None:

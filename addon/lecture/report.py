@@ -52,8 +52,9 @@ def _m(a):
     return [[_f(x) for x in row] for row in np.asarray(a, dtype=float)]
 
 
-def _arr(x):
-    """A report's vector or matrix back as a float array (None -> NaN)."""
+def array(x):
+    """A report's vector or matrix back as a float array (None -> NaN: what ``_f`` wrote for a
+    number that is not finite)."""
     return np.array([[np.nan if y is None else y for y in row] for row in x] if x and isinstance(x[0], list)
                     else [np.nan if y is None else y for y in x], dtype=float)
 
@@ -378,36 +379,36 @@ def lecture_form(report):
 
 def _lecture_pick(out):
     pr, cam, view = out["projection"], out["camera"], out["view"]
-    p_lec = conv.lecture_projection_from_blender(_arr(pr["matrix"]))
+    p_lec = conv.lecture_projection_from_blender(array(pr["matrix"]))
     pr["matrix"] = _m(p_lec)
     pr["viewport"] = _m(conv.lecture_viewport(out["screen"]["w"], out["screen"]["h"]))
-    cam["start"] = _v(conv.lecture_from_blender_camera(_arr(cam["start"])))
-    cam["direction"] = _v(conv.lecture_from_blender_camera(_arr(cam["direction"])))
+    cam["start"] = _v(conv.lecture_from_blender_camera(array(cam["start"])))
+    cam["direction"] = _v(conv.lecture_from_blender_camera(array(cam["direction"])))
     cam["forward"] = _forward(cam["start"], pr["matrix"], pr["viewport"], "lecture")
-    r_inv = conv.lecture_camera_to_world(_arr(view["rotation_inverse"]))
-    t_inv = conv.row_from_column(_arr(view["translation_inverse"]))
-    view.update(matrix=_m(conv.lecture_world_to_camera(_arr(view["matrix"]))),
-                R=_m(conv.lecture_world_to_camera(_arr(view["R"]))),
+    r_inv = conv.lecture_camera_to_world(array(view["rotation_inverse"]))
+    t_inv = conv.row_from_column(array(view["translation_inverse"]))
+    view.update(matrix=_m(conv.lecture_world_to_camera(array(view["matrix"]))),
+                R=_m(conv.lecture_world_to_camera(array(view["R"]))),
                 axes={"u": _v(r_inv[0, :3]), "v": _v(r_inv[1, :3]), "n": _v(r_inv[2, :3])},
                 rotation_inverse=_m(r_inv), translation_inverse=_m(t_inv),
                 order="R⁻¹T⁻¹", product=_m(r_inv @ t_inv),
-                inverse=_m(conv.lecture_camera_to_world(_arr(view["inverse"]))))
+                inverse=_m(conv.lecture_camera_to_world(array(view["inverse"]))))
     for obj in out["objects"]:
-        obj["matrix_world"] = _m(conv.row_from_column(_arr(obj["matrix_world"])))
-        obj["inverse_world"] = _m(conv.row_from_column(_arr(obj["inverse_world"])))
+        obj["matrix_world"] = _m(conv.row_from_column(array(obj["matrix_world"])))
+        obj["inverse_world"] = _m(conv.row_from_column(array(obj["inverse_world"])))
 
 
 def _lecture_drag(out):
     """The ball's own numbers (q, v, v_i × v_{i+1}) stay: the ball is its own space.  Rotation
     axes in camera space are cross products (``lecture_from_blender_axis``), and so is a
     quaternion's vector part; the constraint axis is a direction (``lecture_from_blender_camera``)."""
-    out["view_rotation"] = _m(conv.lecture_world_to_camera(_arr(out["view_rotation"])))
+    out["view_rotation"] = _m(conv.lecture_world_to_camera(array(out["view_rotation"])))
     for pair in out["pairs"]:
-        pair["axis_camera"] = _v(conv.lecture_from_blender_axis(_arr(pair["axis_camera"])))
+        pair["axis_camera"] = _v(conv.lecture_from_blender_axis(array(pair["axis_camera"])))
     total = out["total"]
-    total["axis_camera"] = _v(conv.lecture_from_blender_axis(_arr(total["axis_camera"])))
-    q = _arr(total["quaternion_camera"])
+    total["axis_camera"] = _v(conv.lecture_from_blender_axis(array(total["axis_camera"])))
+    q = array(total["quaternion_camera"])
     total["quaternion_camera"] = [q[0], *_v(conv.lecture_from_blender_axis(q[1:]))]
     if out["constraint"] is not None:
         c = out["constraint"]
-        c["axis_camera"] = _v(conv.lecture_from_blender_camera(_arr(c["axis_camera"])))
+        c["axis_camera"] = _v(conv.lecture_from_blender_camera(array(c["axis_camera"])))
