@@ -21,14 +21,13 @@ import numpy as np
 
 from ..addon.lecture import marks as lecture_marks
 from ..addon.lecture.style import PAPER
-from . import overlay
+from . import overlay, viewports
 
 LABEL_SIZE = 12.0  # points at UI scale 1
 #: where a label looks for room off the labels and dots before it: lines down (−) and up (+)
 LABEL_MOVES = (0, -1, 1, -2, 2, -3, 3, -4, 4, -5, 5)
 HALO, HALO_ALPHA = 2.0, 0.55  # the light casing under lines and dots: pixels wider, its opacity
-_handlers = {}     # name -> the handle of a SpaceView3D draw handler
-_shaders = {}
+_handlers = viewports.DrawHandlers()
 _source = {"fn": None}
 _cache = {}        # region pointer -> ((key, the view it was made for), marks)
 #: (window, region) pointers -> {"parts": {(step, part, obj)}, "dots": {(part, obj): [(x, y)]},
@@ -41,24 +40,20 @@ def start(source):
     """Draw what ``source()`` says in every 3D view (not in background mode)."""
     _source["fn"] = source
     changed()
-    if bpy.app.background:
-        return
-    for name, callback, kind in (("lecture_3d", _draw_3d, "POST_VIEW"), ("lecture_2d", _draw_2d, "POST_PIXEL")):
-        if name not in _handlers:
-            _handlers[name] = bpy.types.SpaceView3D.draw_handler_add(callback, (), "WINDOW", kind)
+    _handlers.add("lecture_3d", _draw_3d, "POST_VIEW")
+    _handlers.add("lecture_2d", _draw_2d, "POST_PIXEL")
 
 
 def stop():
     """Remove both draw handlers and forget everything (safe to call any number of times)."""
     _source["fn"] = None
-    for name in list(_handlers):
-        bpy.types.SpaceView3D.draw_handler_remove(_handlers.pop(name), "WINDOW")
+    _handlers.clear()
     changed()
 
 
 def handlers():
     """The names of the draw handlers in place (for the tests)."""
-    return sorted(_handlers)
+    return _handlers.names()
 
 
 def changed():
@@ -66,13 +61,6 @@ def changed():
     and what was drawn."""
     _cache.clear()
     drawn.clear()
-
-
-def _shader(name):
-    if name not in _shaders:
-        import gpu
-        _shaders[name] = gpu.shader.from_builtin(name)
-    return _shaders[name]
 
 
 def _marks_here():
@@ -135,7 +123,7 @@ def _lines(points, kind, colour, width, size, halo=True):
     """Lines ``width`` pixels wide; ``halo``: on a light casing first, so that the figures' dark
     inks read on the viewport's dark background as on their white paper."""
     from gpu_extras.batch import batch_for_shader
-    shader = _shader("POLYLINE_UNIFORM_COLOR")
+    shader = viewports.builtin_shader("POLYLINE_UNIFORM_COLOR")
     batch = batch_for_shader(shader, "LINES" if kind == lecture_marks.LINES else "LINE_STRIP", {"pos": _xyz(points)})
     shader.uniform_float("viewportSize", size)
     for w, c in (((width + HALO, _rgba(PAPER, HALO_ALPHA)),) if halo else ()) + ((width, _rgba(colour)),):
@@ -146,7 +134,7 @@ def _lines(points, kind, colour, width, size, halo=True):
 
 def _tris(points, colour, alpha=1.0):
     from gpu_extras.batch import batch_for_shader
-    shader = _shader("UNIFORM_COLOR")
+    shader = viewports.builtin_shader("UNIFORM_COLOR")
     batch = batch_for_shader(shader, "TRIS", {"pos": _xyz(points)})
     shader.uniform_float("color", _rgba(colour, alpha))
     batch.draw(shader)

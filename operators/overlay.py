@@ -11,8 +11,8 @@ every WINDOW region of every 3D view; each one asks ``bpy.context`` which region
 (``where``) and compares it with the region and window the operator ran in.
 
 Drawing is kept apart from the operators: they say what to draw (``show_pick`` with a Hit,
-``show_drag`` with an ``ArcballDrag``); this module owns the draw handlers (``_handlers``: a name
--> the handle ``SpaceView3D.draw_handler_add`` returned) and removes every one of them on
+``show_drag`` with an ``ArcballDrag``); this module owns the draw handlers (``_handlers``, a
+``viewports.DrawHandlers``) and removes every one of them on
 ``clear`` (confirm, cancel, error, file load, unregister).  Shaders are made on first draw, never
 in background mode.  A draw callback never raises: one whose object is gone draws nothing.
 ``drawn`` records which regions drew which part since the last ``show_*`` (for the tests).
@@ -37,11 +37,10 @@ BALL_COLOR = (0.85, 0.85, 0.9, 0.8)
 ARC_COLOR = (0.2, 0.8, 1.0, 1.0)
 AXIS_COLOR = (1.0, 0.3, 0.3, 1.0)
 
-_handlers = {}   # name -> the handle of a SpaceView3D draw handler
+_handlers = viewports.DrawHandlers()
 #: pick: {"point", "triangle", "where"}; drag: {"drag", "height", "where"}; where: (window, region)
 #: pointers of the region the action happens in
 _state = {"pick": None, "drag": None}
-_shader = None
 drawn = {}  # part name -> the (window, region) pointers that drew it since the last show_*
 _give_way = {"on": False}
 
@@ -75,18 +74,10 @@ def live_drag():
     return None if not state else (state["drag"], state["where"])
 
 
-def _uniform_shader():
-    global _shader
-    if _shader is None:
-        import gpu
-        _shader = gpu.shader.from_builtin("UNIFORM_COLOR")
-    return _shader
-
-
 def _draw(kind, coords, color, width=1.0, point_size=None):
     import gpu
     from gpu_extras.batch import batch_for_shader
-    shader = _uniform_shader()
+    shader = viewports.builtin_shader("UNIFORM_COLOR")
     batch = batch_for_shader(shader, kind, {"pos": [tuple(map(float, c)) for c in coords]})
     gpu.state.blend_set("ALPHA")
     if point_size:
@@ -97,19 +88,6 @@ def _draw(kind, coords, color, width=1.0, point_size=None):
     gpu.state.line_width_set(1.0)
     gpu.state.point_size_set(1.0)
     gpu.state.blend_set("NONE")
-
-
-def _add(name, callback, draw_type):
-    if bpy.app.background or name in _handlers:
-        return
-    handle = bpy.types.SpaceView3D.draw_handler_add(callback, (), "WINDOW", draw_type)
-    _handlers[name] = handle
-
-
-def _remove(name):
-    handle = _handlers.pop(name, None)
-    if handle is not None:
-        bpy.types.SpaceView3D.draw_handler_remove(handle, "WINDOW")
 
 
 # --- pick markers ------------------------------------------------------------------------------
@@ -127,11 +105,11 @@ def show_pick(context, hit):
     elif hit is not None:
         _state["pick"] = {"point": hit.location.copy(), "triangle": None, "where": where(context)}
     if _state["pick"] is None:
-        _remove("pick")
-        _remove("pick_2d")
+        _handlers.remove("pick")
+        _handlers.remove("pick_2d")
     else:
-        _add("pick", _draw_pick, "POST_VIEW")
-        _add("pick_2d", _draw_pick_2d, "POST_PIXEL")
+        _handlers.add("pick", _draw_pick, "POST_VIEW")
+        _handlers.add("pick_2d", _draw_pick_2d, "POST_PIXEL")
         if not bpy.app.background:
             if bpy.app.timers.is_registered(_expire_pick):
                 bpy.app.timers.unregister(_expire_pick)
@@ -141,8 +119,8 @@ def show_pick(context, hit):
 
 def _expire_pick():
     _state["pick"] = None
-    _remove("pick")
-    _remove("pick_2d")
+    _handlers.remove("pick")
+    _handlers.remove("pick_2d")
     viewports.tag_redraw()
 
 
@@ -184,8 +162,8 @@ def show_drag(context, drag, region_height):
     _state["drag"] = {"drag": drag, "height": region_height, "where": where(context)}
     for part in ("ball", "axis"):
         drawn.pop(part, None)
-    _add("drag_2d", _draw_drag_2d, "POST_PIXEL")
-    _add("drag_3d", _draw_drag_3d, "POST_VIEW")
+    _handlers.add("drag_2d", _draw_drag_2d, "POST_PIXEL")
+    _handlers.add("drag_3d", _draw_drag_3d, "POST_VIEW")
 
 
 def _region_xy(points_screen, height):
@@ -263,8 +241,8 @@ def _draw_drag_3d():
 def end_drag():
     """Remove the drag's overlays (ball, arc, axis); pick markers stay until they expire."""
     _state["drag"] = None
-    _remove("drag_2d")
-    _remove("drag_3d")
+    _handlers.remove("drag_2d")
+    _handlers.remove("drag_3d")
     viewports.tag_redraw()
 
 
@@ -273,8 +251,7 @@ def clear():
     _state["pick"] = None
     _state["drag"] = None
     drawn.clear()
-    for name in list(_handlers):
-        _remove(name)
+    _handlers.clear()
     if bpy.app.timers.is_registered(_expire_pick):
         bpy.app.timers.unregister(_expire_pick)
     viewports.tag_redraw()
@@ -282,4 +259,4 @@ def clear():
 
 def handlers():
     """The names of the draw handlers in place (for the tests)."""
-    return sorted(_handlers)
+    return _handlers.names()
