@@ -18,7 +18,7 @@ import pytest
 from mathutils import Vector, geometry
 
 import oracle
-from test_rays import live_views, open_live_view
+from views import open_live_view, open_live_views, view_in
 
 W, H = 800, 450
 CLIP = 1.5
@@ -273,20 +273,16 @@ def test_live_viewport_near_plane_is_view3d_utils(pb):
     ``region_2d_to_origin_3d`` itself (Blender's origin is on the near plane there); the ray's
     start likewise at the clicked point."""
     from bpy_extras import view3d_utils
-    path, data = live_views()
-    bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)
-    screen = bpy.data.screens[data["screen"]]
+    screen, views = open_live_views()
     wm = bpy.context.window_manager
     wm.pickball_show_lecture = True
     reports, marks_of = pb.operators.reports, pb.addon.lecture.marks
     try:
         kinds = set()
-        for rec in data["views"]:
+        for rec in views:
             if rec["view_perspective"] == "CAMERA":
                 continue
-            area = screen.areas[rec["area_index"]]
-            region = area.regions[rec["region_index"]]
-            rv3d = area.spaces.active.region_3d
+            area, region, rv3d = view_in(screen, rec)
             x, y = region.width // 3, region.height // 2
             with bpy.context.temp_override(screen=screen, area=area, region=region):
                 # (a click on nothing with nothing to deselect is no undo step: CANCELLED; the

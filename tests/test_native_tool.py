@@ -20,7 +20,7 @@ from bpy_extras import view3d_utils
 from mathutils import Matrix, Quaternion, Vector
 
 from standins import Recorder, event
-from test_rays import open_live_view
+from views import open_live_view
 
 REPO = Path(__file__).resolve().parent.parent
 W, H = 640, 480

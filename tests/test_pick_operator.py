@@ -7,7 +7,7 @@ import pytest
 from bpy_extras import view3d_utils
 from mathutils import Vector
 
-from test_rays import open_live_view
+from views import open_live_view
 
 
 @pytest.fixture

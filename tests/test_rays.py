@@ -12,6 +12,8 @@ from bpy_extras import view3d_utils
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from views import open_live_views, view_in
+
 CAMERAS = [
     # type, lens, ortho_scale, sensor fit, sensor w/h, shift x/y, clip, resolution, pixel aspect
     dict(type="PERSP", lens=50, sensor_fit="AUTO", shift=(0, 0), res=(640, 360), aspect=(1, 1)),
@@ -192,45 +194,16 @@ def test_screen_to_ray_projects_back(pb, fovy_deg, aspect, near, fx, fy, ortho, 
     assert (1 - ndc[1]) * h / 2 == pytest.approx(y_s, abs=1e-6 * h)
 
 
-def live_views():
-    """The views recorded in a live Blender UI by tests/ui/make_view_fixtures.py (scripts/test.sh
-    makes them under Xvfb and sets PICKBALL_VIEWS): the .blend and its JSON of Blender's answers."""
-    import json
-    import os
-    path = os.environ.get("PICKBALL_VIEWS")
-    if not path or not os.path.isfile(path):
-        pytest.fail("PICKBALL_VIEWS is not set to the viewport fixtures: run scripts/test.sh, or "
-                    "scripts/xvfb_blender.sh --python tests/ui/make_view_fixtures.py -- OUT.blend and "
-                    "set PICKBALL_VIEWS=OUT.blend")
-    with open(os.path.splitext(path)[0] + ".json") as f:
-        return path, json.load(f)
-
-
-def open_live_view(name="persp"):
-    """The fixtures' file loaded with its UI, and its view ``name``: (screen, area, region, rv3d)."""
-    path, data = live_views()
-    bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)
-    screen = bpy.data.screens[data["screen"]]
-    rec = next(v for v in data["views"] if v["name"] == name)
-    area = screen.areas[rec["area_index"]]
-    region = area.regions[rec["region_index"]]
-    return screen, area, region, area.spaces.active.region_3d
-
-
 def test_live_viewport_rays_match_view3d_utils(pb):
     """Perspective, orthographic and camera views (perspective and orthographic cameras with lens
     shift, view zoom and offset, portrait and landscape regions), as a live Blender UI drew them:
     our ray through each region point is the one ``view3d_utils`` gave in that UI, and the one it
     gives here on the loaded file."""
-    path, data = live_views()
-    bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)
-    screen = bpy.data.screens[data["screen"]]
+    screen, views = open_live_views()
     conv, rays = pb.addon.conventions, pb.addon.rays
     kinds = set()
-    for rec in data["views"]:
-        area = screen.areas[rec["area_index"]]
-        region = area.regions[rec["region_index"]]
-        rv3d = area.spaces.active.region_3d
+    for rec in views:
+        area, region, rv3d = view_in(screen, rec)
         assert (region.width, region.height) == (rec["region"]["width"], rec["region"]["height"])
         view = pb.addon.blender.views.view_from_region(region, rv3d)
         assert view.is_perspective == rec["is_perspective"], rec["name"]

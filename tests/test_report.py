@@ -17,6 +17,7 @@ import pytest
 from mathutils import Matrix, Quaternion, Vector, geometry
 
 import oracle
+from views import open_live_view
 
 W, H = 640, 400
 F3, F4 = np.diag([1.0, 1.0, -1.0]), np.diag([1.0, 1.0, -1.0, 1.0])
@@ -695,16 +696,9 @@ def test_pick_operator_fills_the_panel_and_a_file_load_clears_it(pb):
     (the same ray: its hit is the selected object), and loading a file clears it."""
     from bpy_extras import view3d_utils
 
-    from test_rays import live_views
     reports = pb.operators.reports
-    path, data = live_views()
-    bpy.ops.wm.open_mainfile(filepath=path, load_ui=True)
+    screen, area, region, rv3d = open_live_view("persp")
     assert reports.reports() == []
-    screen = bpy.data.screens[data["screen"]]
-    rec = next(v for v in data["views"] if v["name"] == "persp")
-    area = screen.areas[rec["area_index"]]
-    region = area.regions[rec["region_index"]]
-    rv3d = area.spaces.active.region_3d
     cube = bpy.data.objects["Cube"]
     x, y = view3d_utils.location_3d_to_region_2d(region, rv3d, cube.matrix_world.translation)
     with bpy.context.temp_override(screen=screen, area=area, region=region):
