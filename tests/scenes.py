@@ -1,5 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Seeded random scenes for the tests: many objects of every kind the depsgraph draws."""
+"""Scenes for the tests: seeded random ones, many objects of every kind the depsgraph draws; and
+the small fixed one the arcball's tests drag in (a camera and a monkey), with a snapshot of an
+object's transform to compare before and after."""
 
 import math
 
@@ -166,3 +168,40 @@ def random_rays(rng, n):
     dirs = targets - origins
     dirs[inside] = rng.normal(size=(inside.sum(), 3))
     return origins, dirs / np.linalg.norm(dirs, axis=1)[:, None]
+
+
+def camera_view(pb, scene, width, height, render_size=False):
+    """A camera at (2, −9, 4) turned (1.15, 0, 0.25), made the scene's camera: its View of a
+    width × height image.  With ``render_size`` the scene renders at that size too."""
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(cam)
+    cam.location, cam.rotation_euler = (2.0, -9.0, 4.0), (1.15, 0.0, 0.25)
+    scene.camera = cam
+    if render_size:
+        scene.render.resolution_x, scene.render.resolution_y = width, height
+        scene.render.resolution_percentage = 100
+    bpy.context.view_layer.update()
+    return pb.addon.blender.views.view_from_camera(scene, cam, width, height)
+
+
+def make_object(name="Obj", mode="XYZ", scale=(1, 1, 1), rotation=(0.3, -0.5, 1.1)):
+    """A monkey at (0.4, 0.2, −0.3) turned by the Euler angles ``rotation``, then switched to the
+    rotation mode ``mode`` (the same turn in that mode's channels), scaled by ``scale``."""
+    bpy.ops.mesh.primitive_monkey_add(location=(0.4, 0.2, -0.3))
+    obj = bpy.context.object
+    obj.name = name
+    obj.scale = scale
+    obj.rotation_mode = "XYZ"
+    obj.rotation_euler = rotation
+    obj.rotation_mode = mode
+    bpy.context.view_layer.update()
+    return obj
+
+
+def snapshot(obj):
+    """An object's transform as plain tuples, to compare exactly: its rotation mode and every
+    rotation channel, its world matrix, location and scale."""
+    bpy.context.view_layer.update()
+    return (obj.rotation_mode, tuple(obj.rotation_euler), tuple(obj.rotation_quaternion),
+            tuple(obj.rotation_axis_angle), tuple(tuple(r) for r in obj.matrix_world),
+            tuple(obj.location), tuple(obj.scale))

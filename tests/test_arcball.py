@@ -17,6 +17,8 @@ from mathutils import Matrix, Quaternion, Vector
 
 import commands
 import oracle
+import scenes
+from scenes import make_object
 from standins import Recorder, event
 
 W, H = 640, 480
@@ -49,27 +51,7 @@ def slide_rotation(points, view_matrix, constraint_world=None):
 
 @pytest.fixture
 def camera_view(pb, clean_scene):
-    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    clean_scene.collection.objects.link(cam)
-    cam.location = (2.0, -9.0, 4.0)
-    cam.rotation_euler = (1.15, 0.0, 0.25)
-    clean_scene.camera = cam
-    clean_scene.render.resolution_x, clean_scene.render.resolution_y = W, H
-    clean_scene.render.resolution_percentage = 100
-    bpy.context.view_layer.update()
-    return pb.addon.blender.views.view_from_camera(clean_scene, cam, W, H)
-
-
-def make_object(name="Obj", mode="XYZ", scale=(1, 1, 1), rotation=(0.3, -0.5, 1.1)):
-    bpy.ops.mesh.primitive_monkey_add(location=(0.4, 0.2, -0.3))
-    obj = bpy.context.object
-    obj.name = name
-    obj.scale = scale
-    obj.rotation_mode = "XYZ"
-    obj.rotation_euler = rotation
-    obj.rotation_mode = mode
-    bpy.context.view_layer.update()
-    return obj
+    return scenes.camera_view(pb, clean_scene, W, H, render_size=True)
 
 
 DRAG = [(300, 200), (330, 215), (370, 240), (420, 250), (470, 300), (600, 420)]

@@ -12,6 +12,7 @@ import addon_utils
 import bpy
 import pytest
 
+from scenes import camera_view, make_object, snapshot
 from standins import Recorder, event
 
 MODULE = "bl_ext.user_default.pickball"
@@ -26,23 +27,11 @@ def fcurves(action):
             for fc in bag.fcurves]
 
 
-def snapshot(obj):
-    bpy.context.view_layer.update()
-    return (obj.rotation_mode, tuple(obj.rotation_euler), tuple(obj.rotation_quaternion),
-            tuple(obj.rotation_axis_angle), tuple(tuple(r) for r in obj.matrix_world))
-
-
 @pytest.fixture
 def running(pb, clean_scene):
     """A drag in progress on a monkey, as the operator's running session."""
-    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    clean_scene.collection.objects.link(cam)
-    cam.location, cam.rotation_euler = (2.0, -9.0, 4.0), (1.15, 0.0, 0.25)
-    clean_scene.camera = cam
-    bpy.ops.mesh.primitive_monkey_add(location=(0.4, 0.2, -0.3), rotation=(0.3, -0.5, 1.1))
-    obj = bpy.context.object
-    bpy.context.view_layer.update()
-    view = pb.addon.blender.views.view_from_camera(clean_scene, cam, W, H)
+    view = camera_view(pb, clean_scene, W, H)
+    obj = make_object()
     rotate = pb.operators.rotate
     context = SimpleNamespace(area=Recorder(), workspace=Recorder(), scene=clean_scene)
     s = rotate.DragSession(context, obj, None, view, (300, 280), "lecture", 3)

@@ -10,6 +10,7 @@ digits) are scenarios of ``tests/ui/drive_tool.py``."""
 import math
 import runpy
 import tomllib
+from functools import partial
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -19,6 +20,8 @@ import pytest
 from bpy_extras import view3d_utils
 from mathutils import Matrix, Quaternion, Vector
 
+import scenes
+from scenes import snapshot
 from standins import Recorder, event
 from views import open_live_view
 
@@ -34,23 +37,8 @@ def world(obj):
     return Matrix(obj.matrix_world)
 
 
-def snapshot(obj):
-    bpy.context.view_layer.update()
-    return (obj.rotation_mode, tuple(obj.rotation_euler), tuple(obj.rotation_quaternion),
-            tuple(obj.rotation_axis_angle), tuple(tuple(r) for r in obj.matrix_world),
-            tuple(obj.location), tuple(obj.scale))
-
-
-def make_object(name="Obj", mode="XYZ", rotation=(0.3, -0.5, 1.1), scale=(1.0, 1.3, 0.7)):
-    bpy.ops.mesh.primitive_monkey_add(location=(0.4, 0.2, -0.3))
-    obj = bpy.context.object
-    obj.name = name
-    obj.scale = scale
-    obj.rotation_mode = "XYZ"
-    obj.rotation_euler = rotation
-    obj.rotation_mode = mode
-    bpy.context.view_layer.update()
-    return obj
+#: the objects here are scaled non-uniformly unless a test says otherwise
+make_object = partial(scenes.make_object, scale=(1.0, 1.3, 0.7))
 
 
 def max_diff(a, b):
@@ -155,12 +143,8 @@ def key(s, context, kind, char="", **mods):
 
 @pytest.fixture
 def session(pb, clean_scene):
-    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    clean_scene.collection.objects.link(cam)
-    cam.location, cam.rotation_euler = (2.0, -9.0, 4.0), (1.15, 0.0, 0.25)
-    clean_scene.camera = cam
+    view = scenes.camera_view(pb, clean_scene, W, H)
     obj = make_object()
-    view = pb.addon.blender.views.view_from_camera(clean_scene, cam, W, H)
     context = SimpleNamespace(area=Recorder(), workspace=Recorder(), scene=clean_scene)
     s = pb.operators.rotate.DragSession(context, obj, None, view, (300, 280), "lecture", 3)
     yield s, context, obj

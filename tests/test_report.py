@@ -17,6 +17,7 @@ import pytest
 from mathutils import Matrix, Quaternion, Vector, geometry
 
 import oracle
+from scenes import make_object
 from views import open_live_view
 
 W, H = 640, 400
@@ -429,9 +430,7 @@ DRAG = [(300, 200), (330, 215), (370, 240), (420, 250), (470, 300), (630, 390), 
 @pytest.fixture
 def drag_setup(pb, clean_scene):
     cam = add_camera(clean_scene)
-    bpy.ops.mesh.primitive_monkey_add(location=(0.4, 0.2, -0.3), rotation=(0.3, -0.5, 1.1), scale=(1.3, 1.3, 1.3))
-    obj = bpy.context.object
-    bpy.context.view_layer.update()
+    obj = make_object("Suzanne", scale=(1.3, 1.3, 1.3))
     view = pb.addon.blender.views.view_from_camera(clean_scene, cam)
     return obj, view
 
