@@ -6,7 +6,6 @@ driven by stand-in events, and scripts/arcball.py."""
 import json
 import math
 from itertools import pairwise
-from types import SimpleNamespace
 
 import bpy
 import numpy as np
@@ -19,7 +18,7 @@ import commands
 import oracle
 import scenes
 from scenes import make_object
-from standins import Recorder, event
+from standins import drag_context, event
 
 W, H = 640, 480
 
@@ -267,8 +266,7 @@ def test_shoemake_ball_on_the_object(pb, camera_view):
 @pytest.fixture
 def session(pb, camera_view):
     obj = make_object()
-    area, workspace = Recorder(), Recorder()
-    context = SimpleNamespace(area=area, workspace=workspace, scene=bpy.context.scene)
+    context = drag_context(bpy.context.scene)
     s = pb.operators.rotate.DragSession(context, obj, None, camera_view, (300, 280), "lecture", 3)
     return s, context, obj
 

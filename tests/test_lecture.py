@@ -18,6 +18,7 @@ import pytest
 from mathutils import Vector, geometry
 
 import oracle
+from standins import Layout
 from views import open_live_view, open_live_views, view_in
 
 W, H = 800, 450
@@ -459,33 +460,6 @@ def test_step_buttons(pb):
 
 
 # --- the sidebar and the tool's header -------------------------------------------------------------
-
-class Layout:
-    """A stand-in for bpy.types.UILayout that records what a draw puts up, and which labels are in
-    the alert colour (a highlighted step) and which sections are marked."""
-
-    def __init__(self, log, alert=False):
-        self.log, self.alert, self.enabled = log, alert, True
-
-    def _child(self, *args, **kw):
-        return Layout(self.log, self.alert)
-
-    row = column = split = box = _child
-
-    def label(self, text="", icon="NONE"):
-        self.log.append(("label", text, self.alert, icon))
-
-    def prop(self, data, name, **kw):
-        assert hasattr(data, name)
-        self.log.append(("prop", name, self.alert, kw.get("icon")))
-
-    def operator(self, idname, **kw):
-        self.log.append(("op", idname, self.alert, kw.get("depress")))
-        return SimpleNamespace()
-
-    def panel(self, idname, default_closed=False):
-        return Layout(self.log, self.alert), Layout(self.log, self.alert)
-
 
 def draw(panel_class, wm):
     log = []

@@ -6,14 +6,12 @@ the add-on disabled mid-drag; and auto-keying's mode and key type.  The real UI'
 (a file load, a deletion, undo and disabling from timers, auto-keying and Esc) are scenarios of
 ``tests/ui/drive_tool.py``."""
 
-from types import SimpleNamespace
-
 import addon_utils
 import bpy
 import pytest
 
 from scenes import camera_view, make_object, snapshot
-from standins import Recorder, event
+from standins import Recorder, drag_context, event
 
 MODULE = "bl_ext.user_default.pickball"
 W, H = 640, 480
@@ -33,7 +31,7 @@ def running(pb, clean_scene):
     view = camera_view(pb, clean_scene, W, H)
     obj = make_object()
     rotate = pb.operators.rotate
-    context = SimpleNamespace(area=Recorder(), workspace=Recorder(), scene=clean_scene)
+    context = drag_context(clean_scene)
     s = rotate.DragSession(context, obj, None, view, (300, 280), "lecture", 3)
     rotate.PICKBALL_OT_arcball_rotate._session = s
     saved = snapshot(obj)

@@ -22,7 +22,7 @@ from mathutils import Matrix, Quaternion, Vector
 
 import scenes
 from scenes import snapshot
-from standins import Recorder, event
+from standins import drag_context, event
 from views import open_live_view
 
 REPO = Path(__file__).resolve().parent.parent
@@ -145,7 +145,7 @@ def key(s, context, kind, char="", **mods):
 def session(pb, clean_scene):
     view = scenes.camera_view(pb, clean_scene, W, H)
     obj = make_object()
-    context = SimpleNamespace(area=Recorder(), workspace=Recorder(), scene=clean_scene)
+    context = drag_context(clean_scene)
     s = pb.operators.rotate.DragSession(context, obj, None, view, (300, 280), "lecture", 3)
     yield s, context, obj
     s.end()

@@ -18,6 +18,7 @@ from mathutils import Matrix, Quaternion, Vector, geometry
 
 import oracle
 from scenes import make_object
+from standins import Layout, drag_context, event
 from views import open_live_view
 
 W, H = 640, 400
@@ -597,41 +598,18 @@ def test_markdown_has_every_step(pb, lab_scene, drag_setup, conventions):
 
 # --- the panel and its operators ------------------------------------------------------------------
 
-class Layout:
-    """A stand-in for bpy.types.UILayout that records what a draw puts up (panels open)."""
-
-    def __init__(self, log):
-        self.log = log
-        self.enabled = True
-
-    def _child(self, *args, **kw):
-        return Layout(self.log)
-
-    row = column = split = box = _child
-
-    def label(self, text="", icon="NONE"):
-        self.log.append(text)
-
-    def prop(self, data, name, **kw):
-        assert hasattr(data, name)
-        self.log.append(f"prop:{name}")
-
-    def operator(self, idname, **kw):
-        self.log.append(f"op:{idname}")
-
-    def panel(self, idname, default_closed=False):
-        assert idname not in self.log, "panel idnames must be unique"
-        self.log.append(idname)
-        return Layout(self.log), Layout(self.log)
-
-
 def draw_panel(pb, lecture):
     panel, display = pb.operators.panel, pb.operators.display
     wm = bpy.context.window_manager
     setattr(wm, display.CONVENTIONS_PROP, lecture)
     log = []
     panel.PICKBALL_PT_report.draw(SimpleNamespace(layout=Layout(log)), SimpleNamespace(window_manager=wm))
-    return log
+    texts = []  # a label's text, a panel's idname, "prop:NAME", "op:IDNAME"
+    for kind, text, *_ in log:
+        if kind == "panel":
+            assert text not in texts, "panel idnames must be unique"
+        texts.append(text if kind in ("label", "panel") else f"{kind}:{text}")
+    return texts
 
 
 def test_panel_draws_the_report_in_both_forms(pb, lab_scene, drag_setup):
@@ -722,19 +700,7 @@ def test_drag_session_fills_the_panel(pb, drag_setup):
     obj, view = drag_setup
     reports, rotate = pb.operators.reports, pb.operators.rotate
 
-    class Recorder:
-        def header_text_set(self, text):
-            pass
-
-        status_text_set = header_text_set
-
-        def tag_redraw(self):
-            pass
-
-    def event(kind, value="NOTHING", x=0, y=0):
-        return SimpleNamespace(type=kind, value=value, mouse_region_x=x, mouse_region_y=y, ctrl=False, shift=False)
-
-    context = SimpleNamespace(area=Recorder(), workspace=Recorder(), scene=bpy.context.scene)
+    context = drag_context(bpy.context.scene)
     reports.clear()
     s = rotate.DragSession(context, obj, None, view, (300, 280), "lecture", 3)
     s.handle(context, event("LEFTMOUSE", "RELEASE", 300, 280))
