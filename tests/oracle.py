@@ -9,6 +9,17 @@ import numpy as np
 from mathutils import Vector
 
 
+def report_array(values):
+    """A report's vector (a list) or matrix (a list of lists) back as a float64 array, None (what
+    the report writes for a number that is not finite) as NaN; read here, not with the add-on's
+    own reader (``lecture.report.array``), so that the tests do not trust what they test."""
+    def number(v):
+        return np.nan if v is None else v
+    if values and isinstance(values[0], list):
+        return np.array([[number(v) for v in row] for row in values], dtype=float)
+    return np.array([number(v) for v in values], dtype=float)
+
+
 def slide_vector(x, y, w, h):
     """The arcball's v for screen point (x, y) (y from the top) of a w × h screen: q in the 2 × 2
     square, x' = 2x/w − 1, y' = −2y/h + 1; v = (x', y', √(1 − x'² − y'²)), normalised onto the rim

@@ -18,15 +18,12 @@ import pytest
 from mathutils import Vector, geometry
 
 import oracle
+from oracle import report_array
 from standins import Layout
 from views import open_live_view, open_live_views, view_in
 
 W, H = 800, 450
 CLIP = 1.5
-
-
-def arr(x):
-    return np.array([np.nan if v is None else v for v in x], dtype=float)
 
 
 def number(text):
@@ -182,7 +179,7 @@ def test_bounding_volumes_are_the_reports_and_blenders(pb, scene):
             inv = np.array(ob.matrix_world.inverted())
             (outline,) = by_part(marks, "sphere", ob.name)
             local = outline.points @ inv[:3, :3].T + inv[:3, 3]
-            c, r = arr(obj["sphere"]["centre"]), obj["sphere"]["radius"]
+            c, r = report_array(obj["sphere"]["centre"]), obj["sphere"]["radius"]
             assert np.allclose(np.linalg.norm(local - c, axis=1), r, rtol=1e-6)  # (mathutils' inverse: float32)
             assert max((v.co - Vector(c)).length for v in ob.data.vertices) <= r * (1 + 1e-6)
             if eye.point is not None:  # grazing: the ray from the eye is at right angles to the radius

@@ -17,17 +17,13 @@ import pytest
 from mathutils import Matrix, Quaternion, Vector, geometry
 
 import oracle
+from oracle import report_array
 from scenes import make_object
 from standins import Layout, drag_context, event
 from views import open_live_view
 
 W, H = 640, 400
 F3, F4 = np.diag([1.0, 1.0, -1.0]), np.diag([1.0, 1.0, -1.0, 1.0])
-
-
-def arr(x):
-    return np.array([[np.nan if y is None else y for y in row] for row in x] if isinstance(x[0], list)
-                    else [np.nan if y is None else y for y in x], dtype=float)
 
 
 # --- scenes ------------------------------------------------------------------------------------
@@ -162,9 +158,9 @@ def test_screen_to_camera_as_the_slides_derive_it(pb, lab_scene):
         fovy = cam.data.angle_y if W < H else 2 * math.atan(math.tan(cam.data.angle_x / 2) * H / W)
         assert pr["fovy"] == pytest.approx(fovy)
         assert (n, f) == (pytest.approx(0.1), pytest.approx(100.0))
-        p_lec = arr(pr["matrix"])
+        p_lec = report_array(pr["matrix"])
         np.testing.assert_allclose(p_lec, conv.lecture_projection(m11, m22, n, f), atol=1e-12)
-        np.testing.assert_allclose(arr(pr["viewport"]), conv.lecture_viewport(W, H))
+        np.testing.assert_allclose(report_array(pr["viewport"]), conv.lecture_viewport(W, H))
         x_c, y_c, z_c = lec["camera"]["start"]
         assert z_c == pytest.approx(n)                                   # on the near plane, +n
         assert x_c == pytest.approx(n / m11 * (2 * x_s / W - 1))
@@ -173,13 +169,13 @@ def test_screen_to_camera_as_the_slides_derive_it(pb, lab_scene):
         clip = np.array([x_c, y_c, n, 1.0]) @ p_lec
         np.testing.assert_allclose(clip, [x_c * m11, y_c * m22, 0, n], atol=1e-12)
         np.testing.assert_allclose(lec["camera"]["forward"]["clip"], clip, atol=1e-12)
-        screen = (clip / clip[3]) @ arr(pr["viewport"])
+        screen = (clip / clip[3]) @ report_array(pr["viewport"])
         np.testing.assert_allclose(screen, [x_s, y_s, 0, 1], atol=1e-9)
         np.testing.assert_allclose(lec["camera"]["forward"]["screen"], screen, atol=1e-12)
         # Blender's form: −Z, column vectors, region y up, depth 0 on the near plane
         start_b = np.append(b["camera"]["start"], 1.0)
         assert start_b[2] == pytest.approx(-n)
-        region = arr(b["projection"]["viewport"]) @ (arr(b["projection"]["matrix"]) @ start_b / n)
+        region = report_array(b["projection"]["viewport"]) @ (report_array(b["projection"]["matrix"]) @ start_b / n)
         np.testing.assert_allclose(region, [x_s, H - y_s, 0, 1], atol=1e-9)
         np.testing.assert_allclose(b["camera"]["forward"]["screen"], region, atol=1e-9)
         assert (b["screen"]["x_region"], b["screen"]["y_region"]) == (x_s, H - y_s)
@@ -200,7 +196,7 @@ def test_shifted_and_orthographic_frusta(pb, clean_scene, kind):
         assert pr["is_perspective"] == (kind == "PERSP") and any(pr["shift"])
         for form, r in (("lecture", lec), ("blender", b)):
             start = np.append(r["camera"]["start"], 1.0)
-            p, vp = arr(r["projection"]["matrix"]), arr(r["projection"]["viewport"])
+            p, vp = report_array(r["projection"]["matrix"]), report_array(r["projection"]["viewport"])
             if form == "lecture":
                 clip = start @ p
                 out = (clip / clip[3]) @ vp
@@ -213,7 +209,7 @@ def test_shifted_and_orthographic_frusta(pb, clean_scene, kind):
         if kind == "PERSP":
             expect = conv.lecture_projection(pr["m11"], pr["m22"], pr["near"], pr["far"])
             expect[2, :2] = -np.array(pr["shift"])  # the camera's z row: z_c = −z_Blender
-            np.testing.assert_allclose(arr(pr["matrix"]), expect, atol=1e-12)
+            np.testing.assert_allclose(report_array(pr["matrix"]), expect, atol=1e-12)
             assert pr["fovy"] is not None
         else:
             assert pr["fovy"] is None
@@ -236,25 +232,28 @@ def test_inverse_view_is_r_inverse_t_inverse(pb, lab_scene):
     camera_world = np.array(cam.matrix_world)
     for r in (b, lec):
         vw = r["view"]
-        np.testing.assert_allclose(arr(vw["product"]), arr(vw["inverse"]), atol=1e-12)
+        np.testing.assert_allclose(report_array(vw["product"]), report_array(vw["inverse"]), atol=1e-12)
         np.testing.assert_allclose(vw["eye"], camera_world[:3, 3], atol=1e-6)
         np.testing.assert_allclose(vw["axes"]["u"], camera_world[:3, 0], atol=1e-6)
         np.testing.assert_allclose(vw["axes"]["v"], camera_world[:3, 1], atol=1e-6)
     assert (b["view"]["order"], lec["view"]["order"]) == ("T⁻¹R⁻¹", "R⁻¹T⁻¹")
     np.testing.assert_allclose(b["view"]["axes"]["n"], camera_world[:3, 2], atol=1e-6)     # Blender's +Z
     np.testing.assert_allclose(lec["view"]["axes"]["n"], -camera_world[:3, 2], atol=1e-6)  # looks along
-    np.testing.assert_allclose(arr(b["view"]["inverse"]), np.linalg.inv(arr(b["view"]["matrix"])), atol=1e-9)
-    np.testing.assert_allclose(arr(b["view"]["rotation_inverse"])[:3, :3], arr(b["view"]["R"]).T)
+    np.testing.assert_allclose(report_array(b["view"]["inverse"]), np.linalg.inv(report_array(b["view"]["matrix"])),
+                               atol=1e-9)
+    np.testing.assert_allclose(report_array(b["view"]["rotation_inverse"])[:3, :3], report_array(b["view"]["R"]).T)
     # row vectors: (x_c, y_c, n, 1) M_view⁻¹ = the world origin; a direction takes no translation
-    origin = np.append(lec["camera"]["start"], 1.0) @ arr(lec["view"]["inverse"])
+    origin = np.append(lec["camera"]["start"], 1.0) @ report_array(lec["view"]["inverse"])
     np.testing.assert_allclose(origin[:3], b["world_ray"]["origin"], atol=1e-9)
-    direction = np.append(lec["camera"]["direction"], 0.0) @ arr(lec["view"]["inverse"])
+    direction = np.append(lec["camera"]["direction"], 0.0) @ report_array(lec["view"]["inverse"])
     np.testing.assert_allclose(direction[:3], b["world_ray"]["direction"], atol=1e-12)
     # the lecture's M_view (row vectors) takes a world point to the lecture's camera space
     p = np.array([0.3, -2.0, 1.7, 1.0])
-    np.testing.assert_allclose(p @ arr(lec["view"]["matrix"]), F4 @ (arr(b["view"]["matrix"]) @ p), atol=1e-12)
+    np.testing.assert_allclose(p @ report_array(lec["view"]["matrix"]), F4 @ (report_array(b["view"]["matrix"]) @ p),
+                               atol=1e-12)
     # (float32 axes)
-    np.testing.assert_allclose(arr(lec["view"]["matrix"]) @ arr(lec["view"]["inverse"]), np.eye(4), atol=1e-8)
+    np.testing.assert_allclose(report_array(lec["view"]["matrix"]) @ report_array(lec["view"]["inverse"]), np.eye(4),
+                               atol=1e-8)
 
 
 def test_objects_rays_and_bounding_volumes(pb, lab_scene):
@@ -271,15 +270,15 @@ def test_objects_rays_and_bounding_volumes(pb, lab_scene):
     assert {o["label"] for o in b["objects"]} == {"Piece", "Sphere", "Wall", "Cone"}
     outcomes = set()
     for o, ol in zip(b["objects"], lec["objects"], strict=True):
-        m, inv = arr(o["matrix_world"]), arr(o["inverse_world"])
+        m, inv = report_array(o["matrix_world"]), report_array(o["inverse_world"])
         np.testing.assert_allclose(m, np.array(bpy.data.objects[o["object"]].matrix_world), atol=1e-6)
         np.testing.assert_allclose(inv @ m, np.eye(4), atol=1e-9)
-        np.testing.assert_allclose(arr(ol["inverse_world"]), inv.T)
-        np.testing.assert_allclose(arr(ol["matrix_world"]), m.T)
+        np.testing.assert_allclose(report_array(ol["inverse_world"]), inv.T)
+        np.testing.assert_allclose(report_array(ol["matrix_world"]), m.T)
         s, d = np.array(o["start"]), np.array(o["direction"])
         np.testing.assert_allclose(s, inv[:3, :3] @ origin + inv[:3, 3], atol=1e-9)
         np.testing.assert_allclose(d, inv[:3, :3] @ direction, atol=1e-12)
-        np.testing.assert_allclose(np.append(origin, 1) @ arr(ol["inverse_world"]), np.append(s, 1), atol=1e-9)
+        np.testing.assert_allclose(np.append(origin, 1) @ report_array(ol["inverse_world"]), np.append(s, 1), atol=1e-9)
         sp = o["sphere"]
         centre, r = np.array(sp["centre"]), sp["radius"]
         assert sp["a"] == pytest.approx(d @ d)
@@ -358,19 +357,19 @@ def test_lecture_form_is_blender_form_converted(pb, lab_scene):
     assert (b["conventions"], lec["conventions"]) == ("blender", "lecture")
     assert lecture.report.lecture_form(lec) == lec
     assert lecture.report.pick_report(view, items, *centre_pixel(pb, view, "Sphere"), conventions="lecture") == lec
-    p_b = arr(b["projection"]["matrix"])
-    np.testing.assert_allclose(arr(lec["projection"]["matrix"]), (conv.DEPTH_01 @ p_b @ F4).T)
-    np.testing.assert_allclose(lec["camera"]["start"], arr(b["camera"]["start"]) * [1, 1, -1])
-    np.testing.assert_allclose(lec["camera"]["direction"], arr(b["camera"]["direction"]) * [1, 1, -1])
-    clip_b = arr(b["camera"]["forward"]["clip"])
+    p_b = report_array(b["projection"]["matrix"])
+    np.testing.assert_allclose(report_array(lec["projection"]["matrix"]), (conv.DEPTH_01 @ p_b @ F4).T)
+    np.testing.assert_allclose(lec["camera"]["start"], report_array(b["camera"]["start"]) * [1, 1, -1])
+    np.testing.assert_allclose(lec["camera"]["direction"], report_array(b["camera"]["direction"]) * [1, 1, -1])
+    clip_b = report_array(b["camera"]["forward"]["clip"])
     np.testing.assert_allclose(lec["camera"]["forward"]["clip"], conv.lecture_clip_from_blender(clip_b), atol=1e-12)
     np.testing.assert_allclose(conv.lecture_clip_from_blender(clip_b), conv.DEPTH_01 @ clip_b)
-    ndc_b, ndc_l = arr(b["camera"]["forward"]["ndc"]), arr(lec["camera"]["forward"]["ndc"])
+    ndc_b, ndc_l = report_array(b["camera"]["forward"]["ndc"]), report_array(lec["camera"]["forward"]["ndc"])
     np.testing.assert_allclose(ndc_l[:2], ndc_b[:2], atol=1e-12)
     assert (ndc_b[2], ndc_l[2]) == (pytest.approx(-1.0), pytest.approx(0.0, abs=1e-12))  # near plane
-    np.testing.assert_allclose(arr(lec["view"]["matrix"]), (F4 @ arr(b["view"]["matrix"])).T)
-    np.testing.assert_allclose(arr(lec["view"]["inverse"]), (arr(b["view"]["inverse"]) @ F4).T)
-    np.testing.assert_allclose(arr(lec["view"]["R"]), (F3 @ arr(b["view"]["R"])).T)
+    np.testing.assert_allclose(report_array(lec["view"]["matrix"]), (F4 @ report_array(b["view"]["matrix"])).T)
+    np.testing.assert_allclose(report_array(lec["view"]["inverse"]), (report_array(b["view"]["inverse"]) @ F4).T)
+    np.testing.assert_allclose(report_array(lec["view"]["R"]), (F3 @ report_array(b["view"]["R"])).T)
     for key in ("screen", "world_ray", "triangle", "hit", "hits", "bounds_passed", "mode"):
         assert lec[key] == b[key], key
     for o, ol in zip(b["objects"], lec["objects"], strict=True):
@@ -499,7 +498,7 @@ def test_drag_lecture_form(pb, drag_setup):
     b = lecture.report.drag_report(drag)
     lec = lecture.report.lecture_form(b)
     assert lecture.report.drag_report(drag, conventions="lecture") == lec
-    r_lec = arr(lec["view_rotation"])
+    r_lec = report_array(lec["view_rotation"])
     for pb_, pl in zip(b["pairs"], lec["pairs"], strict=True):
         a_b, a_l = np.array(pb_["axis_camera"]), np.array(pl["axis_camera"])
         np.testing.assert_allclose(a_l, a_b * [-1, -1, 1])
