@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The slides' formulas written again with mathutils, independently of the add-on: what the
-tests hold Pickball's answers against where Blender has no function of its own (the arcball)."""
+tests hold Pickball's answers against where Blender has no function of its own (the arcball);
+and a report's numbers read back without the add-on's own reader."""
 
 import math
 from fractions import Fraction
