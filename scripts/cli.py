@@ -395,10 +395,16 @@ def load_scene(bpy, blend):
 # --- Blender's real UI, for measurements -------------------------------------------------------
 
 def newest_zip():
-    """The newest built dist/pickball-*.zip; UsageError if there is none."""
+    """The zip to install: $PICKBALL_ZIP if set (scripts/test.sh sets it), else the newest built
+    dist/pickball-*.zip; UsageError if there is none (the tests load this file for it too)."""
+    if os.environ.get("PICKBALL_ZIP"):
+        path = Path(os.environ["PICKBALL_ZIP"]).resolve()
+        if not path.is_file():
+            raise UsageError(f"PICKBALL_ZIP={path}: no such file")
+        return path
     zips = sorted((ROOT / "dist").glob("pickball-*.zip"), key=lambda p: p.stat().st_mtime)
     if not zips:
-        raise UsageError("no dist/pickball-*.zip: run scripts/build.sh first")
+        raise UsageError("no dist/pickball-*.zip: run scripts/build.sh or set PICKBALL_ZIP")
     return zips[-1]
 
 

@@ -16,6 +16,7 @@ import atexit
 import importlib
 import os
 import pkgutil
+import runpy
 import shutil
 import sys
 import tempfile
@@ -67,15 +68,11 @@ def _check_user_dir():
 
 
 def _zip_path():
-    if os.environ.get("PICKBALL_ZIP"):
-        path = Path(os.environ["PICKBALL_ZIP"]).resolve()
-    else:
-        zips = sorted((REPO / "dist").glob("pickball-*.zip"), key=lambda p: p.stat().st_mtime)
-        path = zips[-1] if zips else None
-    if path is None or not path.is_file():
-        pytest.exit(f"pickball: no zip ({path or 'dist/pickball-*.zip'}): run scripts/build.sh "
-                    "or set PICKBALL_ZIP", returncode=4)
-    return path
+    cli = runpy.run_path(str(REPO / "scripts" / "cli.py"))  # (no bpy in it)
+    try:
+        return cli["newest_zip"]()
+    except cli["UsageError"] as ex:
+        pytest.exit(f"pickball: {ex}", returncode=4)
 
 
 def _enable_traceback():

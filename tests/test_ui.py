@@ -20,6 +20,7 @@ traceback or error report in Blender's output.
 import json
 import os
 import re
+import runpy
 import shutil
 import subprocess
 import tempfile
@@ -42,12 +43,11 @@ BAD_OUTPUT = re.compile(r"^(Traceback \(most recent call last\)|Error: )", re.MU
 
 
 def _zip_path():
-    if os.environ.get("PICKBALL_ZIP"):
-        return Path(os.environ["PICKBALL_ZIP"]).resolve()
-    zips = sorted((REPO / "dist").glob("pickball-*.zip"), key=lambda p: p.stat().st_mtime)
-    if not zips:
-        pytest.fail("no dist/pickball-*.zip: run scripts/build.sh or set PICKBALL_ZIP")
-    return zips[-1]
+    cli = runpy.run_path(str(REPO / "scripts" / "cli.py"))  # (no bpy in it)
+    try:
+        return cli["newest_zip"]()
+    except cli["UsageError"] as ex:
+        pytest.fail(str(ex))
 
 
 def _shared_with_chroot(path):
