@@ -5,9 +5,10 @@ and a report's numbers read back without the add-on's own reader."""
 
 import math
 from fractions import Fraction
+from itertools import pairwise
 
 import numpy as np
-from mathutils import Vector
+from mathutils import Matrix, Quaternion, Vector
 
 
 def report_array(values):
@@ -43,6 +44,40 @@ def slide_vector_exact(x, y, w, h):
     big = max(abs(qx), abs(qy))
     v = np.array([float(qx / big), float(qy / big), 0.0])
     return v / np.linalg.norm(v)
+
+
+def slide_vectors(points, w, h, view_matrix=None, constraint_world=None):
+    """``slide_vector`` of each screen point (x, y), y from the top, of a w × h screen.  With
+    constraint_world (an axis in world space, and the view's matrix): Shoemake's constrained ball,
+    each v projected on the plane ⊥ that axis in view space, a = R_view · axis, v − (v · a) a,
+    normalised."""
+    vs = [slide_vector(x, y, w, h) for x, y in points]
+    if constraint_world is None:
+        return vs
+    a = (Matrix(view_matrix).to_3x3() @ Vector(constraint_world)).normalized()
+    return [(v - v.dot(a) * a).normalized() for v in vs]
+
+
+def slide_rotation(points, w, h, view_matrix, constraint_world=None, snap_deg=None):
+    """The world rotation the slides' arcball gives for screen points p_0..p_n (y from the top) of
+    a w × h screen seen with view_matrix: per pair axis = v_i × v_{i+1}, angle = acos(v_i · v_{i+1}),
+    the axis taken from view space into world by the inverse of the view's rotation, composed in
+    order (Q = Q_n ∘ … ∘ Q_1; a pair with no axis adds nothing).  constraint_world: Shoemake's
+    constrained ball (``slide_vectors``).  snap_deg: the total angle rounded to a multiple of it,
+    about the same axis.  A mathutils Quaternion."""
+    to_world = Matrix(view_matrix).to_3x3().transposed()
+    q = Quaternion()
+    for v0, v1 in pairwise(slide_vectors(points, w, h, view_matrix, constraint_world)):
+        axis = v0.cross(v1)
+        if axis.length < 1e-12:
+            continue
+        angle = math.acos(max(-1.0, min(1.0, v0.dot(v1))))
+        q = Quaternion((to_world @ axis).normalized(), angle) @ q
+    if snap_deg:
+        axis, angle = q.to_axis_angle()
+        step = math.radians(snap_deg)
+        q = Quaternion(axis, round(angle / step) * step)
+    return q
 
 
 def angle_between(u, v):
