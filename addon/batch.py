@@ -75,10 +75,12 @@ def _rectangles(view, item, lo, hi):
     sy = (1.0 - ndc[..., 1]) * view.height / 2.0
     behind = (clip[..., 3] <= 1e-9 * np.abs(clip).max()).any(axis=1) if view.is_perspective else np.zeros(len(lo), bool)
     slack = 1.0  # a pixel of slack for the rounding of the projection
-    x0 = np.floor(np.nanmin(sx, axis=1) - 0.5 - slack)
-    x1 = np.ceil(np.nanmax(sx, axis=1) - 0.5 + slack) + 1
-    y0 = np.floor(np.nanmin(sy, axis=1) - 0.5 - slack)
-    y1 = np.ceil(np.nanmax(sy, axis=1) - 0.5 + slack) + 1
+    # fmin/fmax pass over NaN corners (0/0: a corner at the eye) and say nothing when all are
+    x0 = np.floor(np.fmin.reduce(sx, axis=1) - 0.5 - slack)
+    x1 = np.ceil(np.fmax.reduce(sx, axis=1) - 0.5 + slack) + 1
+    y0 = np.floor(np.fmin.reduce(sy, axis=1) - 0.5 - slack)
+    y1 = np.ceil(np.fmax.reduce(sy, axis=1) - 0.5 + slack) + 1
+    behind = behind | np.isnan(x0) | np.isnan(x1) | np.isnan(y0) | np.isnan(y1)  # unknown: may cover any pixel
     x0, x1 = np.where(behind, 0, x0), np.where(behind, w, x1)
     y0, y1 = np.where(behind, 0, y0), np.where(behind, h, y1)
     x0, x1 = np.clip(x0, 0, w).astype(np.int64), np.clip(x1, 0, w).astype(np.int64)

@@ -155,8 +155,10 @@ def world_boxes(e, lo, hi, index=None):
 
 
 def _outward_rows(values, direction):
-    """``clusters.outward`` of (3, N) values, as (N, 3) rows (a view: no copy)."""
-    out = values.astype(np.float32)
+    """``clusters.outward`` of (3, N) values, as (N, 3) rows (a view: no copy).  A value past
+    float32's range becomes an infinity of its sign: still outward."""
+    with np.errstate(over="ignore"):
+        out = values.astype(np.float32)
     np.nextafter(out, np.float32(direction), out=out)
     return out.T
 

@@ -44,12 +44,15 @@ class View:
             raise ValueError(f"screen size must be positive, got {self.width} x {self.height}")
         persp = bool(abs(p[3, 3]) < 1e-12 and abs(p[3, 2] + 1.0) < 1e-9)
         if persp:  # p22 = −(f+n)/(f−n), p23 = −2fn/(f−n)
-            near, far = p[2, 3] / (p[2, 2] - 1.0), p[2, 3] / (p[2, 2] + 1.0)
+            # p22 + 1 = −2n/(f−n): 0 once f/n passes about 1e16 (p22 rounds to −1), a far plane at
+            # infinity as far as float64 can tell (a camera's 0.001 to 1e14 clip range)
+            near = p[2, 3] / (p[2, 2] - 1.0)
+            far = p[2, 3] / (p[2, 2] + 1.0) if p[2, 2] + 1.0 != 0.0 else np.inf
             shift = (p[0, 2], p[1, 2])
         else:  # p22 = −2/(f−n), p23 = −(f+n)/(f−n)
             near, far = (p[2, 3] + 1.0) / p[2, 2], (p[2, 3] - 1.0) / p[2, 2]
             shift = (p[0, 3], p[1, 3])
-        if not (np.isfinite([near, far]).all() and far > near and (near > 0 or not persp)
+        if not (np.isfinite(near) and not np.isnan(far) and far > near and (near > 0 or not persp)
                 and p[0, 0] != 0 and p[1, 1] != 0):
             raise ValueError("the projection is not a frustum (near and far planes, or a zero scale)")
         for name, value in (("projection", p), ("view_matrix", v), ("is_perspective", persp),
@@ -139,25 +142,34 @@ def det3(m):
             + m[..., 0, 2] * (m[..., 1, 0] * m[..., 2, 1] - m[..., 1, 1] * m[..., 2, 0]))
 
 
+INVERTIBLE_EPS = 1e-12  # |det| of the 3 × 3 part with each column scaled to a largest entry of 1
+
+
 def invertible_many(matrices):
-    """Which world matrices (N, 4, 4) can be inverted: finite, and a determinant above 1e-12 of
-    their largest entry cubed (a zero scale cannot: such an object cannot be hit)."""
+    """Which world matrices (N, 4, 4) can be inverted: finite, every axis (column of the 3 × 3
+    part) non-zero, and the axes far from a plane: the determinant of the axes, each scaled to a
+    largest entry of 1, above INVERTIBLE_EPS.  A zero scale cannot be inverted (such an object
+    cannot be hit); a long or thin one can, whatever its axes' lengths (1e6 by 1 by 1, 1e-20 by 1
+    by 1e20: the scaling is exact in binary, and divides each axis by its own size)."""
     return invertible_entries(entries(matrices))
 
 
 def invertible_entries(e):
     """``invertible_many`` for matrices given entry by entry (``entries``: e[4 i + j] holds every
     matrix's (i, j))."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        det = (e[0] * (e[5] * e[10] - e[6] * e[9]) - e[1] * (e[4] * e[10] - e[6] * e[8])
-               + e[2] * (e[4] * e[9] - e[5] * e[8]))  # det3, on the entries
-        scale = np.abs(e[0])
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         finite = np.isfinite(e[0])
-        for k in (1, 2, 4, 5, 6, 8, 9, 10):
-            scale = np.maximum(scale, np.abs(e[k]))
         for k in range(1, 16):
             finite &= np.isfinite(e[k])
-        return finite & np.isfinite(det) & (scale > 0) & (np.abs(det) > 1e-12 * scale ** 3)
+        axes = []
+        for j in range(3):  # column j: entries j, 4 + j, 8 + j; scaled by a power of two (exact)
+            size = np.maximum(np.maximum(np.abs(e[j]), np.abs(e[4 + j])), np.abs(e[8 + j]))
+            finite &= size >= np.finfo(float).tiny  # (a subnormal axis's inverse overflows)
+            scale = np.exp2(-np.frexp(np.where(size > 0, size, 1.0))[1].astype(float))
+            axes.append((e[j] * scale, e[4 + j] * scale, e[8 + j] * scale))
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = axes  # the columns (x, y, z of each)
+        det = a0 * (b1 * c2 - c1 * b2) - b0 * (a1 * c2 - c1 * a2) + c0 * (a1 * b2 - b1 * a2)
+        return finite & (np.abs(det) > INVERTIBLE_EPS)
 
 
 def entries(matrices):

@@ -126,13 +126,14 @@ class Turn:
         self.saved = save_rotation(obj)
         self.start_property = property_quaternion(self.saved)
         self.start_basis = arcball.multiply(delta_quaternion(obj), self.start_property)  # D · R
-        world = np.array(obj.matrix_world, dtype=float)[:3, :3]
-        basis = np.array(obj.matrix_basis, dtype=float)[:3, :3]
-        if abs(np.linalg.det(basis)) < 1e-12 or abs(np.linalg.det(world)) < 1e-12:
+        world4, basis4 = np.array(obj.matrix_world, dtype=float), np.array(obj.matrix_basis, dtype=float)
+        if not rays.invertible_many(np.stack([world4, basis4])).all():  # (as a pick tells a zero scale)
             raise ValueError(f"'{obj.name}' has a zero scale: it cannot be rotated")
+        world, basis = world4[:3, :3], basis4[:3, :3]
         self.parent_linear = world @ np.linalg.inv(basis)  # P's 3 × 3 part
         self.parent_inverse = np.linalg.inv(self.parent_linear)
-        self.local_axes = world / np.linalg.norm(world, axis=0)  # the object's axes in world space
+        axes = world / np.abs(world).max(axis=0)  # (scaled first: a tiny axis's squares underflow)
+        self.local_axes = axes / np.linalg.norm(axes, axis=0)  # the object's axes in world space
 
     def axis(self, k, space="GLOBAL"):
         """The world axis k (0, 1, 2) of an orientation: the world's ("GLOBAL") or the object's

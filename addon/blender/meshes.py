@@ -59,8 +59,11 @@ def mesh_arrays(mesh):
 def _quads(co, corners, faces, first_tri):
     """Quads (F, 4) of vertex indices -> their two triangles each, in Blender's order and split."""
     p = co[corners]  # (F, 4, 3)
-    d12, d13, d14 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
-    flip = (np.cross(d12, d13) * np.cross(d14, d13)).sum(-1) > 0  # 0–2 folds the quad
+    # a quad with a coordinate that is not finite, or whose float32 products overflow, compares
+    # False (split 0–2) without a word: its numbers are data, as in the pipeline
+    with np.errstate(over="ignore", invalid="ignore"):
+        d12, d13, d14 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
+        flip = (np.cross(d12, d13) * np.cross(d14, d13)).sum(-1) > 0  # 0–2 folds the quad
     t0 = np.where(flip[:, None], corners[:, [0, 1, 3]], corners[:, [0, 1, 2]])
     t1 = np.where(flip[:, None], corners[:, [1, 2, 3]], corners[:, [0, 2, 3]])
     tri = np.empty((2 * len(corners), 3), dtype=np.int32)

@@ -65,7 +65,6 @@ def view_from_camera(scene, camera, width=None, height=None):
     r = scene.render
     try:
         proj = camera_projection(camera_params(camera.data), width, height, r.pixel_aspect_x, r.pixel_aspect_y)
-        view = camera_view_matrix(matrix(camera.matrix_world))
+        return View(proj, camera_view_matrix(matrix(camera.matrix_world)), width, height)
     except ValueError as exc:
         raise ValueError(f"camera '{camera.name}': {exc}") from None
-    return View(proj, view, width, height)

@@ -147,7 +147,7 @@ def _pick_report(view, items, x_s, y_s, mode, read_all, max_objects):
 def _projection(view):
     p = np.asarray(view.projection, dtype=float)
     out = {"is_perspective": bool(view.is_perspective), "m11": view.m11, "m22": view.m22,
-           "near": view.near, "far": view.far, "shift": list(view.shift),
+           "near": view.near, "far": _f(view.far), "shift": list(view.shift),
            "fovy": None, "fovy_degrees": None, "aspect": None,
            "matrix": _m(p), "viewport": _m(conv.blender_viewport(view.width, view.height))}
     if view.is_perspective:
