@@ -1121,7 +1121,7 @@ class Driver:
         errors = []
         d = yield from self.drag("disable-mid", o, [o + Vector(d) for d in ((30, 30), (70, 55), (100, 60))],
                                  shot=2, release=False)
-        handles = dict(overlay_module()._handlers)  # name -> the handle draw_handler_add returned
+        handles = dict(overlay_module()._handlers._handles)  # name -> the handle draw_handler_add returned
         self.check("disable: mid-drag, the cube turned, its draw handlers in place",
                    d.dragging and snapshot(self.cube) != before and sorted(handles) == ['drag_2d', 'drag_3d'],
                    f"handlers {sorted(handles)}")
