@@ -29,7 +29,6 @@ import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-import addon_utils
 import bpy
 from bpy_extras import view3d_utils
 from mathutils import Vector
@@ -48,13 +47,10 @@ def shot(name):
 
 
 def steps():
-    yield from ui.ticks(4)
+    yield from ui.window_open_with(MODULE)
     win = bpy.context.window_manager.windows[0]
     mouse = ui.Mouse(win)
     event = mouse.send
-    ui.close_splash(mouse)
-    yield
-    addon_utils.enable(MODULE, default_set=True)
     area = next(a for a in win.screen.areas if a.type == "VIEW_3D")
     region = next(r for r in area.regions if r.type == "WINDOW")
     sidebar = next(r for r in area.regions if r.type == "UI")

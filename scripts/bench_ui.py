@@ -21,7 +21,6 @@ The steps run from a timer (``tests/ui/uiloop.py``).
 import json
 import os
 import runpy
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -52,30 +51,6 @@ def wait(seconds):
         yield
 
 
-def viewport():
-    window = bpy.context.window_manager.windows[0]
-    area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
-    region = next(r for r in area.regions if r.type == "WINDOW")
-    return dict(window=window, screen=window.screen, area=area, region=region)
-
-
-def camera_frame(where):
-    """The camera's frame as the viewport shows it: (x_min, y_min, x_max, y_max), region pixels."""
-    scene = bpy.context.scene
-    cam = scene.camera
-    rv3d = where["area"].spaces.active.region_3d
-    corners = [view3d_utils.location_3d_to_region_2d(where["region"], rv3d, cam.matrix_world @ v)
-               for v in cam.data.view_frame(scene=scene)]
-    xs, ys = [c.x for c in corners], [c.y for c in corners]
-    return min(xs), min(ys), max(xs), max(ys)
-
-
-def frame_pixels(frame, n, rng):
-    """n region pixels inside the frame."""
-    x0, y0, x1, y1 = frame
-    return np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n)]).astype(int)
-
-
 def ray_cast(where, x, y):
     """Blender's Scene.ray_cast through region pixel (x, y): (seconds, the object's name or None)."""
     region, rv3d = where["region"], where["area"].spaces.active.region_3d
@@ -101,99 +76,127 @@ def load(blend):
     bpy.ops.wm.open_mainfile(filepath=str(blend))
 
 
-def ms(samples):
-    return statistics.median(samples) * 1e3
-
-
 def scene_steps(name, results):
-    warmup = sys.modules[MODULE + ".operators.warmup"]
+    """Scene name built and saved; its first clicks after a load; its clicks; its row of
+    results[name] (medians), printed as a table."""
     rng = np.random.default_rng({"C": 3, "D": 4}[name])
+    blend = yield from build_and_save(name, rng)
+    where = ui.viewport()
+    frame = ui.camera_frame(where)
+    centre = [int((frame[0] + frame[2]) / 2), int((frame[1] + frame[3]) / 2)]
+    pixels = ui.frame_pixels(frame, CLICKS, rng)
+    first = yield from first_clicks(name, blend, centre)
+    live = sys.modules[MODULE + ".addon.blender.live"].LIVE
+    builds = live.builds
+    where = ui.viewport()
+    loop.log(f"scene {name}: {CLICKS} clicks")
+    timed, agree = yield from clicks(where, pixels, ui.frame_pixels(frame, CLICKS, rng))
+    rows = len(live.scene.table) if live.scene is not None else 0
+    results[name] = {
+        "rows": rows, "clicks": CLICKS, "first": FIRST,
+        "first_click_cold_ms": ui.ms(first["cold"]),
+        "first_pick_at_cold_ms": ui.ms(first["cold_work"]), "first_click_after_idle_ms": ui.ms(first["after_idle"]),
+        "blender_first_ray_cast_ms": ui.ms(first["blender"]), "click_ms": ui.ms(timed["ours"]),
+        "pick_at_ms": ui.ms(timed["work"]),
+        "blender_warm_ray_cast_ms": ui.ms(timed["warm"]),
+        "blender_view3d_select_ms": ui.ms(timed["select"]), "blender_undo_push_ms": ui.ms(timed["undo_push"]),
+        "gathered_during_clicks": live.builds - builds, "same_object_as_ray_cast": agree,
+    }
+    log_table(name, results[name])
+
+
+def build_and_save(name, rng):
+    """Scene name built in an empty file, the Pickball tool active, the viewport looking through the
+    camera, saved as OUT/bench_ui_NAME.blend; returns its path (in a generator)."""
     bpy.ops.wm.read_homefile(use_empty=True)
     yield from wait(0.2)
-    where = viewport()
+    where = ui.viewport()
     with bpy.context.temp_override(**where):  # (operators that add objects want a 3D view)
         bench[f"build_scene_{name.lower()}"](bpy, rng, new_file=False)
     yield from wait(0.2)
-    where = viewport()
+    where = ui.viewport()
     with bpy.context.temp_override(**where):
         bpy.ops.wm.tool_set_by_id(name="pickball.tool")
     where["area"].spaces.active.region_3d.view_perspective = "CAMERA"
     blend = OUT / f"bench_ui_{name.lower()}.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     yield from wait(0.5)
-    where = viewport()
-    frame = camera_frame(where)
-    centre = [int((frame[0] + frame[2]) / 2), int((frame[1] + frame[3]) / 2)]
-    pixels = frame_pixels(frame, CLICKS, rng)
+    return blend
 
+
+def first_clicks(name, blend, centre):
+    """FIRST times each, after a load of blend, at the centre pixel: Blender's first ray_cast; the
+    first click cold (the idle-time warm-up held back); the same, pick_at alone (without the undo
+    step Blender adds to the operator); the first click after 1 s idle.  Returns their seconds
+    by name: blender, cold, cold_work, after_idle (in a generator)."""
+    warmup = sys.modules[MODULE + ".operators.warmup"]
+    pick_at = sys.modules[MODULE + ".operators.pick"].pick_at
+    x, y = int(centre[0]), int(centre[1])
+    first = {"blender": [], "cold": [], "cold_work": [], "after_idle": []}
     loop.log(f"scene {name}: built and saved; Blender's first ray_casts")
-    blender_first, cold, after_idle = [], [], []
     for _ in range(FIRST):
         load(blend)
         yield from wait(0.3)
-        blender_first.append(ray_cast(viewport(), *centre)[0])
+        first["blender"].append(ray_cast(ui.viewport(), *centre)[0])
     loop.log(f"scene {name}: first clicks, cold")
     delay = warmup.DELAY
     for _ in range(FIRST):
         warmup.DELAY = 1e9  # held back: the click finds nothing built
         load(blend)
         yield from wait(0.3)
-        cold.append(operator(viewport(), bpy.ops.pickball.pick, x=int(centre[0]), y=int(centre[1]))[0])
+        first["cold"].append(operator(ui.viewport(), bpy.ops.pickball.pick, x=x, y=y)[0])
         warmup.DELAY = delay
-    pick_at = sys.modules[MODULE + ".operators.pick"].pick_at
-    cold_work = []
     for _ in range(FIRST):  # the same, without the operator's undo step (what Blender adds to it)
         warmup.DELAY = 1e9
         load(blend)
         yield from wait(0.3)
-        where = viewport()
-        with bpy.context.temp_override(**where):
+        with bpy.context.temp_override(**ui.viewport()):
             t0 = time.perf_counter()
-            pick_at(bpy.context, int(centre[0]), int(centre[1]))
-            cold_work.append(time.perf_counter() - t0)
+            pick_at(bpy.context, x, y)
+            first["cold_work"].append(time.perf_counter() - t0)
         warmup.DELAY = delay
     loop.log(f"scene {name}: first clicks after idle time")
     for _ in range(FIRST):
         load(blend)
         yield from wait(1.0)
-        after_idle.append(operator(viewport(), bpy.ops.pickball.pick, x=int(centre[0]), y=int(centre[1]))[0])
-    live = sys.modules[MODULE + ".addon.blender.live"].LIVE
-    builds = live.builds
-    where = viewport()
-    loop.log(f"scene {name}: {CLICKS} clicks")
-    warm, ours, work, select, undo_push, agree = [], [], [], [], [], 0
-    for (x, y), (x2, y2) in zip(pixels.tolist(), frame_pixels(frame, CLICKS, rng).tolist(), strict=True):
+        first["after_idle"].append(operator(ui.viewport(), bpy.ops.pickball.pick, x=x, y=y)[0])
+    return first
+
+
+def clicks(where, pixels, other_pixels):
+    """At each pixel, half a second apart: Blender's ray_cast and pickball.pick; pick_at at the
+    other pixel, then the undo step Blender adds to the operator; view3d.select.  Returns their
+    seconds by name (warm, ours, work, undo_push, select) and how often pickball.pick picked what
+    ray_cast hit (in a generator)."""
+    pick_at = sys.modules[MODULE + ".operators.pick"].pick_at
+    timed = {"warm": [], "ours": [], "work": [], "select": [], "undo_push": []}
+    agree = 0
+    for (x, y), (x2, y2) in zip(pixels.tolist(), other_pixels.tolist(), strict=True):
         took, theirs = ray_cast(where, x, y)
-        warm.append(took)
+        timed["warm"].append(took)
         took, picked = operator(where, bpy.ops.pickball.pick, x=x, y=y)
-        ours.append(took)
+        timed["ours"].append(took)
         agree += picked == theirs
         yield from wait(0.5)
         with bpy.context.temp_override(**where):  # what the operator does, then the undo step Blender adds
             t0 = time.perf_counter()
             pick_at(bpy.context, x2, y2)
-            work.append(time.perf_counter() - t0)
+            timed["work"].append(time.perf_counter() - t0)
             t0 = time.perf_counter()
             bpy.ops.ed.undo_push(message="Pickball Pick")
-            undo_push.append(time.perf_counter() - t0)
+            timed["undo_push"].append(time.perf_counter() - t0)
         yield from wait(0.5)
         with bpy.context.temp_override(**where):
             t0 = time.perf_counter()
             bpy.ops.view3d.select(location=(x, y))
-            select.append(time.perf_counter() - t0)
+            timed["select"].append(time.perf_counter() - t0)
         yield from wait(0.5)
-    rows = len(live.scene.table) if live.scene is not None else 0
-    results[name] = {
-        "rows": rows, "clicks": CLICKS, "first": FIRST,
-        "first_click_cold_ms": ms(cold),
-        "first_pick_at_cold_ms": ms(cold_work), "first_click_after_idle_ms": ms(after_idle),
-        "blender_first_ray_cast_ms": ms(blender_first), "click_ms": ms(ours), "pick_at_ms": ms(work),
-        "blender_warm_ray_cast_ms": ms(warm),
-        "blender_view3d_select_ms": ms(select), "blender_undo_push_ms": ms(undo_push),
-        "gathered_during_clicks": live.builds - builds, "same_object_as_ray_cast": agree,
-    }
-    r = results[name]
-    loop.log(f"scene {name}: {rows:,} rows, Blender {bpy.app.version_string}, {CLICKS} clicks, {FIRST} loads")
+    return timed, agree
+
+
+def log_table(name, r):
+    """A scene's row r as the table's lines: each of ours against Blender's, and its target."""
+    loop.log(f"scene {name}: {r['rows']:,} rows, Blender {bpy.app.version_string}, {CLICKS} clicks, {FIRST} loads")
     for ours_name, ours_v, theirs_name, theirs_v, target in (
             ("first click after a load, cold", r["first_click_cold_ms"], "first Scene.ray_cast",
              r["blender_first_ray_cast_ms"], 3.0),
@@ -211,7 +214,8 @@ def scene_steps(name, results):
     loop.log(f"  Blender's own click-select (view3d.select, its undo step too) {r['blender_view3d_select_ms']:.2f} ms; "
              f"the undo step after a click's change alone {r['blender_undo_push_ms']:.2f} ms; same object as "
              f"ray_cast on "
-             f"{agree}/{CLICKS}; the scene gathered {r['gathered_during_clicks']} times during the clicks")
+             f"{r['same_object_as_ray_cast']}/{CLICKS}; the scene gathered {r['gathered_during_clicks']} times during "
+             "the clicks")
 
 
 def steps():

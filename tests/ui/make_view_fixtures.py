@@ -177,22 +177,31 @@ def mat_close(a, b, tol=1e-4):
     return all(close(ra, rb, tol) for ra, rb in zip(a, b, strict=True))
 
 
-def redraw():
-    run_op(bpy.ops.wm.redraw_timer, type='DRAW_WIN_SWAP', iterations=1)
-
-
-# --- the steps, one generator; each bare `yield` lets Blender run its event loop for a tick -------
+# --- the steps: a function a phase (generators where a bare `yield` lets Blender run its event loop)
 
 def steps():
     yield from ui.ticks(4)
     win = bpy.context.window_manager.windows[0]
-    screen = win.screen
-
     # Factory startup opens the splash: send ESC to it (allowed by --enable-event-simulate).
     ui.close_splash(ui.Mouse(win))
     yield from ui.ticks(2)
+    where = yield from six_areas(win)
+    set_views(where)
+    # Redraw every region so the stored matrices are recomputed from that state.
+    yield from ui.redraw(win, 3)
+    records = yield from record_views(win, where)
+    if SCREENSHOT:
+        loop.screenshot(SCREENSHOT)
+    save(win.screen, where, records)
+    write_json(win, records)
+    loop.log(f"wrote {OUT_BLEND} and {OUT_JSON} ({len(records)} views)")
+    return 0
 
-    # Split the one 3D viewport into four and turn the Outliner and the Properties into 3D viewports.
+
+def six_areas(win):
+    """Split the one 3D viewport into four and turn the Outliner and the Properties into 3D
+    viewports; returns the six areas by VIEWS' "where" (in a generator)."""
+    screen = win.screen
     v3d = [a for a in screen.areas if a.type == 'VIEW_3D']
     if len(v3d) != 1:
         fail(f"expected one VIEW_3D area at startup, found {len(v3d)}")
@@ -202,22 +211,11 @@ def steps():
             where["was_" + a.type] = a
     if set(where) != {"was_OUTLINER", "was_PROPERTIES"}:
         fail(f"unexpected startup layout: {[a.type for a in screen.areas]}")
-
-    def split(area, direction, factor):
-        before = set(a.as_pointer() for a in screen.areas)
-        with bpy.context.temp_override(window=win, screen=screen, area=area, region=window_region(area)):
-            run_op(bpy.ops.screen.area_split, direction=direction, factor=factor)
-        new = [a for a in screen.areas if a.as_pointer() not in before]
-        if len(new) != 1:
-            fail(f"area_split made {len(new)} areas")
-        return new[0]
-
-    main = v3d[0]
-    split(main, 'VERTICAL', 0.55)
+    split(win, v3d[0], 'VERTICAL', 0.55)
     yield
     left, right = sorted((a for a in screen.areas if a.type == 'VIEW_3D'), key=lambda a: a.x)
-    split(left, 'HORIZONTAL', 0.5)
-    split(right, 'HORIZONTAL', 0.4)
+    split(win, left, 'HORIZONTAL', 0.5)
+    split(win, right, 'HORIZONTAL', 0.4)
     yield
     quads = [a for a in screen.areas if a.type == 'VIEW_3D']
     if len(quads) != 4:
@@ -231,12 +229,26 @@ def steps():
         where[key].type = 'VIEW_3D'
     if len(set(a.as_pointer() for a in where.values())) != 6:
         fail(f"could not tell the six areas apart: {sorted(where)}")
-    for _ in range(3):
-        yield
-    redraw()
+    yield from ui.ticks(3)
+    ui.draw_window(win)
     yield
+    return where
 
-    # Put each area in its state.
+
+def split(win, area, direction, factor):
+    """area split in two (screen.area_split); returns the new area."""
+    screen = win.screen
+    before = set(a.as_pointer() for a in screen.areas)
+    with bpy.context.temp_override(window=win, screen=screen, area=area, region=window_region(area)):
+        run_op(bpy.ops.screen.area_split, direction=direction, factor=factor)
+    new = [a for a in screen.areas if a.as_pointer() not in before]
+    if len(new) != 1:
+        fail(f"area_split made {len(new)} areas")
+    return new[0]
+
+
+def set_views(where):
+    """Put each area in its state (VIEWS), to be drawn."""
     for view in VIEWS:
         area = where[view["where"]]
         space = area.spaces.active
@@ -260,26 +272,26 @@ def steps():
             rv3d.view_distance = view["view_distance"]
             rv3d.view_perspective = view["view_perspective"]
         area.tag_redraw()
-    # Redraw every region so the stored matrices are recomputed from that state.
-    for _ in range(3):
-        yield
-        redraw()
-    yield
 
+
+def record_views(win, where):
+    """Each view's record; a further redraw must not change anything: the matrices were up to
+    date (in a generator)."""
+    screen = win.screen
     records = [record(screen, where[v["where"]], v) for v in VIEWS]
-    # A further redraw must not change anything: the matrices were up to date.
-    redraw()
+    ui.draw_window(win)
     yield
     for rec, v in zip(records, VIEWS, strict=True):
         again = record(screen, where[v["where"]], v)
         for key in ("window_matrix", "view_matrix", "perspective_matrix"):
             if not mat_close(rec[key], again[key], 1e-6):
                 fail(f"{v['name']}: {key} changed on a second redraw")
+    return records
 
-    if SCREENSHOT:
-        loop.screenshot(SCREENSHOT)
 
-    # Save without a thumbnail (its offscreen draw must not touch the regions' matrices).
+def save(screen, where, records):
+    """OUT.blend, saved without a thumbnail (its offscreen draw must not touch the regions'
+    matrices), and every region as recorded after it."""
     bpy.context.preferences.filepaths.file_preview_type = 'NONE'
     os.makedirs(os.path.dirname(OUT_BLEND), exist_ok=True)
     run_op(bpy.ops.wm.save_as_mainfile, filepath=OUT_BLEND, check_existing=False)
@@ -289,13 +301,15 @@ def steps():
             if after[key] != rec[key]:
                 fail(f"{v['name']}: {key} changed while saving")
 
-    scene = bpy.context.scene
-    render = scene.render
+
+def write_json(win, records):
+    """OUT.json, the oracle (written whole or not at all)."""
+    render = bpy.context.scene.render
     doc = {
         "schema": 1,
         "blender_version": bpy.app.version_string,
         "blend_file": os.path.basename(OUT_BLEND),
-        "screen": screen.name,
+        "screen": win.screen.name,
         "window": {"width": win.width, "height": win.height},
         "render": {k: getattr(render, k) for k in (
             "resolution_x", "resolution_y", "resolution_percentage", "pixel_aspect_x", "pixel_aspect_y")},
@@ -311,8 +325,6 @@ def steps():
     with open(tmp, "w") as f:
         json.dump(doc, f, indent=1)
     os.replace(tmp, OUT_JSON)
-    loop.log(f"wrote {OUT_BLEND} and {OUT_JSON} ({len(records)} views)")
-    return 0
 
 
 def grid(width, height):

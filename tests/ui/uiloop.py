@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """What the scripts that drive Blender's full UI share: ``tests/ui/drive_tool.py``,
-``tests/ui/make_view_fixtures.py`` and ``docs/ui_screenshots.py``, each run by a Blender binary as
+``tests/ui/make_view_fixtures.py``, ``docs/ui_screenshots.py``, ``scripts/bench_ui.py`` and
+``scripts/lecture_cost.py``, each run by a Blender binary as
 ``scripts/xvfb_blender.sh ... --python SCRIPT``.
 
 Blender does not put a script's folder on sys.path (and this project never touches sys.path), so
@@ -22,11 +23,19 @@ each script loads this file by its path, as a namespace of its globals:
   which xvfb_blender.sh passes), each at the mouse's position.
 - ``ticks(n)``: ``yield`` n times; ``close_splash(mouse)``: factory startup's splash screen away;
   ``window_open_with(module)``: those first steps, and the installed extension enabled.
+- ``draw_window(window)``: the window drawn once, now (``wm.redraw_timer``, DRAW_WIN_SWAP: every
+  draw handler runs); ``redraw(window, n)``: n passes of the event loop, each followed by a draw,
+  then one more pass.
+- ``viewport()``: the first window's largest 3D viewport as a temp_override's keywords (its
+  region: the camera's in quad view); ``camera_frame(where)``: the camera's frame in that region,
+  in pixels; ``frame_pixels(frame, n, rng)``: n random pixels inside it.
+- ``ms(samples)``: the median of timings in seconds, in milliseconds.
 """
 
 import ctypes
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import threading
@@ -34,6 +43,8 @@ import time
 import traceback
 
 import bpy
+import numpy as np
+from bpy_extras import view3d_utils
 
 
 def exit_now(code):
@@ -156,3 +167,61 @@ def window_open_with(module):
     close_splash(Mouse(bpy.context.window_manager.windows[0]))
     yield
     addon_utils.enable(module, default_set=True)
+
+
+
+# --- drawing ----------------------------------------------------------------------------------------
+
+def draw_window(window):
+    """Draw window once, now, as Blender's event loop would (every draw handler runs: one that
+    raises ends the run); returns the operator's result."""
+    with bpy.context.temp_override(window=window, screen=window.screen):
+        return bpy.ops.wm.redraw_timer(type='DRAW_WIN_SWAP', iterations=1)
+
+
+def redraw(window, n=1):
+    """n passes of the event loop, each followed by a draw of window, then one more pass (in a
+    generator: ``yield from redraw(window, n)``)."""
+    for _ in range(n):
+        yield
+        draw_window(window)
+    yield
+
+
+# --- the viewport, for measurements -----------------------------------------------------------------
+
+def viewport():
+    """The first window's largest 3D viewport, as a temp_override's keywords (window, screen, area,
+    region): its WINDOW region, in quad view the one looking through the camera."""
+    window = bpy.context.window_manager.windows[0]
+    area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
+    regions = [r for r in area.regions if r.type == "WINDOW"]
+    region = max(regions, key=lambda r: r.data.view_perspective == "CAMERA")
+    return dict(window=window, screen=window.screen, area=area, region=region)
+
+
+def camera_frame(where, margin=None):
+    """The scene camera's frame as region ``where["region"]`` shows it: (x_min, y_min, x_max, y_max),
+    region pixels; with a margin, clipped to the region less that many pixels on each side."""
+    scene, region = bpy.context.scene, where["region"]
+    cam = scene.camera
+    corners = [view3d_utils.location_3d_to_region_2d(region, region.data, cam.matrix_world @ v)
+               for v in cam.data.view_frame(scene=scene)]
+    xs, ys = [c.x for c in corners], [c.y for c in corners]
+    if margin is None:
+        return min(xs), min(ys), max(xs), max(ys)
+    return (max(min(xs), margin), max(min(ys), margin),
+            min(max(xs), region.width - margin), min(max(ys), region.height - margin))
+
+
+def frame_pixels(frame, n, rng):
+    """n region pixels inside frame (x_min, y_min, x_max, y_max), drawn from the numpy Generator
+    rng (all the x's, then all the y's): an n × 2 int array."""
+    x0, y0, x1, y1 = frame
+    return np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n)]).astype(int)
+
+
+def ms(samples, digits=None):
+    """The median of samples (seconds) in milliseconds; rounded to that many digits if given."""
+    median = statistics.median(samples) * 1e3
+    return median if digits is None else round(median, digits)
