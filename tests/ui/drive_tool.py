@@ -18,7 +18,7 @@ far) and has one method per scenario, each a generator that ``uiloop.Loop`` runs
     setup_scene           the startup cube (turned and scaled) and a UV sphere in the Layout
                           workspace's 3D viewport at a fixed perspective view, the Pickball tool active
     click_picks_sphere    a click picks the sphere (only it selected), the pick markers drawn
-    drag_turns_cube       a drag turns the cube as the lecture's arcball formulas say (computed here
+    drag_turns_cube       a drag turns the cube as the lecture's arcball formulas say (tests/oracle.py's,
                           independently of the add-on); the ball's rim, the arc and the axis drawn
     burst_of_moves        three moves in one event-loop pass all reach the operator
     esc_restores          a drag cancelled with Esc: everything bit for bit as before
@@ -68,6 +68,10 @@ far) and has one method per scenario, each a generator that ``uiloop.Loop`` runs
                           a drag: the ball in that quadrant only, v_i and v_i+1 on the hemisphere in
                           the other three, the axis and the angle the lecture predicts in all four;
                           off, a file load and disabling remove its draw handlers
+    warmup_in_idle        (issue #10) after a file load with the Pickball tool active, the live pick
+                          scene gathered in idle time without a click (with another tool active,
+                          nothing); the click after it gathers nothing and picks what
+                          Scene.ray_cast hits
     two_views_two_windows the viewport split in two 3D views, the same; then a second window, which
                           draws nothing of a drag in the first
 
@@ -97,7 +101,7 @@ import subprocess
 import sys
 import tomllib
 from dataclasses import dataclass
-from itertools import pairwise
+from functools import partial
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -110,6 +114,8 @@ from mathutils import Euler, Matrix, Quaternion, Vector
 from mathutils import geometry as mathutils_geometry
 
 ui = SimpleNamespace(**runpy.run_path(str(Path(__file__).with_name("uiloop.py"))))
+# the slides' formulas written again (the arcball's), independently of the add-on
+oracle = SimpleNamespace(**runpy.run_path(str(Path(__file__).resolve().parents[1] / "oracle.py")))
 
 MODULE = "bl_ext.user_default.pickball"
 TOOL_ID = "pickball.tool"
@@ -201,6 +207,11 @@ def key_frames(curves):
     return [[k[0][0] for k in points] for _, _, points in curves] if curves else curves
 
 
+def raise_error(ex):
+    """addon_utils' handle_error that raises (a failure to enable ends the run)."""
+    raise ex
+
+
 def world_rotation(obj):
     return obj.matrix_world.to_quaternion()
 
@@ -233,45 +244,6 @@ def world_rotation_of(snap):
 
 def rgb255(colour):
     return tuple(round(c * 255) for c in colour[:3])
-
-
-# --- the lecture's arcball, independently of the add-on -------------------------------------------
-
-def ball_vector(x, y_region, w, h):
-    """Region point -> the lecture's ball: x' = 2x/w − 1, y' = 1 − 2y/h with y from the top
-    (y_top = h − y_region); v = (x', y', √(1 − x'² − y'²)), or normalised onto the rim."""
-    y_top = h - y_region
-    qx, qy = 2.0 * x / w - 1.0, 1.0 - 2.0 * y_top / h
-    r2 = qx * qx + qy * qy
-    if r2 > 1.0:
-        r = math.sqrt(r2)
-        return Vector((qx / r, qy / r, 0.0))
-    return Vector((qx, qy, math.sqrt(1.0 - r2)))
-
-
-def predict(points_region, w, h, view_matrix, constraint_world=None, snap_deg=None):
-    """The world rotation the lecture's arcball gives for region points p_0..p_n: per pair
-    axis = v_i × v_{i+1}, angle = acos(v_i · v_{i+1}), the axis taken from view space to world
-    by the inverse view rotation, composed in order (Q = Q_n ∘ … ∘ Q_1).  constraint_world:
-    Shoemake's constrained ball (the v's projected on the plane ⊥ the axis, in view space).
-    snap_deg: the total angle rounded to a multiple of it, same axis."""
-    to_world = view_matrix.to_3x3().transposed()  # the inverse of the view's rotation
-    vs = [ball_vector(x, y, w, h) for x, y in points_region]
-    if constraint_world is not None:
-        a = (view_matrix.to_3x3() @ Vector(constraint_world)).normalized()
-        vs = [(v - v.dot(a) * a).normalized() for v in vs]
-    q = Quaternion()
-    for v0, v1 in pairwise(vs):
-        axis = v0.cross(v1)
-        if axis.length < 1e-12:
-            continue
-        angle = math.acos(max(-1.0, min(1.0, v0.dot(v1))))
-        q = Quaternion((to_world @ axis).normalized(), angle) @ q
-    if snap_deg:
-        axis, angle = q.to_axis_angle()
-        step = math.radians(snap_deg)
-        q = Quaternion(axis, round(angle / step) * step)
-    return q
 
 
 @dataclass
@@ -429,11 +401,7 @@ class Driver:
 
     def redraw(self, n=2):
         """Draw the window n times (every draw handler runs: one that raises ends the run)."""
-        for _ in range(n):
-            yield
-            with bpy.context.temp_override(window=self.win, screen=self.win.screen):
-                bpy.ops.wm.redraw_timer(type='DRAW_WIN_SWAP', iterations=1)
-        yield
+        yield from ui.redraw(self.win, n)
 
     def pickball_modal(self):
         """The Pickball operators running modal in the window, from Blender's own list."""
@@ -487,7 +455,14 @@ class Driver:
         return self.region.x + (v.x + 1) * self.w / 2, self.region.y + self.h - (1 - v.y) * self.h / 2
 
     def predict(self, points_region, **kw):
-        return predict(points_region, self.w, self.h, self.view_matrix, **kw)
+        """The world rotation the lecture's arcball gives for these region points (y up), as
+        tests/oracle.py computes it (``slide_rotation``: constraint_world, snap_deg)."""
+        return oracle.slide_rotation(self.screen_points(points_region), self.w, self.h, self.view_matrix, **kw)
+
+    def ball_vectors(self, points_region, constraint_world=None):
+        """The lecture's ball vectors v of these region points (tests/oracle.py's ``slide_vectors``)."""
+        return oracle.slide_vectors(self.screen_points(points_region), self.w, self.h, self.view_matrix,
+                                    constraint_world)
 
     def screen_points(self, points):
         """Region points (y up) <-> the lecture's screen points (y from the top)."""
@@ -555,10 +530,7 @@ class Driver:
             rim += lift > 150
         found["ball rim (4 points)"] = (rim == 4, f"{rim}/4")
         # the arc: the great circle from v_0 to v_n, at its middle
-        v0, v1 = ball_vector(*pts[0], w, h), ball_vector(*pts[-1], w, h)
-        if constraint_world is not None:
-            a = (self.view_matrix.to_3x3() @ Vector(constraint_world)).normalized()
-            v0, v1 = ((v - v.dot(a) * a).normalized() for v in (v0, v1))
+        v0, v1 = self.ball_vectors([pts[0], pts[-1]], constraint_world)
         mid = self.ball_to_window((v0 + v1).normalized())
         n = near_colour(self.block(name, mid), rgb255(ov.ARC_COLOR), 40)
         found[f"arc middle {tuple(round(c) for c in mid)}"] = (n >= 3, f"{n}/25")
@@ -632,10 +604,7 @@ class Driver:
         self.mouse = ui.Mouse(self.win)
         ui.close_splash(self.mouse)
         yield from ui.ticks(3)
-
-        def raise_(ex):
-            raise ex
-        addon_utils.enable(MODULE, default_set=True, handle_error=raise_)
+        addon_utils.enable(MODULE, default_set=True, handle_error=raise_error)
         if not self.check("extension enabled from the installed zip",
                           MODULE in bpy.context.preferences.addons
                           and bpy.utils.resource_path("USER") == os.environ.get("BLENDER_USER_RESOURCES", "?")
@@ -698,11 +667,7 @@ class Driver:
                    f"{toolbar[toolbar.index(TOOL_ID) - 1] if TOOL_ID in toolbar else None})")
 
         area.tag_redraw()
-        for _ in range(3):
-            yield
-            with bpy.context.temp_override(**override):
-                bpy.ops.wm.redraw_timer(type='DRAW_WIN_SWAP', iterations=1)
-        yield
+        yield from self.redraw(3)
         self.w, self.h = w, h = region.width, region.height
         self.region_info = {"x": region.x, "y": region.y, "width": w, "height": h}
         self.log(f"window {win.width}x{win.height}, 3D viewport region at ({region.x}, {region.y}) {w}x{h}, "
@@ -1145,10 +1110,7 @@ class Driver:
         self.check("disable: the cube bit for bit as before the drag", now == before,
                    "" if now == before else f"{now['rotation_euler']} != {before['rotation_euler']}")
         self.screenshot("after-disable")
-
-        def raise_(ex):
-            raise ex
-        addon_utils.enable(MODULE, default_set=True, handle_error=raise_)
+        addon_utils.enable(MODULE, default_set=True, handle_error=raise_error)
         with bpy.context.temp_override(**self.find_viewport()):
             tool = bpy.ops.wm.tool_set_by_id(name=TOOL_ID)
         yield from self.redraw(1)
@@ -1215,7 +1177,12 @@ class Driver:
         r = snapshot(self.cube), fcurves_of(self.cube)
         self.check("autokey: redo brings both back", rotation_of(r[0]) == rotation_of(s_b) and r[1] == f_b,
                    f"keys {key_frames(r[1])}")
-        # an object with no animation: the first key makes its action (of the scene's key type)
+        yield from self.autokey_first_key()
+        yield from self.autokey_replace()
+
+    def autokey_first_key(self):
+        """Auto-keying on, the sphere with no animation: its first key makes an action (of the
+        scene's key type), Esc on the next drag keeps it, undo removes it."""
         p = self.sphere_px
         s_0 = snapshot(self.sphere)
         bpy.context.scene.tool_settings.keyframe_type = 'BREAKDOWN'
@@ -1236,7 +1203,11 @@ class Driver:
         self.check("autokey: undo removes the first key's action and the rotation together",
                    rotation_of(now) == rotation_of(s_0) and fcurves_of(self.sphere) is None,
                    f"F-curves {key_frames(fcurves_of(self.sphere))}")
-        # the Replace mode: a frame with no key gets none
+
+    def autokey_replace(self):
+        """Auto-keying in the Replace mode: a drag at a frame with no key inserts none.  Then
+        auto-keying off again."""
+        o = self.cube_px
         settings = bpy.context.scene.tool_settings  # (undo made a new scene)
         settings.auto_keying_mode = 'REPLACE_KEYS'
         bpy.context.scene.frame_set(30)
@@ -1332,21 +1303,74 @@ class Driver:
             out[name] = answers
         return out
 
+    #: select_rules' viewport toggles: (the configuration, the SpaceView3D property it turns off)
+    SELECT_TOGGLES = (("meshes not selectable", "show_object_select_mesh"),
+                      ("meshes hidden", "show_object_viewport_mesh"),
+                      ("curves not selectable", "show_object_select_curve"),
+                      ("curves hidden", "show_object_viewport_curve"),
+                      ("empties not selectable", "show_object_select_empty"),
+                      ("empties hidden", "show_object_viewport_empty"))
+
     def select_rules(self):
         """What a click selects is what Blender's own click-select (view3d.select) selects on the same
         pixel, pixel by pixel, and it is an undo step when Blender's is (FINISHED): as drawn; with
         the Selectable or Visibility toggle of meshes, curves, empties off; an object's
         hide_select; local view; the clipping region (Alt+B) cutting the cube's front half, the
         cube away, and a side plane."""
-        scene, space, rv3d = bpy.context.scene, self.area.spaces.active, self.rv3d
-        cube, sphere = self.cube, self.sphere
+        space, rv3d, cube = self.area.spaces.active, self.rv3d, self.cube
+        pixels, made = self.select_targets()
+        # the light and the camera off: Pickball picks surfaces only, Blender also their icons
+        space.show_object_viewport_light = space.show_object_viewport_camera = False
+        configurations = self.select_configurations(disc=made[0])
+        nothing = set()  # the pixels where some configuration selects nothing
+        yield from self.redraw(2)
+        for name, switch in configurations:
+            answers = yield from self.select_in(name, switch, pixels)
+            nothing.update(k for k, v in answers.items() if not v[0][0])
+        self.check("select: some clicks select nothing (each, from nothing selected: no undo step)",
+                   len(nothing) >= 2, f"pixels that selected nothing somewhere: {sorted(nothing)}")
+        self.check("select: the toggles, hide_select, local view and clipping are off again",
+                   space.show_object_select_mesh and not rv3d.use_clip_planes and space.local_view is None
+                   and not cube.hide_select, f"local view {space.local_view}, clipping {rv3d.use_clip_planes}")
+        space.show_object_viewport_light = space.show_object_viewport_camera = True
+        for ob in made:
+            bpy.data.objects.remove(ob)
+        overlay_module().clear()
+        for ob in bpy.context.scene.objects:
+            ob.select_set(ob == cube)
+        bpy.context.view_layer.objects.active = cube
+        with bpy.context.temp_override(**self.override()):
+            bpy.ops.ed.undo_push(message="Pickball test: select rules done")
+        yield from self.redraw(1)
+
+    def select_targets(self):
+        """select_rules' objects beside the cube and the sphere, both facing the viewer: a filled 2D
+        curve (a disc) and a collection instance of a square; the backdrop behind the cube (made
+        if drag_from_same_spot did not run).  Returns (the five region pixels by name, the disc and
+        the instance)."""
+        rv3d = self.rv3d
         tools_w = next(r.width for r in self.area.regions if r.type == 'TOOLS')
         disc_px = Vector((self.cube_px.x - 200, self.cube_px.y + 190))
         inst_px = Vector((self.sphere_px.x + 70, self.sphere_px.y - 230))
         if not all(tools_w + 40 < p.x < self.w - 120 and 60 < p.y < self.h - 120 for p in (disc_px, inst_px)):
             self.fail(f"the disc {tuple(disc_px)} or the instance {tuple(inst_px)} would be outside the viewport")
         facing = rv3d.view_rotation.copy()
-        # a filled 2D curve (a disc) and a collection instance of a square, both facing the viewer
+        disc, inst = self.make_disc(), self.make_instance()
+        for ob, px in ((disc, disc_px), (inst, inst_px)):
+            bpy.context.scene.collection.objects.link(ob)
+            ob.location = view3d_utils.region_2d_to_location_3d(self.region, rv3d, px, rv3d.view_location)
+            ob.rotation_mode = 'QUATERNION'
+            ob.rotation_quaternion = facing
+        backdrop = bpy.context.scene.objects.get("Backdrop") or self.make_backdrop()
+        bpy.context.view_layer.update()
+        inst_px = Vector([round(v) for v in self.to_region(inst.matrix_world @ Vector((0.3, 0.25, 0.0)))])
+        pixels = {"cube": self.cube_px, "sphere": self.sphere_px, "disc": disc_px, "instance": inst_px,
+                  "backdrop": Vector([round(v) for v in self.to_region(backdrop.matrix_world @ Vector((1.7, 0, 0)))])}
+        return pixels, (disc, inst)
+
+    @staticmethod
+    def make_disc():
+        """A filled 2D curve, a circle of radius 0.55 (32 points), not linked to the scene."""
         curve = bpy.data.curves.new("Disc", 'CURVE')
         curve.dimensions, curve.fill_mode = '2D', 'BOTH'
         spline = curve.splines.new('POLY')
@@ -1355,108 +1379,74 @@ class Driver:
             a = 2 * math.pi * k / 32
             point.co = (0.55 * math.cos(a), 0.55 * math.sin(a), 0.0, 1.0)
         spline.use_cyclic_u = True
-        disc = bpy.data.objects.new("Disc", curve)
+        return bpy.data.objects.new("Disc", curve)
+
+    @staticmethod
+    def make_instance():
+        """An empty instancing a collection that holds a 1.2 × 1.2 square, not linked to the scene."""
         square = bpy.data.meshes.new("Square")
         square.from_pydata([(-0.6, -0.6, 0), (0.6, -0.6, 0), (0.6, 0.6, 0), (-0.6, 0.6, 0)], [], [(0, 1, 2, 3)])
         collection = bpy.data.collections.new("Instanced")
         collection.objects.link(bpy.data.objects.new("Square", square))
         inst = bpy.data.objects.new("Inst", None)
         inst.instance_type, inst.instance_collection, inst.empty_display_size = 'COLLECTION', collection, 0.01
-        for ob, px in ((disc, disc_px), (inst, inst_px)):
-            scene.collection.objects.link(ob)
-            ob.location = view3d_utils.region_2d_to_location_3d(self.region, rv3d, px, rv3d.view_location)
-            ob.rotation_mode = 'QUATERNION'
-            ob.rotation_quaternion = facing
-        backdrop = scene.objects.get("Backdrop") or self.make_backdrop()
-        bpy.context.view_layer.update()
-        inst_px = Vector([round(v) for v in self.to_region(inst.matrix_world @ Vector((0.3, 0.25, 0.0)))])
-        pixels = {"cube": self.cube_px, "sphere": self.sphere_px, "disc": disc_px, "instance": inst_px,
-                  "backdrop": Vector([round(v) for v in self.to_region(backdrop.matrix_world @ Vector((1.7, 0, 0)))])}
-        # the light and the camera off: Pickball picks surfaces only, Blender also their icons
-        space.show_object_viewport_light = space.show_object_viewport_camera = False
-        d = view3d_utils.region_2d_to_vector_3d(self.region, rv3d, self.cube_px).normalized()
-        centre = Vector(cube.matrix_world.translation)
+        return inst
 
-        def toggle(prop):
-            def on():
-                setattr(space, prop, False)
-
-            def off():
-                setattr(space, prop, True)
-            return on, off
-
-        def hide_select_on():
-            cube.hide_select = True
-
-        def hide_select_off():
-            cube.hide_select = False
-
-        def local_on():
-            for ob in scene.objects:
-                ob.select_set(ob in (sphere, disc))
-            with bpy.context.temp_override(**self.override()):
-                bpy.ops.view3d.localview(frame_selected=False)
-
-        def local_off():
-            with bpy.context.temp_override(**self.override()):
-                bpy.ops.view3d.localview(frame_selected=False)
-
-        def clip(plane):
-            def on():
-                with bpy.context.temp_override(**self.override()):
-                    bpy.ops.view3d.clip_border(xmin=5, xmax=self.w - 5, ymin=5, ymax=self.h - 5)
-                rv3d.clip_planes = [plane] + [(0.0, 0.0, 0.0, 0.0)] * 5
-
-            def off():
-                with bpy.context.temp_override(**self.override()):
-                    bpy.ops.view3d.clip_border(xmin=5, xmax=self.w - 5, ymin=5, ymax=self.h - 5)  # Alt+B again: off
-                rv3d.use_clip_planes = False
-            return on, off
-
+    def select_configurations(self, disc):
+        """select_rules' configurations in order, each (name, switch): switch(True) sets it up,
+        switch(False) puts the viewport back.  The clipping planes cut along the ray through the
+        cube's pixel: at the cube's centre, 2.2 beyond it; and x < 1.5."""
+        d = view3d_utils.region_2d_to_vector_3d(self.region, self.rv3d, self.cube_px).normalized()
+        centre = Vector(self.cube.matrix_world.translation)
         far = centre + 2.2 * d
-        configs = [("as drawn", lambda: None, lambda: None),
-                   ("meshes not selectable", *toggle("show_object_select_mesh")),
-                   ("meshes hidden", *toggle("show_object_viewport_mesh")),
-                   ("curves not selectable", *toggle("show_object_select_curve")),
-                   ("curves hidden", *toggle("show_object_viewport_curve")),
-                   ("empties not selectable", *toggle("show_object_select_empty")),
-                   ("empties hidden", *toggle("show_object_viewport_empty")),
-                   ("the cube's hide_select", hide_select_on, hide_select_off),
-                   ("local view of the sphere and the disc", local_on, local_off),
-                   ("clipped to the cube's back half", *clip((*d, -d.dot(centre)))),
-                   ("clipped beyond the cube", *clip((*d, -d.dot(far)))),
-                   ("clipped to x < 1.5", *clip((-1.0, 0.0, 0.0, 1.5)))]
-        nothing = set()  # the pixels where some configuration selects nothing
-        yield from self.redraw(2)
-        for name, on, off in configs:
-            on()
-            yield from self.redraw(2)
-            if name.startswith("clipped"):
-                self.screenshot("select-" + name.replace(" ", "-").replace("'", ""))
-            answers = self.compare_select(pixels)
-            off()
-            yield from self.redraw(1)
-            wrong = {k: v for k, v in answers.items() if v[0] != v[1]}
-            self.check(f"select: {name}: a click selects what view3d.select selects, on each pixel, and "
-                       "finishes (an undo step) when it does",
-                       not wrong and (name != "as drawn" or answers["cube"][0] == (["Cube"], True)),
-                       "; ".join(f"{k}: Blender {v[0]}, Pickball {v[1]}" for k, v in answers.items()))
-            nothing.update(k for k, v in answers.items() if not v[0][0])
-        self.check("select: some clicks select nothing (each, from nothing selected: no undo step)",
-                   len(nothing) >= 2, f"pixels that selected nothing somewhere: {sorted(nothing)}")
-        self.check("select: the toggles, hide_select, local view and clipping are off again",
-                   space.show_object_select_mesh and not rv3d.use_clip_planes and space.local_view is None
-                   and not cube.hide_select, f"local view {space.local_view}, clipping {rv3d.use_clip_planes}")
-        space.show_object_viewport_light = space.show_object_viewport_camera = True
-        for ob in (disc, inst):
-            bpy.data.objects.remove(ob)
-        overlay_module().clear()
-        for ob in scene.objects:
-            ob.select_set(ob == cube)
-        bpy.context.view_layer.objects.active = cube
+        return [("as drawn", lambda on: None),
+                *((name, partial(self.toggle_off, prop)) for name, prop in self.SELECT_TOGGLES),
+                ("the cube's hide_select", partial(setattr, self.cube, "hide_select")),
+                ("local view of the sphere and the disc", partial(self.local_view, (self.sphere, disc))),
+                ("clipped to the cube's back half", partial(self.clip_to, (*d, -d.dot(centre)))),
+                ("clipped beyond the cube", partial(self.clip_to, (*d, -d.dot(far)))),
+                ("clipped to x < 1.5", partial(self.clip_to, (-1.0, 0.0, 0.0, 1.5)))]
+
+    def toggle_off(self, prop, on):
+        """The viewport's toggle prop off (on), or on again."""
+        setattr(self.area.spaces.active, prop, not on)
+
+    def local_view(self, objects, on):
+        """Local view of objects (on: they alone selected, view3d.localview), or back (the same
+        operator again)."""
+        if on:
+            for ob in bpy.context.scene.objects:
+                ob.select_set(ob in objects)
         with bpy.context.temp_override(**self.override()):
-            bpy.ops.ed.undo_push(message="Pickball test: select rules done")
+            bpy.ops.view3d.localview(frame_selected=False)
+
+    def clip_to(self, plane, on):
+        """The clipping region (Alt+B over the whole region) with plane its one plane (on), or
+        Alt+B again: off."""
+        with bpy.context.temp_override(**self.override()):
+            bpy.ops.view3d.clip_border(xmin=5, xmax=self.w - 5, ymin=5, ymax=self.h - 5)
+        if on:
+            self.rv3d.clip_planes = [plane] + [(0.0, 0.0, 0.0, 0.0)] * 5
+        else:
+            self.rv3d.use_clip_planes = False
+
+    def select_in(self, name, switch, pixels):
+        """One configuration of select_rules: switched on and drawn (a screenshot when clipped),
+        view3d.select against pickball.pick on every pixel (``compare_select``), switched off; its
+        check.  Returns the answers (in a generator)."""
+        switch(True)
+        yield from self.redraw(2)
+        if name.startswith("clipped"):
+            self.screenshot("select-" + name.replace(" ", "-").replace("'", ""))
+        answers = self.compare_select(pixels)
+        switch(False)
         yield from self.redraw(1)
+        wrong = {k: v for k, v in answers.items() if v[0] != v[1]}
+        self.check(f"select: {name}: a click selects what view3d.select selects, on each pixel, and "
+                   "finishes (an undo step) when it does",
+                   not wrong and (name != "as drawn" or answers["cube"][0] == (["Cube"], True)),
+                   "; ".join(f"{k}: Blender {v[0]}, Pickball {v[1]}" for k, v in answers.items()))
+        return answers
 
     def last_operator(self):
         ops = bpy.context.window_manager.operators
@@ -1485,6 +1475,30 @@ class Driver:
             self.send(kind, 'RELEASE')
             yield from ui.ticks(1)
 
+    def type_into_redo_panel(self, text):
+        """Adjust Last Operation's panel (the HUD) opened if it is closed, text typed into Angle
+        (its first field), Enter."""
+        hud = self.hud()
+        if hud is None:
+            self.fail("no Adjust Last Operation panel after the drag")
+        self.screenshot("redo-panel-closed")
+        closed_h = hud.height
+        yield from self.click_at_window((hud.x + 40, hud.y + hud.height - 12))
+        yield from self.redraw(3)
+        hud = self.hud()
+        self.screenshot("redo-panel")
+        unit = 20 * bpy.context.preferences.system.ui_scale
+        field = (hud.x + hud.width * 0.72, hud.y + hud.height - round(1.3 * unit) - round(0.5 * unit) - 6)
+        self.log(f"HUD {hud.x},{hud.y} {hud.width}x{hud.height} (closed {closed_h}); Angle field at {field}")
+        yield from self.click_at_window(field, double=True)
+        self.send('A', 'PRESS', ctrl=True)
+        self.send('A', 'RELEASE', ctrl=True)
+        yield from ui.ticks(1)
+        yield from self.type_text(text)
+        self.send('RET', 'PRESS')
+        self.send('RET', 'RELEASE')
+        yield from self.redraw(3)
+
     def redo_and_repeat(self):
         """A drag, then Adjust Last Operation: the operator's properties are the turn (the world
         axis and angle, the object, what the press selected); the angle typed into the HUD panel
@@ -1507,27 +1521,7 @@ class Driver:
                    op is not None and op.bl_idname == "PICKBALL_OT_arcball_rotate" and props["object"] == "Cube"
                    and props["selection"] == "SET" and abs(props["angle"]) > 0.05 and dq < 2e-6,
                    f"{op and op.bl_idname} {props}; the cube vs the turn they say: {dq:.1e}")
-        # the HUD: open its panel if it is closed, then type 30 into Angle (its first field)
-        hud = self.hud()
-        if hud is None:
-            self.fail("no Adjust Last Operation panel after the drag")
-        self.screenshot("redo-panel-closed")
-        closed_h = hud.height
-        yield from self.click_at_window((hud.x + 40, hud.y + hud.height - 12))
-        yield from self.redraw(3)
-        hud = self.hud()
-        self.screenshot("redo-panel")
-        unit = 20 * bpy.context.preferences.system.ui_scale
-        field = (hud.x + hud.width * 0.72, hud.y + hud.height - round(1.3 * unit) - round(0.5 * unit) - 6)
-        self.log(f"HUD {hud.x},{hud.y} {hud.width}x{hud.height} (closed {closed_h}); Angle field at {field}")
-        yield from self.click_at_window(field, double=True)
-        self.send('A', 'PRESS', ctrl=True)
-        self.send('A', 'RELEASE', ctrl=True)
-        yield from ui.ticks(1)
-        yield from self.type_text("30")
-        self.send('RET', 'PRESS')
-        self.send('RET', 'RELEASE')
-        yield from self.redraw(3)
+        yield from self.type_into_redo_panel("30")
         self.screenshot("redo-30")
         op = self.last_operator()
         angle = op.properties.angle if op else None
@@ -1828,8 +1822,7 @@ class Driver:
                                      release=False)
             for _ in range(2):
                 for w in windows:
-                    with bpy.context.temp_override(window=w, screen=w.screen):
-                        bpy.ops.wm.redraw_timer(type='DRAW_WIN_SWAP', iterations=1)
+                    ui.draw_window(w)
                 yield
             drawn = {k: {w for w, _ in v} for k, v in ov.drawn.items()}
             self.send('LEFTMOUSE', 'RELEASE')
@@ -2041,6 +2034,13 @@ class Driver:
                        draw.handlers() == [] and "hit point" in ov.drawn and draw.drawn == {}, f"{draw.handlers()}")
         finally:
             self.region, self.rv3d, self.w, self.h, self.view_matrix, self.cube_px, self.sphere_px = keep
+        yield from self.lecture_exits(blend)
+        self.area.spaces.active.clip_start = clip_before
+
+    def lecture_exits(self, blend):
+        """The lecture on, then a file load (blend): its draw handlers gone, the toggle off; on
+        again, the extension disabled: the handlers gone with it; enabled again, off."""
+        draw, wm = lecture_draw_module(), bpy.context.window_manager
         # a file load with it on: the handlers go, the toggle is off
         wm.pickball_show_lecture = True
         yield from self.redraw(1)
@@ -2065,11 +2065,9 @@ class Driver:
                    gone and not bpy.context.window_manager.pickball_show_lecture
                    and lecture_draw_module().handlers() == [],
                    f"gone {gone}, toggle {bpy.context.window_manager.pickball_show_lecture}")
-        self.area.spaces.active.clip_start = clip_before
 
     def lecture_pick(self, regions, user):
         """A click on the sphere in the perspective quadrant, the whole pick drawn in all four."""
-        style = palette()
         # the click: at the middle of the triangle Blender hits at the sphere's centre (u, v, w near
         # a third each: each part big enough to find)
         middle = sum(self.blender_pick(user, self.sphere_px, 2.0).triangle, Vector()) / 3
@@ -2086,6 +2084,15 @@ class Driver:
         self.check("lecture: the report's ray starts where Blender's ray meets the near plane (clip start 2)",
                    (origin - b.start).length < 1e-4 and b.obj == self.sphere and report["hit"]["object"] == "Sphere",
                    f"{tuple(round(c, 5) for c in origin)} vs view3d_utils {tuple(round(c, 5) for c in b.start)}")
+        self.check_lecture_pick_drawn(shot, rec, regions, user, b, click)
+        yield from self.lecture_pick_sphere(regions, report, b)
+        yield from self.lecture_pick_triangle(regions, report, b)
+
+    def check_lecture_pick_drawn(self, shot, rec, regions, user, b, click):
+        """In screenshot shot of the pick at region point click (user's), with rec what each quadrant
+        drew and b Blender's answers: the ray start, the hit, the ray, the hit's label, the clicked
+        pixel's cross, each where Blender puts it."""
+        style = palette()
         # the drawn ray start and hit point: at Blender's points in each quadrant's own view
         found = []
         for r in regions:
@@ -2129,6 +2136,11 @@ class Driver:
         self.check("lecture: the clicked pixel's cross in the clicked quadrant only; overlay's own markers gave way",
                    action == [user] and cross >= 3 and "hit point" not in ov.drawn and "hit triangle" not in ov.drawn,
                    f"cross drawn in {len(action)} quadrant(s), {cross}/9 pixels of it; overlay drew {sorted(ov.drawn)}")
+
+    def lecture_pick_sphere(self, regions, report, b):
+        """Close up in the orthographic quadrants: the sphere's volumes (its report's, checked
+        against the mesh and Blender's bound_box), and the hit point at Blender's hit b.hit."""
+        style = palette()
         # close up: the sphere's volumes (its report's, checked against the mesh and Blender's bound_box)
         obj = next(o for o in report["objects"] if o["label"] == "Sphere")
         centre, radius = self.sphere.matrix_world @ Vector(obj["sphere"]["centre"]), obj["sphere"]["radius"]
@@ -2147,6 +2159,10 @@ class Driver:
                    holds and box_ok and self.ring_drawn(rings)
                    and all(n is not None and n >= 12 for n in hit_px),
                    f"(found, in view and under no label) of 12 points on each circle {rings}; hit colour {hit_px}/25")
+
+    def lecture_pick_triangle(self, regions, report, b):
+        """Closer, in all four: the hit triangle, Blender's, split at the hit into u's, v's and w's
+        parts (kept as lecture_parts for lecture_steps)."""
         # closer: the triangle, Blender's, split at the hit into u's, v's and w's parts in all four
         tri = report["triangle"]
         corners = [Vector(tri[k]) for k in ("a_world", "b_world", "c_world")]
@@ -2242,7 +2258,7 @@ class Driver:
         origin = cube.matrix_world.translation.copy()
         size = max([0.25] + [(cube.matrix_world @ Vector(c) - origin).length for c in cube.bound_box])
         to_world = self.view_matrix.to_3x3().transposed()
-        on_ball = [origin + size * (to_world @ ball_vector(x, y, self.w, self.h)) for x, y in used[-2:]]
+        on_ball = [origin + size * (to_world @ v) for v in self.ball_vectors(used[-2:])]
         dots = [[self.colour_at(shot, self.project(r, x), style.ARC, 30) for x in on_ball] for r in regions[1:]]
         self.check("lecture drag: v_i and v_i+1 on the hemisphere around the cube in the three other quadrants",
                    all(n is not None and n >= 12 for row in dots for n in row) and "v_i" not in rec[user].names,
