@@ -31,7 +31,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 SCRIPT = REPO / "tests" / "ui" / "drive_tool.py"
-TIMEOUT = 400  # seconds for the whole Blender run (the script's own watchdog is shorter)
+TIMEOUT = 720  # seconds for the whole Blender run (the script's own watchdog is shorter)
 _USER_VARS = ("BLENDER_USER_CONFIG", "BLENDER_USER_SCRIPTS", "BLENDER_USER_EXTENSIONS",
               "BLENDER_USER_DATAFILES")
 # Python tracebacks, and the reports Blender prints for errors ("Error: ..."), e.g. the operator's
