@@ -30,22 +30,7 @@ def slide_vector(x, y, w=W, h=H):
 
 
 def slide_rotation(points, view_matrix, constraint_world=None):
-    """The world rotation the lecture's arcball gives for these screen points: per pair
-    axis = v_i × v_j, angle = acos(v_i · v_j), into world by the inverse view rotation."""
-    inv_view = Matrix(view_matrix).to_3x3().transposed()
-    total = Quaternion()
-    for p, q in pairwise(points):
-        vi, vj = slide_vector(*p), slide_vector(*q)
-        if constraint_world is not None:
-            a = Matrix(view_matrix).to_3x3() @ Vector(constraint_world)
-            vi, vj = (v - v.dot(a) * a for v in (vi, vj))
-            vi.normalize(), vj.normalize()
-        axis = vi.cross(vj)
-        if axis.length < 1e-12:
-            continue
-        angle = math.acos(max(-1.0, min(1.0, vi.dot(vj))))
-        total = Quaternion(inv_view @ axis.normalized(), angle) @ total
-    return total
+    return oracle.slide_rotation(points, W, H, view_matrix, constraint_world)
 
 
 @pytest.fixture
