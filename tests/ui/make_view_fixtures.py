@@ -165,7 +165,8 @@ def mat(m):
     return [[float(v) for v in row] for row in m]
 
 
-def vec(v):
+def floats(v):
+    """A vector as a list of floats (for the JSON)."""
     return [float(x) for x in v]
 
 
@@ -352,24 +353,24 @@ def record(screen, area, view, points=True):
         "is_orthographic_side_view": rv3d.is_orthographic_side_view,
         "camera": space.camera.name if rv3d.view_perspective == 'CAMERA' else None,
         "lens": space.lens, "clip_start": space.clip_start, "clip_end": space.clip_end,
-        "view_location": vec(rv3d.view_location), "view_rotation": vec(rv3d.view_rotation),
+        "view_location": floats(rv3d.view_location), "view_rotation": floats(rv3d.view_rotation),
         "view_distance": rv3d.view_distance,
-        "view_camera_zoom": rv3d.view_camera_zoom, "view_camera_offset": vec(rv3d.view_camera_offset),
+        "view_camera_zoom": rv3d.view_camera_zoom, "view_camera_offset": floats(rv3d.view_camera_offset),
         "window_matrix": mat(rv3d.window_matrix), "view_matrix": mat(rv3d.view_matrix),
         "perspective_matrix": mat(rv3d.perspective_matrix),
     }
     if points:
         rec["points"] = [{
             "coord": [x, y],
-            "origin": vec(view3d_utils.region_2d_to_origin_3d(region, rv3d, (x, y))),
-            "origin_clamp": {str(c): vec(view3d_utils.region_2d_to_origin_3d(region, rv3d, (x, y), clamp=c))
+            "origin": floats(view3d_utils.region_2d_to_origin_3d(region, rv3d, (x, y))),
+            "origin_clamp": {str(c): floats(view3d_utils.region_2d_to_origin_3d(region, rv3d, (x, y), clamp=c))
                              for c in (0.0, 1.0, -1.0)},
-            "vector": vec(view3d_utils.region_2d_to_vector_3d(region, rv3d, (x, y))),
+            "vector": floats(view3d_utils.region_2d_to_vector_3d(region, rv3d, (x, y))),
         } for x, y in grid(region.width, region.height)]
         rec["projections"] = []
         for p in PROBE_POINTS:
             r2d = view3d_utils.location_3d_to_region_2d(region, rv3d, Vector(p))
-            rec["projections"].append({"point": list(p), "region_2d": None if r2d is None else vec(r2d)})
+            rec["projections"].append({"point": list(p), "region_2d": None if r2d is None else floats(r2d)})
     return rec
 
 
