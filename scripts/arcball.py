@@ -18,7 +18,7 @@ from pathlib import Path
 cli = runpy.run_path(str(Path(__file__).with_name("cli.py")))["load"]("arcball.py")
 
 
-def parse(argv):
+def parser():
     p = cli.ArgumentParser(prog="arcball.py", description=__doc__.split("\n")[0])
     cli.add_scene_options(p)
     p.add_argument("--object", required=True, help="the object to turn")
@@ -26,7 +26,11 @@ def parse(argv):
     p.add_argument("--drag", nargs="+", type=cli.finite_float, required=True, metavar="X Y",
                    help="two or more points X0 Y0 X1 Y1 ...")
     p.add_argument("--save", metavar="OUT.blend", help="save the turned scene here")
-    args = p.parse_args(argv)
+    return p
+
+
+def parse(argv):
+    args = parser().parse_args(argv)
     if len(args.drag) < 4 or len(args.drag) % 2:
         raise cli.UsageError("--drag needs pairs of numbers, at least two points: X0 Y0 X1 Y1 ...")
     args.points = [tuple(args.drag[i:i + 2]) for i in range(0, len(args.drag), 2)]
@@ -67,7 +71,7 @@ def main():
     out = cli.json_stdout()
     try:
         args = parse(cli.arguments())
-        save = cli.check_output(args.save, ".blend to save") if args.save else None
+        save = cli.check_output(args.save, ".blend to save") if args.save is not None else None
         with cli.setup_messages():
             scene, obj, view, drag = set_up(args)
     except cli.UsageError as exc:

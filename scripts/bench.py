@@ -474,7 +474,7 @@ def run_ui(args, parts):
     print(f"(numbers also in {out / 'bench_ui.json'})")
 
 
-def main():
+def parser():
     parser = cli.ArgumentParser(prog="bench.py", description=__doc__.split("\n")[0])
     parser.add_argument("--rays", type=int, default=300, help="rays per scene (default %(default)s)")
     parser.add_argument("--repeat", type=int, default=3, help="pick-map runs to take the median of")
@@ -487,17 +487,25 @@ def main():
                         help="scenes C and D clicked in Blender's real UI instead (Debian's Blender or $BLENDER, "
                              "under Xvfb: scripts/bench_ui.py), with the built zip installed")
     parser.add_argument("--out", help="where the scenes and images go (default: a new temporary folder)")
+    return parser
+
+
+def main():
+    """Every option checked before any work: a bad one is one line, exit status 2."""
+    p = parser()
     try:
-        args = parser.parse_args(cli.arguments())
-        parts = ["A", "C", "D"] if args.quick else [p.strip() for p in args.only.split(",") if p.strip()]
-        unknown = [p for p in parts if p not in PARTS]
+        args = p.parse_args(cli.arguments())
+        parts = ["A", "C", "D"] if args.quick else [part.strip() for part in args.only.split(",") if part.strip()]
+        unknown = [part for part in parts if part not in PARTS]
         if unknown or min(args.rays, args.repeat, args.first, args.clicks) < 1:
-            parser.error(f"unknown part {unknown[0]!r}" if unknown else "counts must be at least 1")
+            p.error(f"unknown part {unknown[0]!r}" if unknown else "counts must be at least 1")
+        if not parts:
+            p.error(f"--only {args.only!r} names nothing to run: give some of {', '.join(PARTS)}")
         if args.ui:
             if args.only == ",".join(PARTS):
                 parts = ["C", "D"]
             if set(parts) - {"C", "D"}:
-                parser.error("--ui runs scenes C and D (--only C, D or C,D)")
+                p.error("--ui runs scenes C and D (--only C, D or C,D)")
             cli.newest_zip()
     except cli.UsageError as exc:
         cli.fail(str(exc))

@@ -57,16 +57,31 @@ NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infini
 
 
 class ArgumentParser(argparse.ArgumentParser):
-    """argparse, but an error is a UsageError (one line), not argparse's usage text + exit, and
-    "-1e2" is a number (``NEGATIVE_NUMBER``)."""
+    """argparse, but an error is a UsageError (one line), not argparse's usage text + exit,
+    "-1e2" is a number (``NEGATIVE_NUMBER``), and an option's text is never empty (an
+    empty name or path would otherwise read as "not given": ``nonempty``)."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         if hasattr(self, "_negative_number_matcher"):  # argparse's own (Python 3.11 to 3.13)
             self._negative_number_matcher = NEGATIVE_NUMBER
 
+    def add_argument(self, *args, **kwargs):
+        action = kwargs.get("action", "store")
+        takes_value = action in ("store", "append", "extend") or isinstance(action, type)
+        if takes_value and kwargs.get("type") is None and kwargs.get("nargs") != 0:
+            kwargs["type"] = nonempty
+        return super().add_argument(*args, **kwargs)
+
     def error(self, message):
         raise UsageError(message)
+
+
+def nonempty(value):
+    """An argparse type (every option's without one of its own): any text but the empty string."""
+    if value == "":
+        raise argparse.ArgumentTypeError("must not be empty")
+    return value
 
 
 def arguments(argv=None):
@@ -361,7 +376,7 @@ def blend_given_to_blender(argv=None):
 
 def find_camera(bpy, scene, name=None):
     """The camera object to look through: ``name``, or the scene's camera; UsageError if none."""
-    if name:
+    if name is not None:
         camera = bpy.data.objects.get(name)
         if camera is None:
             raise UsageError(f"no object named {name!r}")
@@ -383,7 +398,7 @@ def add_scene_options(parser):
 
 def load_scene(bpy, blend):
     """Load ``blend``, or, under a blender binary, take the .blend blender has read."""
-    if blend:
+    if blend is not None:
         open_blend(bpy, blend)
     elif not bpy.data.filepath:
         given = blend_given_to_blender()

@@ -54,6 +54,10 @@ WORLD_COLOR = (0.93, 0.93, 0.94)
 
 
 def parse(argv):
+    return parser().parse_args(argv)
+
+
+def parser():
     p = cli.ArgumentParser(prog="demo.py", description=__doc__.split("\n")[0],
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default="pickball-demo", metavar="DIR",
@@ -61,7 +65,7 @@ def parse(argv):
     p.add_argument("--conventions", choices=("both", "lecture", "blender"), default="both",
                    help="the report's numbers in the slides' form, Blender's, or both (default)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    return p.parse_args(argv)
+    return p
 
 
 def ensure_bpy(argv):

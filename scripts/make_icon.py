@@ -21,7 +21,6 @@ the build needs nothing new; ``--check`` says whether the file in the add-on is 
 makes (tests run it), ``--png`` writes a preview (256 × 256).
 """
 
-import argparse
 import math
 import runpy
 import struct
@@ -171,20 +170,28 @@ def png_bytes(rows):
             + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser(prog="make_icon.py", description=__doc__.split("\n")[0])
+def parser():
+    p = cli.ArgumentParser(prog="make_icon.py", description=__doc__.split("\n")[0])
     p.add_argument("--out", default=str(OUT), help=f"the icon to write (default {OUT.relative_to(cli.ROOT)})")
     p.add_argument("--png", metavar="PREVIEW.png", help="also write a 256 × 256 preview")
     p.add_argument("--check", action="store_true", help="write nothing: exit 1 if --out is not this icon")
-    args = p.parse_args(cli.arguments(argv))
-    data = icon_bytes(drawing())
+    return p
+
+
+def main(argv=None):
+    """Bad options are one line and exit status 2 (``cli.fail``)."""
     try:
+        args = parser().parse_args(cli.arguments(argv))
+        data = icon_bytes(drawing())
         if args.check:
-            same = Path(args.out).is_file() and Path(args.out).read_bytes() == data
+            try:
+                same = Path(args.out).is_file() and Path(args.out).read_bytes() == data
+            except OSError as exc:
+                raise cli.UsageError(f"cannot read {args.out}: {exc.strerror or exc}") from None
             print(f"{args.out}: {'up to date' if same else 'differs from what make_icon.py makes'}")
             return 0 if same else 1
         out = cli.check_output(args.out, "icon")
-        png = cli.check_output(args.png, "preview") if args.png else None
+        png = cli.check_output(args.png, "preview") if args.png is not None else None
     except cli.UsageError as exc:
         cli.fail(exc)
     cli.write_atomic(out, lambda tmp: Path(tmp).write_bytes(data))

@@ -23,6 +23,10 @@ cli = runpy.run_path(str(Path(__file__).with_name("cli.py")))["load"]("pick.py")
 
 
 def parse(argv):
+    return parser().parse_args(argv)
+
+
+def parser():
     p = cli.ArgumentParser(prog="pick.py", description=__doc__.split("\n")[0])
     cli.add_scene_options(p)
     p.add_argument("--mode", choices=("exact", "sphere", "box"), default="exact",
@@ -35,7 +39,7 @@ def parse(argv):
                    help="one ray through every pixel centre of the camera image: object, polygon, depth per pixel")
     p.add_argument("--timing", action="store_true", help="a last JSON line with times measured in this process")
     p.set_defaults(queries=[])
-    return p.parse_args(argv)
+    return p
 
 
 class Query(argparse.Action):
@@ -140,10 +144,10 @@ def main():
     try:
         args = parse(cli.arguments())
         queries = args.queries
-        if not queries and not args.pick_map:
+        if not queries and args.pick_map is None:
             raise cli.UsageError("nothing to pick: give --pixel X Y, --ray OX OY OZ DX DY DZ, --pixels-file F "
                                  "or --pick-map OUT.npz")
-        pick_map = cli.check_output(args.pick_map, "pick map") if args.pick_map else None
+        pick_map = cli.check_output(args.pick_map, "pick map") if args.pick_map is not None else None
         for kind, q in queries:
             if kind == "ray" and not any(q[3:]):
                 raise cli.UsageError("a --ray direction must not be zero")

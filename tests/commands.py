@@ -4,6 +4,8 @@ Blender as a Python module, ``blender --background [SCENE.blend] --python script
 under a blender binary."""
 
 import json
+import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -15,17 +17,30 @@ BINARY = bool(bpy.app.binary_path) and not getattr(bpy.app, "is_module", False) 
     and Path(bpy.app.binary_path).name.startswith("blender")
 
 
-def run(script, args, blend=None, timeout=300):
-    """Run ``scripts/<script>`` with ``args`` (a .blend given the build's way: to blender itself
-    under a binary, as --blend under the module); returns (returncode, stdout, stderr)."""
+def command(script, args, blend=None):
+    """The command line that runs ``scripts/<script>`` (or a script at that path) with ``args``
+    on this build, a .blend given the build's way: to blender itself under a binary, as --blend
+    under the module."""
     path = REPO / "scripts" / script
     if BINARY:
         cmd = [bpy.app.binary_path, "--background", "--factory-startup"]
         cmd += [str(blend)] if blend is not None else []
-        cmd += ["--python", str(path), "--", *args]
-    else:
-        cmd = [sys.executable, str(path)] + (["--blend", str(blend)] if blend is not None else []) + list(args)
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+        return cmd + ["--python", str(path), "--", *map(str, args)]
+    return [sys.executable, str(path)] + (["--blend", str(blend)] if blend is not None else []) + list(map(str, args))
+
+
+def python():
+    """A plain Python for the scripts that need no Blender (make_icon.py): this one under the
+    module, the system's inside a blender binary."""
+    return "python3" if BINARY else sys.executable
+
+
+def run(script, args, blend=None, timeout=300, env=None, preexec_fn=None, cmd=None, cwd=None):
+    """Run ``scripts/<script>`` with ``args`` (``command``; or ``cmd`` as given), with ``env``'s
+    variables added to this process's, in ``cwd``; returns (returncode, stdout, stderr)."""
+    cmd = command(script, args, blend) if cmd is None else cmd
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd,
+                       env=None if env is None else {**os.environ, **env}, preexec_fn=preexec_fn)
     return p.returncode, p.stdout, p.stderr
 
 
@@ -45,15 +60,18 @@ def error_lines(err, prog):
     return [line for line in err.splitlines() if line.startswith(f"{prog}: error:")]
 
 
-def assert_usage_error(result, prog, message):
-    """Exit status 2, nothing on stdout, no traceback, exactly one line of ours naming
-    ``message``; under Blender as a module nothing else on stderr either (a binary prints its
-    banner first)."""
+def assert_usage_error(result, prog, message, status=2):
+    """Exit status 2 (or ``status``: 1 for a failure after the work), nothing on stdout, no
+    traceback, exactly one line of ours naming ``message``; under Blender as a module nothing else
+    on stderr either (a binary prints its banner first)."""
     code, out, err = result
-    assert code == 2, (code, err)
+    assert code == status, (code, err)
     assert out == "", out
     assert "Traceback" not in err and "Warning" not in err, err
     ours = error_lines(err, prog)
     assert len(ours) == 1 and message in ours[0], err
     if not BINARY:
-        assert len(err.strip().splitlines()) == 1, err
+        # (a failure after the work may follow the pick map's progress bar; a refusal never does)
+        rest = [line for line in re.split(r"[\r\n]", err) if line.strip()
+                and not (status != 2 and line.startswith("pick map ["))]
+        assert len(rest) == 1, err

@@ -48,7 +48,17 @@ def cli_module():
 
 def pick_script():
     """scripts/pick.py as a module, for its input readers."""
-    return cli_module().import_path("pickball_pick_script", commands.REPO / "scripts" / "pick.py")
+    return script_module("pick.py")
+
+
+def script_module(script):
+    """``scripts/<script>`` as a module (its ``parser()``, its readers), not run."""
+    return cli_module().import_path(f"pickball_{script.removesuffix('.py')}_script", commands.REPO / "scripts" / script)
+
+
+#: Every command line a user runs (lecture_cost.py and bench_ui.py are run by these or by Blender's UI).
+SCRIPTS = ("pick.py", "arcball.py", "demo.py", "make_icon.py", "bench.py")
+DRAG = ["--object", "Cube", "--drag", "100", "90", "180", "60"]
 
 
 def leftovers(folder):
@@ -100,6 +110,55 @@ def test_save_never_moves_a_folder_and_keeps_a_version(pb, scene_blend, tmp_path
     turned = commands.lines(out)[0]["matrix_world"]
     bpy.ops.wm.open_mainfile(filepath=str(target))
     np.testing.assert_allclose(np.array(bpy.data.objects["Cube"].matrix_world), turned, atol=1e-6)
+
+
+@pytest.mark.parametrize("script", SCRIPTS)
+def test_no_option_takes_an_empty_value(pb, script):
+    """Every option of every script that takes a value refuses an empty one (a UsageError: one
+    line, exit status 2): an empty name or path never reads as "not given" (``--camera ''`` as
+    the scene's camera, ``--save ''`` as no save, ``--out ''`` as the current folder)."""
+    module, cli = script_module(script), cli_module()
+    options = [a for a in module.parser()._actions if a.option_strings and a.nargs != 0]
+    assert options
+    for action in options:
+        values = [""] * (action.nargs if isinstance(action.nargs, int) else 1)
+        with pytest.raises(cli.UsageError):
+            module.parser().parse_args([action.option_strings[-1], *values])
+
+
+def test_empty_values_are_refused_not_ignored(pb, scene_blend, tmp_path):
+    """The empty values a user may type, run as a user runs them: one line, exit status 2,
+    nothing written (not even into the current folder)."""
+    for script, args, blend in [("arcball.py", DRAG + ["--save", ""], scene_blend),
+                                ("pick.py", ["--pixel", "1", "1", "--pick-map", ""], scene_blend),
+                                ("pick.py", ["--pixel", "1", "1", "--camera", ""], scene_blend),
+                                ("pick.py", ["--blend", "", "--pixel", "1", "1"], None),
+                                ("demo.py", ["--out", ""], None)]:
+        commands.assert_usage_error(commands.run(script, args, blend, cwd=tmp_path), script, "must not be empty")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_make_icon_bad_options(pb, tmp_path):
+    """make_icon.py (plain Python): bad options are one line, exit status 2."""
+    icon = commands.REPO / "scripts" / "make_icon.py"
+
+    def run(args, **kwargs):
+        return commands.run("make_icon.py", args, cmd=[commands.python(), str(icon), *args],
+                            env={"PYTHONDONTWRITEBYTECODE": "1"}, **kwargs)
+    for args, message in [(["--bogus"], "unrecognized arguments"), (["--out"], "expected one argument"),
+                          (["--out", ""], "must not be empty"),
+                          (["--out", str(tmp_path / "icon.dat"), "--png", str(tmp_path)], "it is a folder")]:
+        commands.assert_usage_error(run(args), "make_icon.py", message)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bench_checks_its_options_before_any_work(pb):
+    """bench.py: nothing to run is one line and exit status 2 before its first line of output
+    (and before building a scene)."""
+    for args, message in [(["--only", ",,"], "nothing to run"), (["--only", " , "], "nothing to run"),
+                          (["--out", ""], "must not be empty")]:
+        commands.assert_usage_error(commands.run("bench.py", ["--only", "map", "--repeat", "1", *args]),
+                                    "bench.py", message)
 
 
 # --- 2. numbers at the edges ----------------------------------------------------------------------------
