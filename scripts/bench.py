@@ -491,7 +491,8 @@ def parser():
 
 
 def main():
-    """Every option checked before any work: a bad one is one line, exit status 2."""
+    """Every option checked before any work (the output folder too: ``cli.check_folder``): a bad
+    one is one line, exit status 2."""
     p = parser()
     try:
         args = p.parse_args(cli.arguments())
@@ -507,8 +508,15 @@ def main():
             if set(parts) - {"C", "D"}:
                 p.error("--ui runs scenes C and D (--only C, D or C,D)")
             cli.newest_zip()
+        out = cli.check_folder(args.out, "bench's folder") if args.out is not None else None
     except cli.UsageError as exc:
         cli.fail(str(exc))
+    if out is not None:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            cli.fail(f"cannot make {args.out}: {exc.strerror or exc}")
+        args.out = str(out)
     if args.ui:
         return run_ui(args, parts)
     args.out = args.out or tempfile.mkdtemp(prefix="pickball-bench-")

@@ -197,25 +197,61 @@ def load_script(name):
 
 # --- outputs: checked before any work, written whole or not at all --------------------------------
 
-def check_output(path, what="output"):
-    """The file a script will write, checked before any work starts: not a folder, in a folder
-    that exists and takes a new file (tried, not guessed: a read-only or special file system says
-    no only when asked).  Returns it as an absolute Path; UsageError says why not."""
+def names_a_folder(path):
+    """Whether ``path``, as written, can only name a folder: it ends in a slash, or in "." or
+    ".." (Path() would drop the slash and the ".", and a file would be written there instead)."""
+    return os.path.basename(str(path)) in ("", ".", "..")
+
+
+def check_output(path, what="output", new_folders=False):
+    """The file a script will write, checked before any work starts: not a folder (nor a name
+    that can only be one: ``names_a_folder``), in a folder that exists and takes a new file (tried,
+    not guessed: a read-only or special file system says no only when asked).  With
+    ``new_folders`` the folder may be missing, if the script can make it (``check_folder``): the
+    caller makes it once every check has passed.  Returns it as an absolute Path; UsageError says
+    why not.  Nothing is made: the file tried is removed at once."""
+    if names_a_folder(path):
+        raise UsageError(f"cannot write the {what} {path}: it names a folder")
     target = Path(path).expanduser().absolute()
     if target.is_dir():
         raise UsageError(f"cannot write the {what} {path}: it is a folder")
     folder = target.parent
-    if not folder.is_dir():
+    if new_folders:
+        check_folder(folder, f"folder of the {what}")
+    elif not folder.is_dir():
         raise UsageError(f"cannot write the {what} {path}: no folder {folder}")
     if target.exists() and not target.is_file():
         raise UsageError(f"cannot write the {what} {path}: it is not a regular file")
+    if folder.is_dir():
+        try_writing(folder, f"cannot write the {what} {path}", f".{target.name}.")
+    return target
+
+
+def check_folder(path, what="folder"):
+    """A folder a script will write into, made if missing: checked before any work, making
+    nothing.  It is a folder, or it can be made: the nearest of its parents that exists is a
+    folder that takes a new entry (tried), and nothing on the way is a file.  Returns it as an
+    absolute Path (the caller makes it, ``mkdir(parents=True, exist_ok=True)``, once every check
+    has passed); UsageError says why not."""
+    folder = Path(path).expanduser().absolute()
+    for sub in (folder, *folder.parents):
+        if os.path.lexists(sub) and not sub.is_dir():
+            raise UsageError(f"cannot write into the {what} {path}: {sub} is not a folder")
+        if sub.is_dir():
+            try_writing(sub, f"cannot write into the {what} {path}")
+            return folder
+    raise UsageError(f"cannot write into the {what} {path}: no folder on its way exists")
+
+
+def try_writing(folder, message, prefix=".pickball."):
+    """UsageError(message: the system's reason) unless ``folder`` takes a new file, tried (and
+    removed at once)."""
     try:
-        fd, probe = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".probe", dir=folder)
+        fd, probe = tempfile.mkstemp(prefix=prefix, suffix=".probe", dir=folder)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise UsageError(f"cannot write the {what} {path}: {exc.strerror or exc}") from None
-    return target
+        raise UsageError(f"{message}: {exc.strerror or exc}") from None
 
 
 def write_atomic(path, write, backup=False):
@@ -357,7 +393,7 @@ def open_blend(bpy, path):
     """Load a .blend for a script, or raise UsageError saying why it cannot be (after Blender's
     own messages, which say more)."""
     p = Path(path)
-    if not p.is_file():
+    if not os.path.isfile(path):  # (as the system reads it: "F.blend/" is no file)
         raise UsageError(f"no such .blend file: {path}")
     try:
         with captured_output(show_on_error=True):

@@ -69,9 +69,13 @@ def parser():
 
 
 def ensure_bpy(argv):
-    """Run under Blender: in this Python if it has bpy, else set up bpy 4.2 LTS and run there."""
+    """Run under Blender: in this Python if it has bpy, else set up bpy 4.2 LTS and run there.
+    What bpy prints as it starts (5.x logs "Using config from OCIO" on stdout when $OCIO is set)
+    is held back, as the other scripts hold back Blender's messages while they set up: stdout is
+    the report's alone, and a bad input is one line."""
     try:
-        import bpy  # noqa: F401 -- imported only to learn whether this Python has Blender
+        with cli.captured_output():
+            import bpy  # noqa: F401 -- imported only to learn whether this Python has Blender
         return
     except ImportError:
         pass
@@ -321,19 +325,19 @@ FIGURES = ("figures/click.png", "figures/pick.png", "figures/arcball.png")
 
 
 def check_outputs(args):
-    """The demo's folder (made if missing) and every file it will write, checked before any work
-    (``cli.check_output``: not a folder, in a folder that takes new files).  Returns (folder,
+    """The demo's folder and every file it will write, checked before any work and before
+    anything is made (``cli.check_folder``, ``cli.check_output``: not a folder, in a folder that
+    exists or can be made and takes new files); then the folders are made.  Returns (folder,
     {name: path})."""
-    folder = Path(args.out).expanduser().absolute()
+    folder = cli.check_folder(args.out, "demo's folder")
     names = OUTPUTS + (() if args.no_figures else FIGURES)
-    for sub in (folder / "figures", folder, *folder.parents):
-        if sub.exists() and not sub.is_dir():
-            raise cli.UsageError(f"cannot write the demo into {args.out}: {sub} is not a folder")
+    outputs = {name: cli.check_output(folder / name, name, new_folders=True) for name in names}
     try:
-        (folder / "figures" if not args.no_figures else folder).mkdir(parents=True, exist_ok=True)
+        for target in outputs.values():
+            target.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise cli.UsageError(f"cannot make {args.out}: {exc.strerror or exc}") from None
-    return folder, {name: cli.check_output(folder / name, name) for name in names}
+    return folder, outputs
 
 
 def write_output(path, write):

@@ -179,7 +179,8 @@ def parser():
 
 
 def main(argv=None):
-    """Bad options are one line and exit status 2 (``cli.fail``)."""
+    """Bad options are one line and exit status 2 (``cli.fail``), a write that fails one line and
+    exit status 1, the file as it was."""
     try:
         args = parser().parse_args(cli.arguments(argv))
         data = icon_bytes(drawing())
@@ -194,9 +195,13 @@ def main(argv=None):
         png = cli.check_output(args.png, "preview") if args.png is not None else None
     except cli.UsageError as exc:
         cli.fail(exc)
-    cli.write_atomic(out, lambda tmp: Path(tmp).write_bytes(data))
-    if png is not None:
-        cli.write_atomic(png, lambda tmp: Path(tmp).write_bytes(png_bytes(rasterize(data))))
+    for path, make in ((out, lambda: data), (png, lambda: png_bytes(rasterize(data)))):
+        if path is None:
+            continue
+        try:
+            cli.write_atomic(path, lambda tmp, make=make: Path(tmp).write_bytes(make()))
+        except OSError as exc:
+            cli.fail(f"cannot write {path}: {exc.strerror or exc}", status=1)
     print(f"{out}: {(len(data) - 8) // 18} triangles")
     return 0
 

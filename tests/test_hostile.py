@@ -6,6 +6,7 @@ The command lines run as a user runs them on each build (``commands``); the numb
 are checked in the process against exact rational arithmetic (``oracle``), with hypothesis."""
 
 import math
+import resource
 import runpy
 import signal
 import subprocess
@@ -138,27 +139,67 @@ def test_empty_values_are_refused_not_ignored(pb, scene_blend, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_make_icon_bad_options(pb, tmp_path):
-    """make_icon.py (plain Python): bad options are one line, exit status 2."""
+def test_a_trailing_slash_names_a_folder(pb, scene_blend, tmp_path):
+    """An output that ends in a slash (or in "." or "..") names a folder: refused, not written as
+    a file without it; an input .blend named so is no file either."""
+    for script, args, blend, message in [
+            ("pick.py", ["--pixel", "1", "1", "--pick-map", f"{tmp_path}/x.npz/"], scene_blend, "names a folder"),
+            ("pick.py", ["--pixel", "1", "1", "--pick-map", f"{tmp_path}/new/."], scene_blend, "names a folder"),
+            ("arcball.py", DRAG + ["--save", f"{tmp_path}/x.blend/"], scene_blend, "names a folder"),
+            ("pick.py", ["--blend", f"{scene_blend}/", "--pixel", "1", "1"], None, "no such .blend file")]:
+        commands.assert_usage_error(commands.run(script, args, blend), script, message)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("taken", ["report.md", "demo.blend", "demo.json", "figures/pick.png"])
+def test_a_refused_demo_makes_nothing(pb, tmp_path, taken):
+    """demo.py with one of its outputs a folder already: refused before anything is made (no
+    figures/ folder beside it either)."""
+    out = tmp_path / "demo"
+    (out / taken).mkdir(parents=True)
+    before = sorted(tmp_path.rglob("*"))
+    commands.assert_usage_error(commands.run("demo.py", ["--out", str(out)]), "demo.py", "it is a folder")
+    assert sorted(tmp_path.rglob("*")) == before
+
+
+def small_files():
+    """For a child process (preexec_fn): no file it writes may pass 1 KiB (RLIMIT_FSIZE: a write
+    beyond fails with EFBIG, as on a full disk; SIGXFSZ ignored, as Python does)."""
+    resource.setrlimit(resource.RLIMIT_FSIZE, (1024, 1024))
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+
+
+def test_make_icon_bad_options_and_a_failed_write(pb, tmp_path):
+    """make_icon.py (plain Python): bad options are one line, exit status 2; a write that fails
+    is one line, exit status 1, the icon as it was and nothing left beside it."""
     icon = commands.REPO / "scripts" / "make_icon.py"
 
     def run(args, **kwargs):
         return commands.run("make_icon.py", args, cmd=[commands.python(), str(icon), *args],
                             env={"PYTHONDONTWRITEBYTECODE": "1"}, **kwargs)
     for args, message in [(["--bogus"], "unrecognized arguments"), (["--out"], "expected one argument"),
-                          (["--out", ""], "must not be empty"),
+                          (["--out", ""], "must not be empty"), (["--out", f"{tmp_path}/icon.dat/"], "names a folder"),
                           (["--out", str(tmp_path / "icon.dat"), "--png", str(tmp_path)], "it is a folder")]:
         commands.assert_usage_error(run(args), "make_icon.py", message)
     assert list(tmp_path.iterdir()) == []
+    target = tmp_path / "icon.dat"
+    target.write_bytes(b"as it was")
+    commands.assert_usage_error(run(["--out", str(target)], preexec_fn=small_files), "make_icon.py",
+                                "cannot write", status=1)
+    assert target.read_bytes() == b"as it was" and leftovers(tmp_path) == []
 
 
-def test_bench_checks_its_options_before_any_work(pb):
-    """bench.py: nothing to run is one line and exit status 2 before its first line of output
-    (and before building a scene)."""
-    for args, message in [(["--only", ",,"], "nothing to run"), (["--only", " , "], "nothing to run"),
-                          (["--out", ""], "must not be empty")]:
+def test_bench_checks_its_options_before_any_work(pb, tmp_path):
+    """bench.py: an output folder it cannot write into, or nothing to run, is one line and exit
+    status 2 before its first line of output (and before building a scene)."""
+    taken = tmp_path / "file"
+    taken.write_text("mine")
+    for args, message in [(["--out", "/proc/bench"], "cannot write into"), (["--out", str(taken)], "is not a folder"),
+                          (["--out", str(taken / "sub")], "is not a folder"), (["--only", ",,"], "nothing to run"),
+                          (["--only", " , "], "nothing to run"), (["--out", ""], "must not be empty")]:
         commands.assert_usage_error(commands.run("bench.py", ["--only", "map", "--repeat", "1", *args]),
                                     "bench.py", message)
+    assert list(tmp_path.iterdir()) == [taken] and taken.read_text() == "mine"
 
 
 # --- 2. numbers at the edges ----------------------------------------------------------------------------
