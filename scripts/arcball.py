@@ -99,15 +99,12 @@ def main():
 
 def save_blend(bpy, path):
     """--save: the turned scene written whole to ``path`` (checked before any work), the file it
-    replaces kept as ``path``1 when Blender's "Save Versions" asks for one, as Blender saves."""
-    def write(tmp):
-        with cli.captured_output(show_on_error=True):
-            bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True)
+    replaces kept as ``path``1 when Blender's "Save Versions" asks for one, as Blender saves
+    (``cli.save_blend``); a failure is one line, exit status 1."""
     try:
-        cli.write_atomic(path, write, backup=bpy.context.preferences.filepaths.save_version > 0)
-    except (OSError, RuntimeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc).strip().splitlines()[-1]
-        cli.fail(f"cannot save {path}: {reason}", status=1)
+        cli.save_blend(bpy, path)
+    except OSError as exc:
+        cli.fail(f"cannot save {path}: {exc.strerror or exc}", status=1)
 
 
 if __name__ == "__main__":

@@ -21,14 +21,18 @@ in its error lines.
 
 import argparse
 import contextlib
+import errno
 import importlib.util
 import json
 import math
 import os
 import re
+import shutil
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -148,12 +152,44 @@ def one_line(text):
 
 
 def fail(message, status=USAGE_ERROR):
-    """One line on stderr and exit; works alike under the bpy module and a blender binary."""
+    """One line on stderr and exit; works alike under the bpy module and a blender binary.
+
+    ``os._exit``, not ``sys.exit``: the process ends at once, the same way under both, and nothing
+    of Blender's own shutdown (``atexit`` under the module, its quit under a binary) can follow the
+    one line ("Blender quit", "Not freed memory blocks").  What that shutdown would have cleaned
+    up, Blender's session temporary folder, is removed here (``remove_blender_tempdir``)."""
     sys.stderr.write(f"{PROG}: error: {one_line(message)}\n")
     sys.stderr.flush()
     if _json_out is not None:
         _json_out.flush()
+    remove_blender_tempdir()
     os._exit(status)
+
+
+#: The session folder Blender makes as it starts (``BLI_temp_dir_session``): blender_ and six
+#: letters or digits, in its base temporary folder.
+BLENDER_TEMPDIR = re.compile(r"^blender_[A-Za-z0-9]{6}$")
+
+
+def remove_blender_tempdir():
+    """Remove Blender's session temporary folder (``bpy.app.tempdir``), as Blender does when it
+    quits: for an exit that skips Blender's shutdown (``os._exit``, a signal).  Only Blender's
+    own: a folder named blender_XXXXXX in the system's temporary folder ($TMPDIR) or the one the
+    preferences name; nothing if bpy was never loaded."""
+    bpy = sys.modules.get("bpy")
+    if bpy is None:
+        return
+    try:
+        folder = Path(bpy.app.tempdir)
+        bases = {Path(tempfile.gettempdir()).resolve()}
+        with contextlib.suppress(Exception):
+            if bpy.context.preferences.filepaths.temporary_directory:
+                bases.add(Path(bpy.context.preferences.filepaths.temporary_directory).resolve())
+    except Exception:  # (a bpy half loaded, or without these: leave it)
+        return
+    if BLENDER_TEMPDIR.match(folder.name) and folder.parent.resolve() in bases and not folder.is_symlink() \
+            and folder.is_dir():
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def import_path(name, path):
@@ -254,27 +290,78 @@ def try_writing(folder, message, prefix=".pickball."):
         raise UsageError(f"{message}: {exc.strerror or exc}") from None
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP while an output is written (``write_atomic``): raised in the middle of
+    the write so that its temporary file is removed, then the signal is raised again."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+#: The signals that end a process quietly (their default action), which a write turns into
+#: ``Terminated`` while it runs.
+TERMINATING = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+
+
+@contextlib.contextmanager
+def terminated_cleanly():
+    """While the block runs, SIGTERM and SIGHUP (those whose handler is the default: a handler of
+    the caller's is left alone) raise ``Terminated`` in it, so its cleanup runs; then the process
+    ends by the signal as it would have (its exit status says so), Blender's session folder
+    removed (``remove_blender_tempdir``).  The handlers are restored after.  Outside Python's main
+    thread (where signals cannot be caught) the block just runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {}
+
+    def terminate(signum, frame):
+        raise Terminated(signum)
+    for sig in TERMINATING:
+        if signal.getsignal(sig) == signal.SIG_DFL:
+            saved[sig] = signal.signal(sig, terminate)
+    try:
+        yield
+    except Terminated as exc:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+        saved.clear()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        remove_blender_tempdir()
+        signal.raise_signal(exc.signum)
+        raise SystemExit(128 + exc.signum) from None  # (only if the signal did not end the process)
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+
+
 def write_atomic(path, write, backup=False):
     """Write ``path`` whole or not at all: ``write(tmp)`` writes a temporary file beside it (same
     folder, so the rename cannot cross file systems), which then replaces ``path`` in one rename.
-    Nothing is left half-written, and a folder is never moved.  ``backup`` keeps the file it
-    replaces as ``path`` + "1", as Blender's "Save Versions" does for a .blend.  Returns
-    ``path``; an OSError on the way leaves ``path`` as it was."""
+    Nothing is left half-written, and a folder is never moved; a SIGTERM or SIGHUP on the way
+    removes the temporary file before it ends the process (``terminated_cleanly``).  ``backup``
+    keeps the file it replaces as ``path`` + "1", as Blender's "Save Versions" does for a .blend.
+    Returns ``path``; an OSError on the way leaves ``path`` as it was."""
     target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
-    os.close(fd)
-    os.unlink(tmp)  # a fresh name for ``write`` (Blender would keep an existing file as a backup)
-    try:
-        write(tmp)
-        if backup and target.is_file():
-            old = target.with_name(target.name + "1")
-            if not old.is_dir():
-                os.replace(target, old)
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    with terminated_cleanly():
+        tmp = None
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
+            os.close(fd)
+            os.unlink(tmp)  # a fresh name for ``write`` (Blender would keep an existing file as a backup)
+            write(tmp)
+            if backup and target.is_file():
+                old = target.with_name(target.name + "1")
+                if not old.is_dir():
+                    os.replace(target, old)
+            os.replace(tmp, target)
+        except BaseException:
+            if tmp is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
+            raise
     return target
 
 
@@ -284,6 +371,45 @@ def write_text(path, text):
         with open(tmp, "w", encoding="utf-8", newline="\n") as f:
             f.write(text)
     return write_atomic(path, write)
+
+
+def save_blend(bpy, path):
+    """Blender's save of the open file (``wm.save_as_mainfile``, a copy) written whole to ``path``
+    (``write_atomic``), the file it replaces kept as ``path``1 when Blender's "Save Versions" asks
+    for one, as Blender saves.  Blender's messages are held back: a failure is an OSError with the
+    reason in one line (``blender_save_failure``)."""
+    def write(tmp):
+        with captured_output():
+            bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True)
+    try:
+        return write_atomic(path, write, backup=bpy.context.preferences.filepaths.save_version > 0)
+    except RuntimeError as exc:
+        raise blender_save_failure(bpy, exc, Path(path).parent) from None
+
+
+#: Below this much free space a failed save is taken for a full disk, whatever Blender says.
+SAVE_ROOM = 2 ** 20
+
+
+def blender_save_failure(bpy, exc, folder):
+    """The OSError for Blender's failed save ``exc`` (a RuntimeError): its reason, without
+    Blender's "Error: "; or, on a full disk, "No space left on device": Blender reports what its
+    last system call left in errno, which on a full disk is "No such file or directory".  The disk
+    counts as full when the folder has less room than the file it would write needs (taken as the
+    size of the .blend that was loaded, at least ``SAVE_ROOM``)."""
+    lines = str(exc).strip().splitlines() or ["Blender's save failed"]
+    reason = lines[-1].removeprefix("Error: ")
+    needed = SAVE_ROOM
+    with contextlib.suppress(OSError, AttributeError):
+        if bpy.data.filepath:
+            needed = max(needed, os.path.getsize(bpy.data.filepath))
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        free = None
+    if free is not None and free < needed:
+        return OSError(errno.ENOSPC, f"{os.strerror(errno.ENOSPC)} ({free // 1024} KiB free)")
+    return OSError(reason)
 
 
 def available_memory():

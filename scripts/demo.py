@@ -242,11 +242,7 @@ def run(args):
 
     scene, pot, ball, cam = build_scene(bpy, teapot)
 
-    def save(tmp):
-        with quiet():
-            bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True)
-    versions = bpy.context.preferences.filepaths.save_version > 0  # Blender's "Save Versions": demo.blend1
-    write_output(blend, lambda: cli.write_atomic(blend, save, backup=versions))
+    write_output(blend, lambda: cli.save_blend(bpy, blend))  # (Blender's "Save Versions": demo.blend1)
     say(f"saved {blend}")
 
     # The pick: the pixel, its ray, the pipeline, the report.

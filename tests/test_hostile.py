@@ -8,6 +8,7 @@ are checked in the process against exact rational arithmetic (``oracle``), with 
 import math
 import resource
 import runpy
+import shutil
 import signal
 import subprocess
 import sys
@@ -200,6 +201,106 @@ def test_bench_checks_its_options_before_any_work(pb, tmp_path):
         commands.assert_usage_error(commands.run("bench.py", ["--only", "map", "--repeat", "1", *args]),
                                     "bench.py", message)
     assert list(tmp_path.iterdir()) == [taken] and taken.read_text() == "mine"
+
+
+TERMINATED_WRITE = """
+import os, runpy, signal
+cli = runpy.run_path({cli!r})["load"]("term.py")
+with cli.captured_output():
+    import bpy  # noqa: F401 (so that Blender's session folder is there to be removed as well)
+(target,) = cli.arguments()
+
+
+def write(tmp):
+    with open(tmp, "wb") as f:
+        f.write(b"half of it")
+        f.flush()
+        os.kill(os.getpid(), signal.SIGTERM)
+        f.write(b" and the rest")
+
+
+cli.write_atomic(target, write)
+print("written")
+"""
+
+
+def test_a_sigterm_during_a_write_leaves_nothing_behind(pb, tmp_path):
+    """SIGTERM in the middle of an output's write (cli.write_atomic, every script's): the process
+    still ends by the signal, the target is as it was, and neither the temporary file beside it
+    nor Blender's session folder is left."""
+    script = tmp_path / "term.py"
+    script.write_text(TERMINATED_WRITE.format(cli=str(commands.REPO / "scripts" / "cli.py")))
+    out, temp = tmp_path / "out", tmp_path / "temp"
+    out.mkdir()
+    temp.mkdir()
+    target = out / "m.npz"
+    target.write_bytes(b"as it was")
+    code, stdout, err = commands.run(script, [target], env={"TMPDIR": str(temp)})
+    assert code == -signal.SIGTERM and "written" not in stdout, (code, err)
+    assert target.read_bytes() == b"as it was" and list(out.iterdir()) == [target]
+    assert list(temp.iterdir()) == []
+
+
+def test_refused_runs_leave_no_blender_temp_folder(pb, scene_blend, tmp_path):
+    """A refusal after Blender has started (exit status 2) or a write that fails after the work
+    (1) ends the process at once (cli.fail): Blender's session folder, blender_XXXXXX in $TMPDIR,
+    is removed all the same, as Blender's own exit does."""
+    temp, out = tmp_path / "temp", tmp_path / "out"
+    temp.mkdir()
+    out.mkdir()
+    for script, args, status, message, limits in [
+            ("pick.py", ["--camera", "Nope", "--pixel", "1", "1"], 2, "no object named", None),
+            ("arcball.py", ["--object", "Nope", "--drag", "1", "2", "3", "4"], 2, "no object named", None),
+            ("pick.py", ["--pick-map", out / "m.npz", "--resolution", "64", "36"], 1, "File too large", small_files)]:
+        result = commands.run(script, args, scene_blend, env={"TMPDIR": str(temp)}, preexec_fn=limits)
+        commands.assert_usage_error(result, script, message, status=status)
+        assert list(temp.iterdir()) == [], (script, args)
+    assert list(out.iterdir()) == []
+    code, _, err = commands.run("pick.py", ["--pixel", "1", "1"], scene_blend, env={"TMPDIR": str(temp)})
+    assert code == 0 and list(temp.iterdir()) == [], err
+
+
+#: Runs a command with a folder made a 16 KiB tmpfs holding one file, "as it was", in a mount
+#: namespace of its own (so the mount goes with it), and writes what the folder held after.
+FULL_DISK = """
+base=$1 folder=$2 keep=$3 report=$4
+shift 4
+mount --make-rprivate "$base" && mount -t tmpfs -o size=16k tmpfs "$folder" || exit 99
+printf 'as it was' > "$folder/$keep"
+"$@"
+code=$?
+{ ls -A "$folder"; cat "$folder/$keep"; } > "$report"
+exit $code
+"""
+
+
+def on_a_full_disk(folder, keep, cmd):
+    """``cmd`` run with ``folder`` a full disk (``FULL_DISK``): (code, stdout, stderr), and the
+    folder's names and ``keep``'s text after.  Skipped where mounts cannot be made (not root)."""
+    if not (shutil.which("unshare") and shutil.which("findmnt")):
+        pytest.skip("no unshare or findmnt (util-linux)")
+    base = subprocess.run(["findmnt", "-n", "-o", "TARGET", "-T", str(folder)], capture_output=True,
+                          text=True).stdout.strip()
+    report = folder.with_name(folder.name + ".after")
+    result = commands.run(None, [], cmd=["unshare", "--mount", "--propagation", "unchanged", "sh", "-c", FULL_DISK,
+                                         "sh", base, str(folder), keep, str(report), *cmd])
+    if result[0] == 99 or result[2].startswith("unshare:"):
+        pytest.skip(f"cannot mount a tmpfs here: {result[2].strip()}")
+    return result, report.read_text().splitlines()
+
+
+@pytest.mark.parametrize("script, keep, args", [
+    ("arcball.py", "x.blend", DRAG + ["--save"]),
+    ("pick.py", "m.npz", ["--resolution", "200", "200", "--pick-map"])])
+def test_a_full_disk_is_named(pb, scene_blend, tmp_path, script, keep, args):
+    """An output that does not fit on its disk: one line saying so (not Blender's "No such file
+    or directory", which its errno says after a failed save), exit status 1, the old file as it
+    was and nothing beside it."""
+    folder = tmp_path / "full"
+    folder.mkdir()
+    result, after = on_a_full_disk(folder, keep, commands.command(script, [*args, folder / keep], scene_blend))
+    commands.assert_usage_error(result, script, "No space left on device", status=1)
+    assert after == [keep, "as it was"]
 
 
 # --- 2. numbers at the edges ----------------------------------------------------------------------------
