@@ -52,7 +52,7 @@ def set_up(args):
         raise cli.UsageError(f"no object named {args.object!r}")
     if obj.library is not None:
         raise cli.UsageError(f"object {args.object!r} is linked from a library: it cannot be turned")
-    w, h = args.resolution or views.render_size(scene)
+    w, h = cli.image_size(args.resolution, scene)
     try:
         view = views.view_from_camera(scene, camera, w, h)
     except ValueError as exc:

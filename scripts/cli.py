@@ -108,17 +108,33 @@ def finite_float(text):
 MAX_SIDE = 65536
 
 
-def image_side(text):
+def image_side(value):
     """An argparse type: an image's width or height, 1 to ``MAX_SIDE`` pixels."""
     try:
-        value = int(text)
+        side = int(value)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
-    if value > MAX_SIDE:
-        raise argparse.ArgumentTypeError(f"must be at most {MAX_SIDE} (Blender's largest image side): {text!r}")
-    return value
+        raise argparse.ArgumentTypeError(f"not a whole number: {value!r}") from None
+    if side <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive: {value!r}")
+    if side > MAX_SIDE:
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_SIDE} (Blender's largest image side): {value!r}")
+    return side
+
+
+def image_size(resolution, scene):
+    """The image a script works at: ``--resolution`` (checked by ``image_side``), or the scene's
+    render size with its percentage applied (``views.render_size``), which may pass ``MAX_SIDE``
+    (Blender takes up to 65536 pixels a side at up to 32767 %): UsageError then."""
+    if resolution:
+        return tuple(resolution)
+    views = importlib.import_module("pickball.addon.blender.views")
+    w, h = views.render_size(scene)
+    if max(w, h) > MAX_SIDE:
+        r = scene.render
+        raise UsageError(f"the scene's render size, {w} × {h} ({r.resolution_x} × {r.resolution_y} at "
+                         f"{r.resolution_percentage} %), passes {MAX_SIDE} pixels a side (Blender's largest "
+                         "image side): give --resolution W H")
+    return w, h
 
 
 def floats(values):
@@ -412,27 +428,54 @@ def blender_save_failure(bpy, exc, folder):
     return OSError(reason)
 
 
-def available_memory():
-    """Bytes of memory this machine can give now (Linux's MemAvailable), or None if unknown."""
+def memory_limits():
+    """The memory this process can still take, by each limit that applies, as (bytes, what):
+    the machine's (Linux's MemAvailable), and what the process's own limits leave of it: its
+    address space (``ulimit -v``, RLIMIT_AS, less its VmSize) and its data (``ulimit -d``,
+    RLIMIT_DATA, less its VmData).  Unknown ones are left out."""
+    limits = []
+    free = None
     try:
         with open("/proc/meminfo") as f:
             for line in f:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
+                    free = int(line.split()[1]) * 1024
     except (OSError, ValueError, IndexError):
         pass
+    if free is None:
+        with contextlib.suppress(ValueError, OSError, AttributeError):
+            free = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    if free is not None:
+        limits.append((free, "free"))
+    status = {}
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        with open("/proc/self/status") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                if key in ("VmSize", "VmData"):
+                    status[key] = int(value.split()[0]) * 1024
     try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return None
+        import resource
+    except ImportError:
+        return limits
+    for name, used, what in (("RLIMIT_AS", "VmSize", "address-space limit (ulimit -v)"),
+                             ("RLIMIT_DATA", "VmData", "data limit (ulimit -d)")):
+        with contextlib.suppress(ValueError, OSError, AttributeError):
+            soft = resource.getrlimit(getattr(resource, name))[0]
+            if soft != resource.RLIM_INFINITY:
+                limits.append((max(soft - status.get(used, 0), 0), f"left under the process's {what}"))
+    return limits
 
 
 def check_memory(needed, what):
-    """UsageError, before anything is allocated, if ``what`` needs more memory than is free."""
-    free = available_memory()
-    if free is not None and needed > free:
-        raise UsageError(f"{what} needs about {needed / 2 ** 30:.1f} GiB of memory; "
-                         f"{free / 2 ** 30:.1f} GiB are free")
+    """UsageError, before anything is allocated, if ``what`` needs more memory than this process
+    can take (``memory_limits``: what the machine has free, and the process's own limits)."""
+    limits = memory_limits()
+    if limits:
+        free, why = min(limits)
+        if needed > free:
+            raise UsageError(f"{what} needs about {needed / 2 ** 30:.1f} GiB of memory; "
+                             f"{free / 2 ** 30:.1f} GiB are {why}")
 
 
 # --- inputs ------------------------------------------------------------------------------------------

@@ -128,7 +128,7 @@ def set_up(args, queries, pick_map):
     view = None
     if any(kind == "pixel" for kind, _ in queries) or pick_map:
         camera = cli.find_camera(bpy, scene, args.camera)
-        w, h = args.resolution or views.render_size(scene)
+        w, h = cli.image_size(args.resolution, scene)
         try:
             view = views.view_from_camera(scene, camera, w, h)
         except ValueError as exc:
@@ -189,7 +189,12 @@ def write_pick_map(path, items, view, mode, out):
     from pickball.addon import batch
     started = time.perf_counter()
     bar = Progress()
-    obj, poly, depth, picked = batch.pick_map(items, view, bar, mode)
+    try:
+        obj, poly, depth, picked = batch.pick_map(items, view, bar, mode)
+    except MemoryError:  # (checked before any work, cli.check_memory: another process took it since)
+        bar.stop()
+        cli.fail(f"cannot make the pick map {path}: out of memory ({view.width:g} × {view.height:g} pixels "
+                 f"need about {view.width * view.height * batch.BYTES_PER_PIXEL / 2 ** 30:.1f} GiB)", status=1)
     bar.done()
 
     arrays = {"object": obj, "polygon": poly, "depth": depth, "objects": np.array([i.name for i in picked]),
@@ -208,6 +213,8 @@ def write_pick_map(path, items, view, mode, out):
         cli.write_atomic(path, write)
     except OSError as exc:
         cli.fail(f"cannot write the pick map {path}: {exc.strerror or exc}", status=1)
+    except MemoryError:
+        cli.fail(f"cannot write the pick map {path}: out of memory", status=1)
     elapsed = time.perf_counter() - started
     out.write(cli.json_line({"pick_map": str(path), "width": int(view.width), "height": int(view.height),
                              "hits": int((obj >= 0).sum()), "objects": len(picked), "seconds": elapsed}))
@@ -219,6 +226,7 @@ class Progress:
 
     def __init__(self):
         self.last = -1
+        self.drawn = False
 
     def __call__(self, item, items, done, total):
         frac = (item + done / max(total, 1)) / max(items, 1)
@@ -227,6 +235,13 @@ class Progress:
             self.last = pct
             bar = "#" * (pct // 4) + "." * (25 - pct // 4)
             sys.stderr.write(f"\rpick map [{bar}] {pct:3d}%  object {item + 1}/{items}")
+            sys.stderr.flush()
+            self.drawn = True
+
+    def stop(self):
+        """The bar's line ended where it is (before an error line)."""
+        if self.drawn:
+            sys.stderr.write("\n")
             sys.stderr.flush()
 
     def done(self):

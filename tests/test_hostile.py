@@ -347,6 +347,23 @@ def test_cameras_without_a_view(pb, scene_blend, tmp_path, name, change, message
                                              blend), "arcball.py", message)
 
 
+def test_the_scenes_own_render_size_is_held_to_the_limit(pb, scene_blend, tmp_path):
+    """65536 pixels a side is the limit whatever gives the size: a scene rendering 65536 × 4 at
+    200 % (131072 × 8) is refused without --resolution, by pick.py and arcball.py alike."""
+    bpy.ops.wm.open_mainfile(filepath=str(scene_blend))
+    r = bpy.context.scene.render
+    r.resolution_x, r.resolution_y, r.resolution_percentage = 65536, 4, 200
+    wide = tmp_path / "wide.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(wide))
+    target = tmp_path / "map.npz"
+    commands.assert_usage_error(commands.run("pick.py", ["--pick-map", target], wide), "pick.py", "131072 × 8")
+    commands.assert_usage_error(commands.run("arcball.py", ["--object", "Cube", "--drag", "1", "2", "3", "4"], wide),
+                                "arcball.py", "passes 65536 pixels a side")
+    assert not target.exists()
+    code, out, err = commands.run("pick.py", ["--pick-map", target, "--resolution", "64", "4"], wide)
+    assert code == 0 and commands.lines(out)[0]["width"] == 64, err
+
+
 def test_error_lines_stay_one_line(pb, scene_blend, tmp_path):
     """A path with a line break in it is still one line of error."""
     bad = tmp_path / "two\nlines.txt"
@@ -487,6 +504,52 @@ def test_pick_map_sizes_refused_before_allocating(pb, scene_blend, tmp_path):
     commands.assert_usage_error(
         commands.run("pick.py", ["--pick-map", target, "--resolution", "65536", "65536"], scene_blend),
         "pick.py", "needs about")
+
+
+def limit(name, size):
+    """For a child process (preexec_fn): the resource limit ``name`` (soft) set to ``size`` bytes."""
+    def set_limit():
+        resource.setrlimit(getattr(resource, name), (size, resource.getrlimit(getattr(resource, name))[1]))
+    return set_limit
+
+
+@pytest.mark.parametrize("name, ulimit", [("RLIMIT_AS", "ulimit -v"), ("RLIMIT_DATA", "ulimit -d")])
+def test_pick_map_memory_within_the_process_limits(pb, scene_blend, tmp_path, name, ulimit):
+    """The memory a pick map needs against what this process may take: the machine's free
+    memory, and the process's own limits (its address space less what it maps already, its
+    data): refused before anything is allocated, not a MemoryError."""
+    target = tmp_path / "big.npz"
+    result = commands.run("pick.py", ["--pick-map", target, "--resolution", "20000", "20000"], scene_blend,
+                          preexec_fn=limit(name, 3 * 2 ** 30))
+    commands.assert_usage_error(result, "pick.py", "needs about")
+    if cli_module().memory_limits()[0][0] > 3 * 2 ** 30:  # (the machine has more free than the limit)
+        assert ulimit in result[2], result[2]
+    assert list(tmp_path.iterdir()) == []
+
+
+OUT_OF_MEMORY = """
+import resource, runpy
+cli = runpy.run_path({cli!r})["load"]("pick.py")
+with cli.captured_output():
+    import bpy  # noqa: F401 (first: the limit below is on top of what Blender maps)
+cli.check_memory = lambda needed, what: None  # as if the memory went elsewhere after the check
+size = next(int(line.split()[1]) * 1024 for line in open("/proc/self/status") if line.startswith("VmSize:"))
+resource.setrlimit(resource.RLIMIT_AS, (size + 2 ** 30, resource.getrlimit(resource.RLIMIT_AS)[1]))
+runpy.run_path({pick!r}, run_name="__main__")
+"""
+
+
+def test_pick_map_out_of_memory_anyway(pb, scene_blend, tmp_path):
+    """Memory that runs out while the pick map is made, although the check found enough (another
+    process took it since): one line, exit status 1 (the work had begun), nothing written."""
+    script = tmp_path / "oom.py"
+    script.write_text(OUT_OF_MEMORY.format(cli=str(commands.REPO / "scripts" / "cli.py"),
+                                           pick=str(commands.REPO / "scripts" / "pick.py")))
+    out = tmp_path / "out"
+    out.mkdir()
+    result = commands.run(script, ["--pick-map", out / "m.npz", "--resolution", "25000", "25000"], scene_blend)
+    commands.assert_usage_error(result, "pick.py", "out of memory", status=1)
+    assert list(out.iterdir()) == []
 
 
 def test_blender_messages_survive_a_crash(pb, tmp_path):
