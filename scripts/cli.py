@@ -491,6 +491,9 @@ def read_text_file(path, what, max_bytes):
         raise UsageError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
     if len(data) > max_bytes:
         raise UsageError(f"{what} {path} is larger than {max_bytes // 2 ** 20} MiB")
+    if data.startswith((b"\xff\xfe\0\0", b"\0\0\xfe\xff")):  # (before UTF-16's: FF FE starts both)
+        raise UsageError(f"{what} {path} is UTF-32 text (its byte-order mark says so): "
+                         "give it as UTF-8, or UTF-16 with its mark")
     if data.startswith((b"\xff\xfe", b"\xfe\xff")):
         encoding = "utf-16"
     elif b"\0" in data:
@@ -498,10 +501,13 @@ def read_text_file(path, what, max_bytes):
     else:
         encoding = "utf-8-sig"
     try:
-        return data.decode(encoding)
+        decoded = data.decode(encoding)
     except UnicodeDecodeError as exc:
         raise UsageError(f"{what} {path} is not {'UTF-16' if encoding == 'utf-16' else 'UTF-8'} text "
                          f"(byte {exc.start})") from None
+    if "\0" in decoded:  # (UTF-16 can spell a NUL too)
+        raise UsageError(f"{what} {path} is not a text file (it holds NUL characters)")
+    return decoded
 
 
 # --- Blender's own messages ----------------------------------------------------------------------------

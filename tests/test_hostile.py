@@ -472,10 +472,16 @@ def test_pixels_files_that_are_not_text(pb, scene_blend, tmp_path):
     binary.write_bytes(bytes(np.random.default_rng(5).integers(0, 256, 4096, dtype=np.uint8)) + b"\0")
     latin = tmp_path / "latin1.txt"
     latin.write_bytes("12 34 # caf\xe9\n".encode("latin-1"))
+    forms = {"utf32": "160 90\n".encode("utf-32"), "utf32be": b"\0\0\xfe\xff" + "160 90\n".encode("utf-32-be"),
+             "nul16": "160 90\n\0\n".encode("utf-16")}
+    for name, data in forms.items():
+        (tmp_path / f"{name}.txt").write_bytes(data)
     for path, message in [(binary, "not a text file"), (latin, "is not UTF-8 text"),
-                          ("/dev/zero", "larger than 64 MiB")]:
-        commands.assert_usage_error(commands.run("pick.py", ["--pixels-file", str(path)], scene_blend),
-                                    "pick.py", message)
+                          ("/dev/zero", "larger than 64 MiB"), (tmp_path / "utf32.txt", "is UTF-32 text"),
+                          (tmp_path / "utf32be.txt", "is UTF-32 text"), (tmp_path / "nul16.txt", "NUL characters")]:
+        result = commands.run("pick.py", ["--pixels-file", str(path)], scene_blend)
+        commands.assert_usage_error(result, "pick.py", message)
+        assert "\\x00" not in result[2] and "\0" not in result[2], result[2]
 
 
 @settings(max_examples=300, suppress_health_check=[HealthCheck.function_scoped_fixture])
