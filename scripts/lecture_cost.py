@@ -45,9 +45,11 @@ def launch():
         if not 1 <= args.clicks <= 10000:
             raise cli.UsageError(f"--clicks {args.clicks}: give 1 to 10000")
         cli.newest_zip()
+        out = cli.check_folder(args.out, "--out") if args.out else None
     except cli.UsageError as exc:
         cli.fail(str(exc))
-    out = Path(args.out or tempfile.mkdtemp(prefix="pickball-lecture-cost-", dir="/tmp")).resolve()
+    if out is None:
+        out = Path(tempfile.mkdtemp(prefix="pickball-lecture-cost-", dir="/tmp")).resolve()
     out.mkdir(parents=True, exist_ok=True)
     for line in cli.run_in_ui(Path(__file__).resolve(), [out, args.clicks], "lecture_cost"):
         if line.startswith("lecture_cost:"):
