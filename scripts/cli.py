@@ -152,13 +152,15 @@ _json_out = None
 
 
 def json_stdout():
-    """The stream for JSON lines (the real stdout); from now on fd 1 goes to stderr."""
+    """The stream for JSON lines (the real stdout); from now on fd 1 goes to stderr.  Also where
+    a script's run starts: from here a signal that ends it ends it quietly (``end_quietly``)."""
     global _json_out
     if _json_out is None:
         sys.stdout.flush()
         _json_out = os.fdopen(os.dup(1), "w", buffering=1)
         os.dup2(2, 1)
         sys.stdout = sys.stderr
+        end_quietly()
     return _json_out
 
 
@@ -274,9 +276,15 @@ def check_output(path, what="output", new_folders=False):
         raise UsageError(f"cannot write the {what} {path}: no folder {folder}")
     if target.exists() and not target.is_file():
         raise UsageError(f"cannot write the {what} {path}: it is not a regular file")
-    if folder.is_dir():
-        try_writing(folder, f"cannot write the {what} {path}", f".{target.name}.")
+    if folder.is_dir():  # tried with the longest name a write makes there (a name too long fails now)
+        try_writing(folder, f"cannot write the {what} {path}", *temporary_name(target))
     return target
+
+
+def temporary_name(target):
+    """The prefix and suffix of ``write_atomic``'s temporary file for ``target``; the suffix
+    tried also has the "@" Blender's save writes its own temporary file with."""
+    return f".{target.name}.", ".tmp" + target.suffix + "@"
 
 
 def check_folder(path, what="folder"):
@@ -295,11 +303,11 @@ def check_folder(path, what="folder"):
     raise UsageError(f"cannot write into the {what} {path}: no folder on its way exists")
 
 
-def try_writing(folder, message, prefix=".pickball."):
+def try_writing(folder, message, prefix=".pickball.", suffix=".probe"):
     """UsageError(message: the system's reason) unless ``folder`` takes a new file, tried (and
     removed at once)."""
     try:
-        fd, probe = tempfile.mkstemp(prefix=prefix, suffix=".probe", dir=folder)
+        fd, probe = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=folder)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
@@ -307,7 +315,7 @@ def try_writing(folder, message, prefix=".pickball."):
 
 
 class Terminated(BaseException):
-    """SIGTERM or SIGHUP while an output is written (``write_atomic``): raised in the middle of
+    """SIGTERM, SIGHUP or SIGINT while an output is written (``write_atomic``): raised in the middle of
     the write so that its temporary file is removed, then the signal is raised again."""
 
     def __init__(self, signum):
@@ -315,18 +323,50 @@ class Terminated(BaseException):
         self.signum = signum
 
 
-#: The signals that end a process quietly (their default action), which a write turns into
-#: ``Terminated`` while it runs.
-TERMINATING = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+#: The signals that end a script: SIGTERM and SIGHUP end a process by default, and Ctrl-C's
+#: SIGINT (Python's KeyboardInterrupt, a traceback) is taken alike.  A write turns them into
+#: ``Terminated`` while it runs (``terminated_cleanly``); elsewhere ``end_quietly``'s handler ends
+#: the process by the signal, with Blender's session folder removed and no traceback.
+TERMINATING = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP", "SIGINT") if hasattr(signal, name))
+
+
+def _end_by_signal(signum, frame):
+    """The process ends by ``signum``, as it would have by default (its exit status says so),
+    what it printed flushed and Blender's session folder removed (``remove_blender_tempdir``)."""
+    for stream in (_json_out, sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            if stream is not None:
+                stream.flush()
+    remove_blender_tempdir()
+    signal.signal(signum, signal.SIG_DFL)
+    signal.raise_signal(signum)
+    os._exit(128 + signum)  # (only if the signal did not end the process)
+
+
+def _takes_over(sig):
+    """Whether a script's own handling may take ``sig``: it has its default handler (Python's for
+    SIGINT) or ours, never a handler a caller put there."""
+    return signal.getsignal(sig) in (signal.SIG_DFL, signal.default_int_handler, _end_by_signal)
+
+
+def end_quietly():
+    """From now on SIGTERM, SIGHUP and SIGINT end the process quietly (``_end_by_signal``): in
+    the middle of a pick map or a drag, as well as in a write.  Only in Python's main thread,
+    and only for signals whose handler is the default."""
+    if threading.current_thread() is threading.main_thread():
+        for sig in TERMINATING:
+            if _takes_over(sig):
+                signal.signal(sig, _end_by_signal)
 
 
 @contextlib.contextmanager
 def terminated_cleanly():
-    """While the block runs, SIGTERM and SIGHUP (those whose handler is the default: a handler of
-    the caller's is left alone) raise ``Terminated`` in it, so its cleanup runs; then the process
-    ends by the signal as it would have (its exit status says so), Blender's session folder
-    removed (``remove_blender_tempdir``).  The handlers are restored after.  Outside Python's main
-    thread (where signals cannot be caught) the block just runs."""
+    """While the block runs, SIGTERM, SIGHUP and SIGINT (those whose handler is the default or
+    ``end_quietly``'s: a handler of the caller's is left alone) raise ``Terminated`` in it, so
+    its cleanup runs; then the process ends by the signal as it would have (its exit status says
+    so), Blender's session folder removed (``remove_blender_tempdir``).  The handlers are
+    restored after.  Outside Python's main thread (where signals cannot be caught) the block just
+    runs."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -335,7 +375,7 @@ def terminated_cleanly():
     def terminate(signum, frame):
         raise Terminated(signum)
     for sig in TERMINATING:
-        if signal.getsignal(sig) == signal.SIG_DFL:
+        if _takes_over(sig):
             saved[sig] = signal.signal(sig, terminate)
     try:
         yield
@@ -343,11 +383,7 @@ def terminated_cleanly():
         for sig, handler in saved.items():
             signal.signal(sig, handler)
         saved.clear()
-        sys.stdout.flush()
-        sys.stderr.flush()
-        remove_blender_tempdir()
-        signal.raise_signal(exc.signum)
-        raise SystemExit(128 + exc.signum) from None  # (only if the signal did not end the process)
+        _end_by_signal(exc.signum, None)
     finally:
         for sig, handler in saved.items():
             signal.signal(sig, handler)
@@ -356,7 +392,7 @@ def terminated_cleanly():
 def write_atomic(path, write, backup=False):
     """Write ``path`` whole or not at all: ``write(tmp)`` writes a temporary file beside it (same
     folder, so the rename cannot cross file systems), which then replaces ``path`` in one rename.
-    Nothing is left half-written, and a folder is never moved; a SIGTERM or SIGHUP on the way
+    Nothing is left half-written, and a folder is never moved; a SIGTERM, SIGHUP or SIGINT on the way
     removes the temporary file before it ends the process (``terminated_cleanly``).  ``backup``
     keeps the file it replaces as ``path`` + "1", as Blender's "Save Versions" does for a .blend.
     Returns ``path``; an OSError on the way leaves ``path`` as it was."""
@@ -364,7 +400,8 @@ def write_atomic(path, write, backup=False):
     with terminated_cleanly():
         tmp = None
         try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
+            prefix, suffix = temporary_name(target)
+            fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=suffix.rstrip("@"), dir=target.parent)
             os.close(fd)
             os.unlink(tmp)  # a fresh name for ``write`` (Blender would keep an existing file as a backup)
             write(tmp)

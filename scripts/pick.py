@@ -12,6 +12,7 @@ Bad input: one line on stderr, exit status 2.
 """
 
 import argparse
+import re
 import runpy
 import statistics
 import sys
@@ -56,12 +57,20 @@ class Query(argparse.Action):
 MAX_PIXELS_FILE = 64 * 2 ** 20  # bytes: a pixels file larger than this is refused before it is read
 
 
+class FilePixel(tuple):
+    """A pixel (x, y) read from a --pixels-file, with ``where`` it was read ("F:N"), for an error
+    about it to name."""
+
+    where = ""
+
+
 def read_pixels_file(path):
     """The pixels of a --pixels-file: one "X Y" per line ("X, Y" too), blank lines and ``#``
     comments skipped; UTF-8 (a byte-order mark is fine) or UTF-16 with its mark."""
     text = cli.read_text_file(path, "pixels file", MAX_PIXELS_FILE)
     pixels = []
-    for number, line in enumerate(text.splitlines(), 1):
+    # lines end as a text file's do (LF, CRLF or CR), not at str.splitlines' form feeds and U+2028s
+    for number, line in enumerate(re.split(r"\r\n|\r|\n", text), 1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         fields = line.replace(",", " ").split()
@@ -71,7 +80,9 @@ def read_pixels_file(path):
             x = None
         if x is None:
             raise cli.UsageError(f"{path}:{number}: expected two finite numbers 'X Y', got {line.strip()[:80]!r}")
-        pixels.append((x, y))
+        pixel = FilePixel((x, y))
+        pixel.where = f"{path}:{number}"
+        pixels.append(pixel)
     return pixels
 
 
@@ -106,8 +117,11 @@ def query_rays(queries, view, rays):
                 direction = direction / np.linalg.norm(direction)
         ok = all(np.isfinite(v).all() and np.abs(v).max() <= MAX_COORDINATE for v in (origin, direction))
         if not ok:
-            where = (f"--pixel {q[0]:g} {q[1]:g}: too far outside the {view.width:g} × {view.height:g} image"
-                     if kind == "pixel" else f"--ray {' '.join(f'{x:g}' for x in q)}: too far out")
+            if kind == "pixel":
+                given = f"{q.where}: pixel" if isinstance(q, FilePixel) else "--pixel"
+                where = f"{given} {q[0]:g} {q[1]:g}: too far outside the {view.width:g} × {view.height:g} image"
+            else:
+                where = f"--ray {' '.join(f'{x:g}' for x in q)}: too far out"
             raise cli.UsageError(f"{where}: its ray's coordinates pass ±{MAX_COORDINATE:g}")
         out.append((origin, direction))
     return out

@@ -6,6 +6,7 @@ The command lines run as a user runs them on each build (``commands``); the numb
 are checked in the process against exact rational arithmetic (``oracle``), with hypothesis."""
 
 import math
+import os
 import resource
 import runpy
 import shutil
@@ -674,3 +675,66 @@ def test_successful_runs_are_quiet(pb, scene_blend, tmp_path):
         assert code == 0, err
         assert "Warning" not in err and "warn" not in err.lower(), err
         assert len(commands.lines(out)) == 6
+
+
+def test_a_name_too_long_for_the_temporary_file_is_refused_first(pb, scene_blend, tmp_path):
+    """An output whose own name fits the file system but whose temporary file's would not (a
+    write makes ".NAME.XXXXXXXX.tmp.EXT", and Blender's save one more "@"): refused before the
+    first answer, not a failure after the work; a name with room for both is written."""
+    long_map, long_blend = tmp_path / ("m" * 234 + ".npz"), tmp_path / ("b" * 230 + ".blend")
+    for script, args in [("pick.py", ["--pixel", "1", "1", "--pick-map", long_map, "--resolution", "8", "6"]),
+                         ("arcball.py", DRAG + ["--save", long_blend])]:
+        commands.assert_usage_error(commands.run(script, args, scene_blend), script, "File name too long")
+    assert list(tmp_path.iterdir()) == []
+    fits = tmp_path / ("m" * 225 + ".npz")
+    code, out, err = commands.run("pick.py", ["--pixel", "1", "1", "--pick-map", fits, "--resolution", "8", "6"],
+                                  scene_blend)
+    assert code == 0 and len(commands.lines(out)) == 2 and list(tmp_path.iterdir()) == [fits], err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_in_the_middle_of_the_work_ends_it_quietly(pb, scene_blend, tmp_path, sig):
+    """SIGTERM, or Ctrl-C's SIGINT, while a pick map is being made (before its write): the
+    process ends by that signal, without a traceback, leaving neither the map, nor a temporary
+    file, nor Blender's session folder.  (A blender binary takes the first Ctrl-C itself, as a
+    break event: nothing half-written either way.)"""
+    temp, out = tmp_path / "temp", tmp_path / "out"
+    temp.mkdir()
+    out.mkdir()
+    cmd = commands.command("pick.py", ["--pick-map", out / "m.npz", "--resolution", "4000", "4000"], scene_blend)
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env={**os.environ, "TMPDIR": str(temp)},
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    seen = b""
+    while b"pick map [" not in seen:  # the map's work has begun
+        chunk = os.read(p.stderr.fileno(), 4096)
+        assert chunk, seen.decode(errors="replace")
+        seen += chunk
+    p.send_signal(sig)
+    stdout, rest = p.communicate(timeout=120)
+    err = (seen + rest).decode(errors="replace")
+    assert "Traceback" not in err, err
+    if commands.BINARY and sig == signal.SIGINT:
+        # Blender's own handler: the first Ctrl-C is a break event, which stops the script (exit
+        # status 1) or, if it comes in Blender's C code, nothing; either way no half-written map
+        assert "Press ^C again to kill Blender" in err and p.returncode in (0, 1), (p.returncode, err)
+        assert list(temp.iterdir()) == [], err
+        written = list(out.iterdir())
+        assert written in ([], [out / "m.npz"]), written
+        if written:
+            assert np.load(written[0])["object"].shape == (4000, 4000)
+        return
+    assert p.returncode == -sig and stdout == b"", (p.returncode, err)
+    assert list(out.iterdir()) == [] and list(temp.iterdir()) == [], err
+
+
+def test_pixels_files_count_lines_as_text_files_do(pb, scene_blend, tmp_path):
+    """A pixels file's line numbers are its LF, CRLF and CR line ends', not str.splitlines' (a
+    form feed or U+2028 inside a line is no line end), and a pixel of the file too far outside
+    the image is named by its file and line."""
+    for text, message in [("1 2\f bad\n3 4\n", ":1: expected two finite numbers"),
+                          ("1 2\r\n3 4\u2028 bad\r\n", ":2: expected two finite numbers"),
+                          ("1 2\r5 6\r1e200 1\r", ":3: pixel 1e+200 1: too far outside")]:
+        path = tmp_path / "pixels.txt"
+        path.write_text(text, encoding="utf-8", newline="")
+        commands.assert_usage_error(commands.run("pick.py", ["--pixels-file", path], scene_blend), "pick.py",
+                                    f"{path}{message}")
