@@ -183,8 +183,9 @@ ENTRY_SLACK = 1e-9
 
 def nearest(s, d, geometry):
     """The nearest triangle hit, as ``triangles.nearest_hit`` finds it over all of them, by way of
-    the hierarchy: (sorted index, t, u, v) or None.  Solved from ``rays.start_near`` the
-    geometry's bounding-sphere centre, for t' = t − t_shift (t is returned)."""
+    the hierarchy: (sorted index, t, u, v, the hit point) or None.  Solved from ``rays.start_near``
+    the geometry's bounding-sphere centre, for t' = t − t_shift (t is returned; the point is
+    ``triangles.point_on_ray`` from there)."""
     t_shift, s = rays.start_near(s, d, geometry.sphere_centre)
     t_shift = float(t_shift)
     nodes, entry = leaf_candidates(s, d, geometry.clusters, -t_shift)
@@ -203,4 +204,4 @@ def nearest(s, d, geometry):
     if best is None:
         return None
     _, k, t, u, v = best
-    return k, t_shift + t, u, v
+    return k, t_shift + t, u, v, triangles.point_on_ray(s, d, t)

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from . import bounds, clusters, instances, rays, triangles
+from . import bounds, clusters, instances, rays
 from .geometry import Geometry
 from .instances import InstanceTable
 from .vec3 import cross3, dot3
@@ -376,10 +376,9 @@ def item_hit(item, s, d, mode, origin_w, index=None):
         found = clusters.nearest(s, d, geo)
         if found is None:
             return None
-        k, t, u, v = found
+        k, t, u, v, p = found
         w = 1.0 - u - v
         a, b, c = geo.vertices_of(k)
-        p = triangles.barycentric_point(a, b, c, u, v)
         n_obj = cross3(b - a, c - a)
         polygon, tri, bary = int(geo.polygon[k]), int(geo.triangle[k]), (u, v, w)
     else:

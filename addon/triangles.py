@@ -158,10 +158,11 @@ def nearest_hit(s, d, a, b, c, index=None, t_min=0.0):
 
 
 def nearest_triangle(s, d, a, b, c, index=None, centre=None):
-    """"Choose the point with the smallest positive t": the triangle hit first, as (index, t, u, v),
-    or None when the ray hits none (see ``nearest_hit`` for the order and its ties).  With
-    ``centre``, solved from the ray's start near it (``rays.start_near``), as the cluster walk
-    solves it (``clusters.nearest``, from the geometry's sphere centre): the same numbers."""
+    """"Choose the point with the smallest positive t": the triangle hit first, as (index, t, u, v,
+    the hit point p), or None when the ray hits none (see ``nearest_hit`` for the order and its
+    ties).  With ``centre``, solved from the ray's start near it (``rays.start_near``), as the
+    cluster walk solves it (``clusters.nearest``, from the geometry's sphere centre): the same
+    numbers."""
     t_shift = 0.0
     if centre is not None:
         t_shift, s = start_near(s, d, centre)
@@ -170,7 +171,18 @@ def nearest_triangle(s, d, a, b, c, index=None, centre=None):
     if found is None:
         return None
     _, k, t, u, v = found
-    return k, t_shift + t, u, v
+    return k, t_shift + t, u, v, point_on_ray(s, d, t)
+
+
+def point_on_ray(s, d, t):
+    """The hit point "s + td" (the left side of the slide's s + td = ua + vb + wc), from the start
+    the triangles were solved from (``rays.start_near``'s, t counted from there): on the ray by
+    construction, as Blender's ray casts report theirs.  The right side, ``barycentric_point``,
+    is the same point, but where a triangle's vertices are far larger than the point (an object
+    1e20 long and 1e-20 thin, hit near its middle) its sum cancels their digits away: 1e20 times
+    the rounding of u is 1e4 off the ray."""
+    t = np.asarray(t, dtype=float)[..., None]
+    return np.asarray(s, dtype=float) + t * np.asarray(d, dtype=float)
 
 
 def triangle_normals(a, b, c):

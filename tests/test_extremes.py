@@ -209,3 +209,42 @@ def test_a_pick_map_of_an_object_at_the_eye_is_quiet(pb):
         for col in range(32):
             hit, _ = pb.addon.picking.pick(items, *pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view))
             assert (obj[row, col] == -1) == (hit is None), (row, col)
+
+
+@pytest.mark.parametrize("scale", [(1e-20, 1.0, 1e20), (1e6, 1.0, 1.0), (1e-7, 1.0, 1.0)])
+def test_a_turned_sheet_or_needle_answers_on_its_rays(pb, scale):
+    """A cube scaled ``scale`` and turned (a sheet 2e20 long and 2e-20 thin, a needle) with a
+    small cube behind it, through every pixel of a 64 × 36 camera: where a ray hits the cube's
+    triangles, the point is where the same ray enters the cube's own box (box mode: the cube is
+    its box), to 1e-8 of the point's size; the nearest object is the nearer of the two; and the
+    pick map answers as the single rays do, pixel by pixel.  (The hit point is "s + td": the
+    vertices' sum "ua + vb + wc" of a triangle 1e20 long is 1e4 off the ray.)  Blender's float32
+    test misses the sheet."""
+    obj = cube(scale, name="Obj")
+    obj.rotation_euler = (0.3, 0.5, 0.7)
+    bpy.ops.mesh.primitive_cube_add(size=1.0, location=(2.0, 3.0, 0.5))
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 64, 36, 100
+    cam = camera_at(0.1, 100.0)
+    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    view = pb.addon.blender.views.view_from_camera(scene, cam)
+    objects, polygons, depths, picked = pb.addon.batch.pick_map(items, view)
+    on_obj = 0
+    for row in range(36):
+        for col in range(64):
+            o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
+            hit, _ = pb.addon.picking.pick(items, o, d)
+            hits = pb.addon.picking.hits_along(items, o, d)[0]
+            if hit is None:
+                assert objects[row, col] == -1, (row, col)
+                continue
+            assert hit.distance == min(h.distance for h in hits), (row, col)
+            assert picked[objects[row, col]] is hit.item and polygons[row, col] == hit.polygon, (row, col)
+            assert depths[row, col] == hit.distance, (row, col)
+            if hit.name == "Obj":
+                on_obj += 1
+                box, _ = pb.addon.picking.pick(items, o, d, "box")
+                assert box is not None and box.name == "Obj", (row, col)
+                np.testing.assert_allclose(hit.location, box.location, rtol=0,
+                                           atol=1e-8 * (1.0 + np.abs(box.location).max()))
+    assert on_obj >= 20

@@ -64,7 +64,8 @@ def test_hierarchy_finds_what_every_triangle_finds(pb, rng):
         assert (brute is None) == (walked is None)
         if brute is not None:
             hits += 1
-            assert walked == brute
+            assert walked[:4] == brute[:4]
+            assert np.array_equal(walked[4], brute[4])  # the same point, bit for bit
     assert hits > 100
 
 

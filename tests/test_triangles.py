@@ -69,10 +69,11 @@ def test_nearest_agrees_with_bvhtree(pb, rng):
         if mine is None:
             continue
         hits += 1
-        k, t, u, v = mine
+        k, t, u, v, p = mine
         assert k == index or abs(t - dist) < 1e-5, (k, index, t, dist)
         assert t == pytest.approx(dist, abs=1e-5)
         np.testing.assert_allclose(s + t * d, np.array(loc), atol=1e-5)
+        np.testing.assert_allclose(p, np.array(loc), atol=1e-5)  # the point reported: Blender's
         n = pb.addon.triangles.triangle_normals(a[k:k + 1], b[k:k + 1], c[k:k + 1])[0]
         np.testing.assert_allclose(n, np.array(normal), atol=1e-5)
     assert hits > 150
