@@ -133,7 +133,7 @@ def _object_tiles(view, item):
         s = rays.transform_points(item.inverse_world, origins)   # step 3, for the tile's rays
         d = rays.transform_vectors(item.inverse_world, directions)
         # step 5 from a start near the geometry, as clusters.nearest solves it for the single ray
-        t_shift, s_near = rays.start_near(s, d, geo.sphere_centre)   # (as ray_volumes writes them)
+        t_shift, s_near = rays.start_near(s, d, geo.sphere_centre, geo.sphere_radius)   # (as ray_volumes writes them)
         z_start, z_rate = dot3(origins, forward[:3]) + forward[3], dot3(directions, forward[:3])
         found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), geo, terms, s_near, d, t_shift,
                                    (nearest, z_start, z_rate, slack))

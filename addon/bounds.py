@@ -170,7 +170,7 @@ def ray_volumes(s, d, centre, radius, lo, hi, mode="exact"):
     volume a mode does not test: "sphere" and "box" test one, "exact" both).  Solved from the
     rays' start near the sphere's centre (``rays.start_near``), so that a small volume seen from
     far keeps its digits; returns t along the rays as given."""
-    t_shift, near = rays.start_near(s, d, centre)
+    t_shift, near = rays.start_near(s, d, centre, radius)
     return volumes_from_near(t_shift, near, d, centre, radius, lo, hi, mode)
 
 

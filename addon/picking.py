@@ -403,7 +403,7 @@ def volume_point(s, d, geo, mode):
     ("box"): (t, the point in object space; inf and NaN for a miss), solved from the start near
     the sphere's centre (``rays.start_near``) as ``bounds.ray_volumes`` tests it, the point taken
     from there too."""
-    t_shift, near = rays.start_near(s, d, geo.sphere_centre)
+    t_shift, near = rays.start_near(s, d, geo.sphere_centre, geo.sphere_radius)
     if mode == "sphere":
         t = bounds.ray_sphere(near, d, geo.sphere_centre, geo.sphere_radius, -t_shift)
     else:

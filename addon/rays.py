@@ -215,18 +215,27 @@ def object_ray(origin_w, direction_w, inv_world):
     return transform_points(inv_world, origin_w), transform_vectors(inv_world, direction_w)
 
 
-def start_near(s, d, centre):
+NEAR_RADII = 4.0  # a start within this many radii of an object's sphere centre is near it already
+
+
+def start_near(s, d, centre, radius):
     """The ray s + t d written from another start: where it passes closest to ``centre`` (an
-    object's bounding-sphere centre), never backwards.  Returns (t_shift, s + t_shift d), the new
-    start computed in twice float64's precision (``vec3.two_product``, ``two_sum``): the same ray
-    to within 1e-32 of its length scale, where plain float64 would move it sideways by 1e-16.
+    object's bounding-sphere centre, of ``radius``), never backwards, unless it starts within
+    NEAR_RADII radii of it.  Returns (t_shift, s + t_shift d), the new start computed in twice
+    float64's precision (``vec3.two_product``, ``two_sum``): the same ray to within 1e-32 of its
+    length scale, where plain float64 would move it sideways by 1e-16.
 
     Steps 4 and 5 are solved from there, for t' = t − t_shift (so t > 0 is t' > −t_shift): from a
     start 1 away, a mesh 1e-13 across is 13 of float64's 16 digits down, and its volume tests and
-    Cramer's triple products lose them; from a start beside it they keep them all."""
+    Cramer's triple products lose them; from a start beside it they keep them all.  A start near
+    the sphere already has the object's digits, and moving it along a ray through a huge object
+    would lose the hit's: a mesh with a vertex 1e38 away, hit at t = 9, shifted by 1e38."""
     s = np.asarray(s, dtype=float)
     d = np.asarray(d, dtype=float)
-    t_shift = np.maximum(-dot3(s - centre, d) / dot3(d, d), 0.0)
+    rel = s - centre
+    t_shift = np.maximum(-dot3(rel, d) / dot3(d, d), 0.0)
+    with np.errstate(over="ignore"):  # (a radius past 1e154: every start is near it)
+        t_shift = np.where(dot3(rel, rel) <= (NEAR_RADII * radius) ** 2, 0.0, t_shift)
     p, p_err = two_product(t_shift[..., None], d)
     q, q_err = two_sum(s, p)
     return t_shift, q + (q_err + p_err)

@@ -157,15 +157,15 @@ def nearest_hit(s, d, a, b, c, index=None, t_min=0.0):
     return float(depth[k]), int(number[k]), float(t[i]), float(u[i]), float(v[i])
 
 
-def nearest_triangle(s, d, a, b, c, index=None, centre=None):
+def nearest_triangle(s, d, a, b, c, index=None, centre=None, radius=0.0):
     """"Choose the point with the smallest positive t": the triangle hit first, as (index, t, u, v,
     the hit point p), or None when the ray hits none (see ``nearest_hit`` for the order and its
-    ties).  With ``centre``, solved from the ray's start near it (``rays.start_near``), as the
-    cluster walk solves it (``clusters.nearest``, from the geometry's sphere centre): the same
-    numbers."""
+    ties).  With ``centre`` (and ``radius``), solved from the ray's start near it
+    (``rays.start_near``), as the cluster walk solves it (``clusters.nearest``, from the
+    geometry's sphere): the same numbers."""
     t_shift = 0.0
     if centre is not None:
-        t_shift, s = start_near(s, d, centre)
+        t_shift, s = start_near(s, d, centre, radius)
         t_shift = float(t_shift)
     found = nearest_hit(s, d, a, b, c, index, -t_shift)
     if found is None:

@@ -151,7 +151,7 @@ def test_a_vertex_at_float32s_end_picks_quietly(pb, value):
     """One of a cube's vertices at float32's largest value (its squares overflow float32 and
     float64 boxes float32) or at infinity, a sphere beside it: picks through the sphere answer as
     ``Scene.ray_cast`` does, and nothing warns (numpy's RuntimeWarnings are errors in the tests),
-    single rays and a pick map alike; the pick map's sphere is the single rays'."""
+    single rays and a pick map alike; the pick map is the single rays', spike and all."""
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.mesh.primitive_cube_add(location=(-1.2, 0.0, 0.0))
     co = bpy.context.object.data.vertices[0].co  # (−1, −1, −1): its spike points away from the sphere
@@ -178,15 +178,51 @@ def test_a_vertex_at_float32s_end_picks_quietly(pb, value):
     view = pb.addon.blender.views.view_from_camera(scene, cam)
     obj, poly, depth, picked = pb.addon.batch.pick_map(items, view)
     hits = 0
-    for row in range(36):  # the pick map answers as the single rays do on the sphere
+    for row in range(36):  # the pick map answers as the single rays do, on the spike too
         for col in range(64):
             hit, _ = pb.addon.picking.pick(items, *pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view))
-            if hit is not None and hit.name == "Sphere":
-                hits += 1
-                assert picked[obj[row, col]] is hit.item and poly[row, col] == hit.polygon, (row, col)
+            if hit is None:
+                assert obj[row, col] == -1, (row, col)
+                continue
+            hits += 1
+            assert picked[obj[row, col]] is hit.item and poly[row, col] == hit.polygon, (row, col)
+            assert depth[row, col] == hit.distance, (row, col)
     assert hits > 100
-    # (on the spike itself, triangles 1e38 long, the single ray and the pick map are not the
-    # same: see the closing note of #9; Blender's float32 test misses the spike altogether)
+
+
+def test_a_triangle_with_corners_at_float32s_end(pb):
+    """A triangle in the plane y = 0 with corners at (−1e37, −1e37), (3.4e38, −1e37) and
+    (−1e37, 3.4e38) in x and z (its bounding sphere's centre 1e38 and more away), seen from 8 in
+    front: every pixel's ray hits it where it meets y = 0 (to 1e-9 of the distance), the pick
+    map's alike.  (Its edges are 1e37 from what the camera sees: Cramer's rule over vertices this
+    large tells inside from outside to about 1e22, and no better.)  (Solved from a start moved along
+    the ray to the sphere's centre, a hit at t = 8 drowned in the shift; a start within 4 radii
+    is not moved.)  Blender's float32 test misses the plane."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    big = 3.4e38
+    mesh = bpy.data.meshes.new("Huge")
+    low = -1e37
+    mesh.from_pydata([(low, 0, low), (big, 0, low), (low, 0, big)], [], [(0, 1, 2)])
+    obj = bpy.data.objects.new("Huge", mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 32, 18, 100
+    cam = camera_at(0.1, 100.0)
+    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    view = pb.addon.blender.views.view_from_camera(scene, cam)
+    _, _, depth, _ = pb.addon.batch.pick_map(items, view)
+    hits = 0
+    for row in range(18):
+        for col in range(32):
+            o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
+            hit, _ = pb.addon.picking.pick(items, o, d)
+            t = -o[1] / d[1]  # where the ray meets y = 0 (it looks along +y)
+            expected = o + t * d
+            hits += 1
+            assert hit is not None and hit.name == "Huge", (row, col)
+            np.testing.assert_allclose(hit.location, expected, rtol=0, atol=1e-9 * np.linalg.norm(t * d))
+            assert depth[row, col] == hit.distance, (row, col)
+    assert hits == 18 * 32
 
 
 def test_a_pick_map_of_an_object_at_the_eye_is_quiet(pb):

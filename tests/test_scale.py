@@ -59,7 +59,8 @@ def test_hierarchy_finds_what_every_triangle_finds(pb, rng):
     for _ in range(400):
         s = rng.normal(size=3) * 8
         d = rng.normal(size=3) * [3.0, 1.0, 2.0] - s  # toward the cloud
-        brute = pb.addon.triangles.nearest_triangle(s, d, g.tri_a, g.tri_b, g.tri_c, centre=g.sphere_centre)
+        brute = pb.addon.triangles.nearest_triangle(s, d, g.tri_a, g.tri_b, g.tri_c, centre=g.sphere_centre,
+                                                    radius=g.sphere_radius)
         walked = pb.addon.clusters.nearest(s, d, g)
         assert (brute is None) == (walked is None)
         if brute is not None:
