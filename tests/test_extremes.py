@@ -31,6 +31,19 @@ def cube(scale, location=(0.0, 0.0, 0.0), name="Bar"):
     return obj
 
 
+def pick_scene(pb):
+    """The scene as it is now, as a pick reads it."""
+    return pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+
+
+def rendered_by(pb, width, height, clip=(0.1, 100.0)):
+    """The scene rendered width × height through ``camera_at(*clip)``: (camera, its View)."""
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = width, height, 100
+    cam = camera_at(*clip)
+    return cam, pb.addon.blender.views.view_from_camera(scene, cam)
+
+
 def blender_hit(origin, direction):
     depsgraph = bpy.context.evaluated_depsgraph_get()
     hit, location, _, polygon, obj, _ = bpy.context.scene.ray_cast(depsgraph, Vector(origin), Vector(direction))
@@ -46,7 +59,7 @@ def test_long_thin_and_small_objects_are_picked_as_blender_picks_them(pb, scale)
     float32 ray-triangle test; it hits the others.)"""
     obj = cube(scale)
     assert pb.addon.rays.invertible_many(np.array(obj.matrix_world))[0]
-    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    items = pick_scene(pb)
     half = np.array(scale, dtype=float)
     rng = np.random.default_rng(SEED)
     compared = 0
@@ -75,7 +88,7 @@ def test_a_zero_axis_is_still_no_object(pb):
     for scale in ((0.0, 1.0, 1.0), (1.0, 1.0, 1e-310)):
         obj = cube(scale)
         assert not pb.addon.rays.invertible_many(np.array(obj.matrix_world))[0], scale
-        items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+        items = pick_scene(pb)
         assert pb.addon.picking.pick(items, (0.0, -8.0, 0.3), (0.0, 1.0, 0.0))[0] is None, scale
 
 
@@ -127,7 +140,7 @@ def test_cameras_with_a_far_plane_at_infinity(pb, clip):
     cam.data.clip_end = 100.0
     bpy.context.view_layer.update()
     plain = views.view_from_camera(scene, cam)
-    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    items = pick_scene(pb)
     centre = np.array(world_to_camera_view(scene, cam, Vector((0.3, 0.0, 0.8))))[:2] * (320, 180)
     centre[1] = 180 - centre[1]  # (y from the top, as the lecture's screen)
     rng = np.random.default_rng(SEED)
@@ -157,11 +170,8 @@ def test_a_vertex_at_float32s_end_picks_quietly(pb, value):
     co = bpy.context.object.data.vertices[0].co  # (−1, −1, −1): its spike points away from the sphere
     co.x = -value
     bpy.ops.mesh.primitive_uv_sphere_add(location=(1.3, 0.0, 0.0))
-    scene = bpy.context.scene
-    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 64, 36, 100
-    cam = camera_at(0.1, 100.0)
-    bpy.context.view_layer.update()
-    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    cam, view = rendered_by(pb, 64, 36)
+    items = pick_scene(pb)
     rng = np.random.default_rng(SEED)
     sphere_hits = 0
     for _ in range(8):
@@ -175,7 +185,6 @@ def test_a_vertex_at_float32s_end_picks_quietly(pb, value):
             assert ours.name == theirs[0] == "Sphere"
             np.testing.assert_allclose(ours.location, theirs[2], rtol=0, atol=1e-5)
     assert sphere_hits >= 4
-    view = pb.addon.blender.views.view_from_camera(scene, cam)
     obj, poly, depth, picked = pb.addon.batch.pick_map(items, view)
     hits = 0
     for row in range(36):  # the pick map answers as the single rays do, on the spike too
@@ -205,11 +214,8 @@ def test_a_triangle_with_corners_at_float32s_end(pb):
     mesh.from_pydata([(low, 0, low), (big, 0, low), (low, 0, big)], [], [(0, 1, 2)])
     obj = bpy.data.objects.new("Huge", mesh)
     bpy.context.scene.collection.objects.link(obj)
-    scene = bpy.context.scene
-    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 32, 18, 100
-    cam = camera_at(0.1, 100.0)
-    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
-    view = pb.addon.blender.views.view_from_camera(scene, cam)
+    cam, view = rendered_by(pb, 32, 18)
+    items = pick_scene(pb)
     _, _, depth, _ = pb.addon.batch.pick_map(items, view)
     hits = 0
     for row in range(18):
@@ -238,7 +244,7 @@ def test_a_pick_map_of_an_object_at_the_eye_is_quiet(pb):
     scene = bpy.context.scene
     scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 32, 18, 100
     bpy.context.view_layer.update()
-    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    items = pick_scene(pb)
     view = pb.addon.blender.views.view_from_camera(scene, cam)
     obj, _, _, _ = pb.addon.batch.pick_map(items, view)
     for row in range(18):
@@ -259,11 +265,8 @@ def test_a_turned_sheet_or_needle_answers_on_its_rays(pb, scale):
     obj = cube(scale, name="Obj")
     obj.rotation_euler = (0.3, 0.5, 0.7)
     bpy.ops.mesh.primitive_cube_add(size=1.0, location=(2.0, 3.0, 0.5))
-    scene = bpy.context.scene
-    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 64, 36, 100
-    cam = camera_at(0.1, 100.0)
-    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
-    view = pb.addon.blender.views.view_from_camera(scene, cam)
+    cam, view = rendered_by(pb, 64, 36)
+    items = pick_scene(pb)
     objects, polygons, depths, picked = pb.addon.batch.pick_map(items, view)
     on_obj = 0
     for row in range(36):
