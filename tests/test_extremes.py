@@ -44,6 +44,15 @@ def rendered_by(pb, width, height, clip=(0.1, 100.0)):
     return cam, pb.addon.blender.views.view_from_camera(scene, cam)
 
 
+def pixel_picks(pb, items, view):
+    """Every pixel centre's ray and single-ray pick, row by row from the top: (row, col, origin,
+    direction, hit)."""
+    for row in range(int(view.height)):
+        for col in range(int(view.width)):
+            o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
+            yield row, col, o, d, pb.addon.picking.pick(items, o, d)[0]
+
+
 def blender_hit(origin, direction):
     depsgraph = bpy.context.evaluated_depsgraph_get()
     hit, location, _, polygon, obj, _ = bpy.context.scene.ray_cast(depsgraph, Vector(origin), Vector(direction))
@@ -187,15 +196,13 @@ def test_a_vertex_at_float32s_end_picks_quietly(pb, value):
     assert sphere_hits >= 4
     obj, poly, depth, picked = pb.addon.batch.pick_map(items, view)
     hits = 0
-    for row in range(36):  # the pick map answers as the single rays do, on the spike too
-        for col in range(64):
-            hit, _ = pb.addon.picking.pick(items, *pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view))
-            if hit is None:
-                assert obj[row, col] == -1, (row, col)
-                continue
-            hits += 1
-            assert picked[obj[row, col]] is hit.item and poly[row, col] == hit.polygon, (row, col)
-            assert depth[row, col] == hit.distance, (row, col)
+    for row, col, _, _, hit in pixel_picks(pb, items, view):  # the pick map answers as the single rays do
+        if hit is None:
+            assert obj[row, col] == -1, (row, col)
+            continue
+        hits += 1
+        assert picked[obj[row, col]] is hit.item and poly[row, col] == hit.polygon, (row, col)
+        assert depth[row, col] == hit.distance, (row, col)
     assert hits > 100
 
 
@@ -217,18 +224,11 @@ def test_a_triangle_with_corners_at_float32s_end(pb):
     cam, view = rendered_by(pb, 32, 18)
     items = pick_scene(pb)
     _, _, depth, _ = pb.addon.batch.pick_map(items, view)
-    hits = 0
-    for row in range(18):
-        for col in range(32):
-            o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
-            hit, _ = pb.addon.picking.pick(items, o, d)
-            t = -o[1] / d[1]  # where the ray meets y = 0 (it looks along +y)
-            expected = o + t * d
-            hits += 1
-            assert hit is not None and hit.name == "Huge", (row, col)
-            np.testing.assert_allclose(hit.location, expected, rtol=0, atol=1e-9 * np.linalg.norm(t * d))
-            assert depth[row, col] == hit.distance, (row, col)
-    assert hits == 18 * 32
+    for row, col, o, d, hit in pixel_picks(pb, items, view):
+        t = -o[1] / d[1]  # where the ray meets y = 0 (it looks along +y)
+        assert hit is not None and hit.name == "Huge", (row, col)
+        np.testing.assert_allclose(hit.location, o + t * d, rtol=0, atol=1e-9 * np.linalg.norm(t * d))
+        assert depth[row, col] == hit.distance, (row, col)
 
 
 def test_a_pick_map_of_an_object_at_the_eye_is_quiet(pb):
@@ -247,10 +247,8 @@ def test_a_pick_map_of_an_object_at_the_eye_is_quiet(pb):
     items = pick_scene(pb)
     view = pb.addon.blender.views.view_from_camera(scene, cam)
     obj, _, _, _ = pb.addon.batch.pick_map(items, view)
-    for row in range(18):
-        for col in range(32):
-            hit, _ = pb.addon.picking.pick(items, *pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view))
-            assert (obj[row, col] == -1) == (hit is None), (row, col)
+    for row, col, _, _, hit in pixel_picks(pb, items, view):
+        assert (obj[row, col] == -1) == (hit is None), (row, col)
 
 
 @pytest.mark.parametrize("scale", [(1e-20, 1.0, 1e20), (1e6, 1.0, 1.0), (1e-7, 1.0, 1.0)])
@@ -269,21 +267,17 @@ def test_a_turned_sheet_or_needle_answers_on_its_rays(pb, scale):
     items = pick_scene(pb)
     objects, polygons, depths, picked = pb.addon.batch.pick_map(items, view)
     on_obj = 0
-    for row in range(36):
-        for col in range(64):
-            o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
-            hit, _ = pb.addon.picking.pick(items, o, d)
-            hits = pb.addon.picking.hits_along(items, o, d)[0]
-            if hit is None:
-                assert objects[row, col] == -1, (row, col)
-                continue
-            assert hit.distance == min(h.distance for h in hits), (row, col)
-            assert picked[objects[row, col]] is hit.item and polygons[row, col] == hit.polygon, (row, col)
-            assert depths[row, col] == hit.distance, (row, col)
-            if hit.name == "Obj":
-                on_obj += 1
-                box, _ = pb.addon.picking.pick(items, o, d, "box")
-                assert box is not None and box.name == "Obj", (row, col)
-                np.testing.assert_allclose(hit.location, box.location, rtol=0,
-                                           atol=1e-8 * (1.0 + np.abs(box.location).max()))
+    for row, col, o, d, hit in pixel_picks(pb, items, view):
+        if hit is None:
+            assert objects[row, col] == -1, (row, col)
+            continue
+        assert hit.distance == min(h.distance for h in pb.addon.picking.hits_along(items, o, d)[0]), (row, col)
+        assert picked[objects[row, col]] is hit.item and polygons[row, col] == hit.polygon, (row, col)
+        assert depths[row, col] == hit.distance, (row, col)
+        if hit.name == "Obj":
+            on_obj += 1
+            box, _ = pb.addon.picking.pick(items, o, d, "box")
+            assert box is not None and box.name == "Obj", (row, col)
+            np.testing.assert_allclose(hit.location, box.location, rtol=0,
+                                       atol=1e-8 * (1.0 + np.abs(box.location).max()))
     assert on_obj >= 20
