@@ -139,7 +139,7 @@ def _object_tiles(view, item):
                                    (nearest, z_start, z_rate, slack))
         if found is None:
             return None
-        local, _t, k, _u, _v, t_near = found
+        local, k, t_near = found
         # the object's own volumes (step 4), as PickScene.bounds_t tests them for the single ray,
         # for the rays that hit a triangle (a ray its volumes stop never reaches the triangles;
         # each ray's test is its own, so testing only these answers as testing them all)
@@ -189,7 +189,7 @@ def _bin_by_tile(tris, x0, x1, y0, y1, width, height):
 
 def _nearest_per_pixel(tile, tris, rects, geo, terms, s_near, d, t_shift, depths):
     """The nearest triangle hit at each pixel of ``tile`` among triangles ``tris`` (their image
-    rectangles ``rects``), as ``triangles.nearest_hit`` orders hits: (local pixels, t, k, u, v,
+    rectangles ``rects``), as ``triangles.nearest_hit`` orders hits: (local pixels, triangle k,
     t' from the start near the geometry), or None.  ``terms``: ``triangles.triangle_terms`` of
     the geometry's triangles.  s_near, d, t_shift: the tile's rays in the object's space, per
     local pixel.
@@ -207,7 +207,7 @@ def _nearest_per_pixel(tile, tris, rects, geo, terms, s_near, d, t_shift, depths
                                                                         (tx1, tx1, ty1, ty1), strict=True))
     n = len(t_shift)
     best_t, best_k, best_depth = np.full(n, np.inf), np.full(n, -1, dtype=np.int64), np.full(n, np.inf)
-    best_u, best_v, best_near = np.zeros(n), np.zeros(n), np.zeros(n)
+    best_near = np.zeros(n)  # t' (from the start near the geometry) of the best hit
     deepest = np.full(n, np.inf)   # per pixel: the view depth a triangle must reach to be solved
     area = (x1 - x0) * (y1 - y0)
     total = np.cumsum(area)
@@ -230,18 +230,17 @@ def _nearest_per_pixel(tile, tris, rects, geo, terms, s_near, d, t_shift, depths
         # per pixel the smallest (depth, index), as triangles.nearest_hit orders them, merged
         # with what it had
         first = _smallest_per_pixel(n, pix, depth, tri)
-        pix, tri, t, u, v, depth = pix[first], tri[first], t[first], u[first], v[first], depth[first]
+        pix, tri, t, depth = pix[first], tri[first], t[first], depth[first]
         better = (depth < best_depth[pix]) | ((depth == best_depth[pix]) & (tri < best_k[pix]))
         pp = pix[better]
         best_t[pp], best_k[pp], best_near[pp] = t_shift[pp] + t[better], tri[better], t[better]
-        best_u[pp], best_v[pp] = u[better], v[better]
         best_depth[pp] = depth[better]
         z = z_start[pp] + best_t[pp] * z_rate[pp]
         deepest[pp] = z + (slack + 1e-9 * np.abs(z))
     found = np.flatnonzero(np.isfinite(best_t))
     if not len(found):
         return None
-    return found, best_t[found], best_k[found], best_u[found], best_v[found], best_near[found]
+    return found, best_k[found], best_near[found]
 
 
 def _smallest_per_pixel(n, pix, depth, tri):
