@@ -314,25 +314,21 @@ def try_writing(folder, message, prefix=".pickball.", suffix=".probe"):
         raise UsageError(f"{message}: {exc.strerror or exc}") from None
 
 
-class Terminated(BaseException):
-    """SIGTERM, SIGHUP or SIGINT while an output is written (``write_atomic``): raised in the middle of
-    the write so that its temporary file is removed, then the signal is raised again."""
-
-    def __init__(self, signum):
-        super().__init__(signum)
-        self.signum = signum
-
-
 #: The signals that end a script: SIGTERM and SIGHUP end a process by default, and Ctrl-C's
-#: SIGINT (Python's KeyboardInterrupt, a traceback) is taken alike.  A write turns them into
-#: ``Terminated`` while it runs (``terminated_cleanly``); elsewhere ``end_quietly``'s handler ends
-#: the process by the signal, with Blender's session folder removed and no traceback.
+#: SIGINT (Python's KeyboardInterrupt, a traceback) is taken alike: ``end_quietly``'s handler ends
+#: the process by the signal, with no traceback, the temporary files of a write in progress and
+#: Blender's session folder removed.
 TERMINATING = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP", "SIGINT") if hasattr(signal, name))
+_writing = set()  # the temporary files a write is making now (``write_atomic``)
 
 
 def _end_by_signal(signum, frame):
-    """The process ends by ``signum``, as it would have by default (its exit status says so),
-    what it printed flushed and Blender's session folder removed (``remove_blender_tempdir``)."""
+    """The process ends by ``signum``, as it would have by default (its exit status says so):
+    what it printed flushed, the temporary files of a write in progress and Blender's session
+    folder (``remove_blender_tempdir``) removed first."""
+    for path in list(_writing):
+        with contextlib.suppress(OSError):
+            os.unlink(path)
     for stream in (_json_out, sys.stdout, sys.stderr):
         with contextlib.suppress(Exception):
             if stream is not None:
@@ -343,78 +339,47 @@ def _end_by_signal(signum, frame):
     os._exit(128 + signum)  # (only if the signal did not end the process)
 
 
-def _takes_over(sig):
-    """Whether a script's own handling may take ``sig``: it has its default handler (Python's for
-    SIGINT) or ours, never a handler a caller put there."""
-    return signal.getsignal(sig) in (signal.SIG_DFL, signal.default_int_handler, _end_by_signal)
-
-
 def end_quietly():
     """From now on SIGTERM, SIGHUP and SIGINT end the process quietly (``_end_by_signal``): in
-    the middle of a pick map or a drag, as well as in a write.  Only in Python's main thread,
-    and only for signals whose handler is the default."""
+    the middle of a pick map or a drag as in a write.  Only in Python's main thread (where
+    signals are caught), and only for a signal whose handler is its default (Python's for SIGINT):
+    a handler a caller put there is left alone."""
     if threading.current_thread() is threading.main_thread():
         for sig in TERMINATING:
-            if _takes_over(sig):
+            if signal.getsignal(sig) in (signal.SIG_DFL, signal.default_int_handler):
                 signal.signal(sig, _end_by_signal)
-
-
-@contextlib.contextmanager
-def terminated_cleanly():
-    """While the block runs, SIGTERM, SIGHUP and SIGINT (those whose handler is the default or
-    ``end_quietly``'s: a handler of the caller's is left alone) raise ``Terminated`` in it, so
-    its cleanup runs; then the process ends by the signal as it would have (its exit status says
-    so), Blender's session folder removed (``remove_blender_tempdir``).  The handlers are
-    restored after.  Outside Python's main thread (where signals cannot be caught) the block just
-    runs."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    saved = {}
-
-    def terminate(signum, frame):
-        raise Terminated(signum)
-    for sig in TERMINATING:
-        if _takes_over(sig):
-            saved[sig] = signal.signal(sig, terminate)
-    try:
-        yield
-    except Terminated as exc:
-        for sig, handler in saved.items():
-            signal.signal(sig, handler)
-        saved.clear()
-        _end_by_signal(exc.signum, None)
-    finally:
-        for sig, handler in saved.items():
-            signal.signal(sig, handler)
 
 
 def write_atomic(path, write, backup=False):
     """Write ``path`` whole or not at all: ``write(tmp)`` writes a temporary file beside it (same
     folder, so the rename cannot cross file systems), which then replaces ``path`` in one rename.
-    Nothing is left half-written, and a folder is never moved; a SIGTERM, SIGHUP or SIGINT on the way
-    removes the temporary file before it ends the process (``terminated_cleanly``).  ``backup``
-    keeps the file it replaces as ``path`` + "1", as Blender's "Save Versions" does for a .blend.
-    Returns ``path``; an OSError on the way leaves ``path`` as it was."""
+    Nothing is left half-written, and a folder is never moved; a SIGTERM, SIGHUP or SIGINT on the
+    way removes the temporary file (and Blender's own beside it, "@") before it ends the process
+    (``end_quietly``, which a write turns on).  ``backup`` keeps the file it replaces as ``path``
+    + "1", as Blender's "Save Versions" does for a .blend.  Returns ``path``; an OSError on the
+    way leaves ``path`` as it was."""
     target = Path(path)
-    with terminated_cleanly():
-        tmp = None
-        try:
-            prefix, suffix = temporary_name(target)
-            fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=suffix.rstrip("@"), dir=target.parent)
-            os.close(fd)
-            os.unlink(tmp)  # a fresh name for ``write`` (Blender would keep an existing file as a backup)
-            write(tmp)
-            if backup and target.is_file():
-                old = target.with_name(target.name + "1")
-                if not old.is_dir():
-                    os.replace(target, old)
-            os.replace(tmp, target)
-        except BaseException:
-            if tmp is not None:
-                with contextlib.suppress(OSError):
-                    os.unlink(tmp)
-            raise
+    end_quietly()
+    prefix, suffix = temporary_name(target)
+    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=suffix.rstrip("@"), dir=target.parent)
+    os.close(fd)
+    os.unlink(tmp)  # a fresh name for ``write`` (Blender would keep an existing file as a backup)
+    temporary = {tmp, tmp + "@"}
+    _writing.update(temporary)
+    try:
+        write(tmp)
+        if backup and target.is_file():
+            old = target.with_name(target.name + "1")
+            if not old.is_dir():
+                os.replace(target, old)
+        os.replace(tmp, target)
+    except BaseException:
+        for name in temporary:
+            with contextlib.suppress(OSError):
+                os.unlink(name)
+        raise
+    finally:
+        _writing.difference_update(temporary)
     return target
 
 
