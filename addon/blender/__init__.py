@@ -9,6 +9,8 @@ cache           the object-space geometry kept between picks, and the handlers t
 live            the pick scene kept between clicks, brought up to date by those handlers
 drag            one arcball drag on one object: the state the operator and arcball.py share
 selectable      what click-select selects in a viewport: its toggles, local view, clipping
+exercise_cases  Blender's own answers for the exercise's cases: real cameras and scenes
+                (``Scene.ray_cast``, ``view3d_utils``, ``intersect_ray_tri``, mathutils)
 ==============  ===========================================================================
 
 A pick walks down only: operator -> here (view, pickables) -> the math (``addon/``) -> a hit.
