@@ -84,7 +84,7 @@ Returns (start, direction): the start (x_c, y_c, n) on the near plane and the di
     Contract("camera_to_world", ("start_c", "direction_c", "u", "v", "n_axis", "eye"), """\
 Step 2, "World-space Ray": camera space -> world space by M_view^-1 = R^-1 T^-1.
 
-M_view = TR (T translates by -EYE, R's rows are the camera's axes), so its inverse is
+M_view = TR (T translates by -EYE, R turns the camera's axes u, v, n onto x, y, z), so its inverse is
 R^-1 T^-1 with R^-1 = R^T ("the inverse of a rotation is simply its transpose") and T^-1 a
 translation by +EYE.  In row-vector form (p' = p M):
 
@@ -1272,7 +1272,7 @@ def _yours(case, result):
 def grade_step(step, cases, outcome, points=POINTS, file=None):
     """One step's grade.  ``outcome``: {"results": [per case]} from the child process, or
     {"failed": reason} when the step could not run (it timed out, the file did not import...)."""
-    name = PIPELINE_TEST if step == "pipeline" else f"{step}: {CONTRACT[step].signature}"
+    name = PIPELINE_TEST if step == "pipeline" else CONTRACT[step].signature
     grade = StepGrade(step, name, False, points, cases=len(cases))
     if "failed" in outcome:
         grade.output = f"FAIL: {outcome['failed']}"
