@@ -110,8 +110,16 @@ def new_mesh(name, vertices, loop_start, corners):
 
 def read_geometry(obj_eval):
     """The evaluated geometry of an evaluated object (modifiers, curves, text, surfaces) as a
-    Geometry in its object space."""
-    if obj_eval.type == "MESH":
+    Geometry in its object space.
+
+    A mesh is read as it is, except a mesh in Edit Mode (``Mesh.is_editmode``: its mesh, or one
+    linked to it, is being edited): its evaluated data may be Blender's wrapper around the edit
+    mesh, whose vertices and faces read as none until it is made real.  ``Object.to_mesh()`` is
+    the documented way to the evaluated mesh "as displayed in the viewport" (bpy.types.Depsgraph:
+    "Object.to_mesh()"); on an object in Edit Mode it copies the edit mesh's final evaluation
+    (Blender's ``mesh_new_from_mesh_object``: "use evaluated mesh from edit structure, matching to
+    what viewport is using"), which is what ``Scene.ray_cast`` casts against."""
+    if obj_eval.type == "MESH" and not obj_eval.data.is_editmode:
         return Geometry.from_arrays(*mesh_arrays(obj_eval.data))
     mesh = obj_eval.to_mesh()
     try:
