@@ -1191,8 +1191,10 @@ def _matches(case, result, variant):
 
 def known_mistakes(step, cases, results):
     """The hints for the mistakes the student's failing answers match: a mistake is named when its
-    variant gives the student's answer on every failing case it says something about (at least
-    one)."""
+    variant gives the student's answer on at least half the failing cases it says something about
+    (the cases where the variant is wrong; at least one).  Half, not all: a student's mistake
+    comes with the rest of the student's code (a pick that accepts t < 0 but culls by a sphere
+    test that does not), which the variant cannot know."""
     found = []
     for mistake in MISTAKES:
         if mistake.step != step:
@@ -1200,7 +1202,7 @@ def known_mistakes(step, cases, results):
         for variant in mistake.variants:
             verdicts = [_matches(c, r, variant) for c, r in zip(cases, results, strict=True) if not r.passed]
             said = [v for v in verdicts if v is not None]
-            if said and all(said):
+            if said and 2 * sum(said) >= len(said):
                 if mistake.hint not in found:
                     found.append(mistake.hint)
                 break
