@@ -262,7 +262,7 @@ class Drag:
 class Driver:
     """One run: its state, its checks and screenshots, and the scenarios that steps() runs in order."""
 
-    SCENARIOS = ("enable_extension", "setup_scene", "click_picks_sphere", "drag_turns_cube",
+    SCENARIOS = ("enable_extension", "setup_scene", "click_picks_sphere", "edit_mode_then_click", "drag_turns_cube",
                  "burst_of_moves", "esc_restores", "constraint_x", "ctrl_snaps", "nothing_left_behind",
                  "undo_redo", "drag_from_same_spot", "file_load_mid_drag", "delete_mid_drag", "undo_mid_drag",
                  "disable_mid_drag", "autokey_esc", "tool_icon", "select_rules", "redo_and_repeat", "typed_angle",
@@ -719,6 +719,57 @@ class Driver:
                    f"triangle around the hit point")
         self.check("click: the sphere did not turn (a click is no drag)", snapshot(sphere) == sphere_before,
                    "" if snapshot(sphere) == sphere_before else f"{snapshot(sphere)} != {sphere_before}")
+
+    def key(self, type_, **mods):
+        """A key pressed and released over the viewport (``unicode`` goes with the press only)."""
+        self.send(type_, 'PRESS', **mods)
+        yield from ui.ticks(1)
+        mods.pop("unicode", None)
+        self.send(type_, 'RELEASE', **mods)
+        yield from ui.ticks(2)
+
+    def sphere_top(self):
+        return max(v.co.z for v in self.sphere.data.vertices)
+
+    def edit_mode_then_click(self):
+        """#19: Tab into Edit Mode on the sphere, move all its vertices up with G Z 2 Enter, Tab
+        back, click: the pick sees the edited shape at once (where Blender's ray cast does, and
+        nothing where the sphere was); undone to before the edit, the pick sees it there again."""
+        sphere, old_px = self.sphere, self.sphere_px
+        top = self.sphere_top()
+        self.move(*self.to_window(old_px))
+        yield from ui.ticks(1)
+        yield from self.key('TAB')
+        yield from self.key('A')
+        mode_in = sphere.mode
+        yield from self.key('G', unicode="g")
+        yield from self.key('Z', unicode="z")
+        yield from self.type_text("2")
+        yield from self.key('RET')
+        yield from self.key('TAB')
+        moved = self.sphere_top() - top
+        self.check("edit mode: Tab, G Z 2 Enter, Tab moved the sphere's vertices up by 2",
+                   mode_in == 'EDIT' and sphere.mode == 'OBJECT' and abs(moved - 2) < 1e-4,
+                   f"mode in edit {mode_in}, now {sphere.mode}, top moved by {moved:.4f}")
+        new_px = self.to_region(sphere.matrix_world @ Vector((0, 0, 2)))
+        new_px = Vector((round(new_px.x), round(new_px.y)))
+        for name, px in (("the moved sphere", new_px), ("where the sphere was", old_px)):
+            yield from self.click(px)
+            theirs = self.hit_at(px)
+            names = selected()
+            self.check(f"edit mode: a click on {name} picks what Blender's ray cast hits there",
+                       names == ([theirs.name] if theirs else []) and (name != "the moved sphere" or theirs == sphere),
+                       f"selected {names}, Scene.ray_cast {getattr(theirs, 'name', None)} at region {tuple(px)}")
+        for _ in range(12):  # undo the clicks and the edit, back to the sphere as it was
+            if abs(self.sphere_top() - top) < 1e-6 and self.sphere.mode == 'OBJECT':
+                break
+            yield from self.undo()
+        yield from self.click(old_px)
+        names = selected()
+        self.check("edit mode: after undoing the edit, a click where the sphere was picks it again",
+                   abs(self.sphere_top() - top) < 1e-6 and names == ["Sphere"] and self.hit_at(old_px) == self.sphere,
+                   f"top {self.sphere_top():.4f} (was {top:.4f}), mode {self.sphere.mode}, selected {names}")
+        self.sphere_px = old_px
 
     def drag_turns_cube(self):
         """A drag on the cube (the cube becomes the selection): the rotation the lecture predicts,
