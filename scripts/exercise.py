@@ -46,6 +46,7 @@ cli = runpy.run_path(str(HERE / "cli.py"))["load"]("exercise.py")
 SEED = 17
 TIMEOUT = 10.0
 CHILD = HERE / "exercise_child.py"
+START = 120.0  # seconds the child process may take to start (Python, numpy, the grader's package)
 STEPS = ("camera_ray", "camera_to_world", "world_to_object", "ray_sphere", "ray_aabb", "ray_triangle", "pick",
          "ball_point", "axis_angle", "axis_to_object")  # (addon/lecture/exercise's STEPS: checked by the tests)
 MAX_FILE = 16 * 2 ** 20
@@ -206,9 +207,12 @@ def run_student(file, steps, cases, timeout):
     while todo:
         child = Child(file, todo, {s: cases[s] for s in todo})
         try:
-            first = child.message(time.monotonic() + max(timeout, 30.0))
+            ready = child.message(time.monotonic() + START)
+            if not (isinstance(ready, dict) and ready.get("ready")):
+                cli.fail(f"the grader's child process did not start ({child.how_it_ended()})", status=1)
+            first = child.message(time.monotonic() + timeout)
             if not isinstance(first, dict) or "import" not in first:
-                why = ("importing it took too long" if first == "timeout"
+                why = (f"importing it took longer than {timeout:g} s (the time limit)" if first == "timeout"
                        else f"importing it ended the process ({child.how_it_ended()})")
                 for step in todo:
                     outcomes[step] = {"failed": f"{shown} did not import: {why}"}

@@ -7,9 +7,10 @@ reaches the grader's own process.
 
 The request (stdin, read whole before the student's file is imported): {"steps": [names],
 "cases": {step: [encoded arguments]}}.  The answers go out on stdout, one JSON line each:
-{"import": "ok"} or {"import": "error", "message": ..., "line": ...}; then per step
-{"start": step} and {"step": step, "results": [{"ok": answer} or {"error": message}]} (or
-{"step": step, "missing": [names]}).  The student's own output (fd 1 included) goes to stderr.
+{"ready": true} (this process has started); {"import": "ok"} or {"import": "error", "message":
+..., "line": ...}; then per step {"start": step} and {"step": step, "results": [{"ok": answer}
+or {"error": message}]} (or {"step": step, "missing": [names]}).  The student's own output (fd 1
+included) goes to stderr.
 Only numpy and the add-on's pure exercise package are imported here, never bpy.
 """
 
@@ -65,6 +66,7 @@ def main():
         out.flush()
 
     exercise = load_exercise()
+    send({"ready": True})  # (the time limits start here: this process's own start is not the student's)
     sys.path.insert(0, os.path.dirname(file))  # (the student's own helper modules beside the file)
     try:
         loader = importlib.machinery.SourceFileLoader("pickball_exercise", file)

@@ -673,3 +673,25 @@ def test_call_step_falls_back_to_the_reference(ex):
         call = ex.call_step(module, "ray_sphere", *args)
         assert not call.student and call.answer == 4.0 and why in call.failure, call
     assert ex.call_step(None, "ray_sphere", *args, fallback=False).answer is None
+
+
+def test_boundaries_accept_either_answer(ex):
+    """On a boundary (within a relative 1e-9) either answer passes: worked out by hand for the hard
+    cases placed exactly on one."""
+    cases = {c.label: c for cs in ex.seeded_cases(3).values() for c in cs}
+
+    def accepts(label, *answers):
+        case = cases[label]
+        for answer in answers:
+            assert case.accepts(answer), (label, answer, case.expected, case.accepted)
+        assert not case.accepts(-1.0 if case.step in ("ray_sphere", "ray_aabb") else (1.0, 0.3, 0.3, 0.4)), label
+
+    # s = C + (0, r, 0) - 4 (1, 0, 0), d = (2, 0, 0): it touches at t = 2
+    accepts("a ray that grazes the sphere", None, 2.0)
+    # s on the sphere, d = (-1, 0.1, 0): (r - t)^2 + (0.1 t)^2 = r^2, so t = 0 or 2r / 1.01
+    accepts("a start on the sphere, going in", 0.0, 2 * 1.5 / 1.01)
+    # s = (-5, 1, 1) along +x on the box's face y = 1: it enters at x = -1 (t = 4), or misses
+    accepts("a ray along a face of the box", None, 4.0)
+    # (1, 1, 0) is the middle of the edge bc (u = 0); b itself is the vertex (v = 1)
+    accepts("a hit on an edge", None, (1.0, 0.0, 0.5, 0.5))
+    accepts("a hit on a vertex", None, (1.0, 0.0, 1.0, 0.0))

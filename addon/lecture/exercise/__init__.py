@@ -549,6 +549,18 @@ def _nudges(step, args, scale):
     return out
 
 
+def _touching(case):
+    """A ray within a relative BOUNDARY of touching the sphere: the point where it touches is an
+    answer too (no nudge of the case lands there: a sphere nudged larger is crossed, not touched,
+    its two roots split by sqrt(BOUNDARY))."""
+    if case.step != "ray_sphere":
+        return []
+    s, d, centre, radius = case.args
+    t = float(-np.dot(s - centre, d) / np.dot(d, d))
+    gap = float(np.linalg.norm(s + t * d - centre)) - radius
+    return [t] if t >= 0 and abs(gap) <= 2 * BOUNDARY * (radius + float(np.linalg.norm(s - centre))) else []
+
+
 def finish(case):
     """The reference's answer and the answers a relative BOUNDARY away (accepted as well)."""
     if case.step == "pick":
@@ -559,6 +571,7 @@ def finish(case):
         ref = REFERENCE[case.step]
         case.expected = ref(*case.args)
         answers = [ref(*args) for args in _nudges(case.step, case.args, case.scale)]
+    answers += _touching(case)
     case.accepted = [a for a in answers if not same_answer(case.step, a, case.expected, case.scale, case=case)]
     case.boundary = bool(case.accepted)
     return case
