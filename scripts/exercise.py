@@ -49,7 +49,6 @@ CHILD = HERE / "exercise_child.py"
 START = 120.0  # seconds the child process may take to start (Python, numpy, the grader's package)
 STEPS = ("camera_ray", "camera_to_world", "world_to_object", "ray_sphere", "ray_aabb", "ray_triangle", "pick",
          "ball_point", "axis_angle", "axis_to_object")  # (addon/lecture/exercise's STEPS: checked by the tests)
-MAX_FILE = 16 * 2 ** 20
 
 
 def positive_seconds(text):
@@ -81,7 +80,11 @@ def parse(argv):
             raise cli.UsageError(f"no such file: {args.file}")
         if path.is_dir():
             raise cli.UsageError(f"{args.file} is a folder, not a Python file")
-        cli.read_text_file(args.file, "the student's file", MAX_FILE)  # (readable text, or one line why not)
+        if not path.is_file():
+            raise cli.UsageError(f"{args.file} is not a regular file")
+        if not os.access(path, os.R_OK):
+            raise cli.UsageError(f"cannot read {args.file}: permission denied")
+        # (what it holds is the student's: a file that is not Python fails every step, as a grade)
         args.json_out = cli.check_output(args.json, "results file") if args.json is not None else None
     return args
 
@@ -267,7 +270,7 @@ def check(args, out):
     request = ex.child_request(cases)
     file = Path(args.file).absolute()
     outcomes = run_student(file, steps, request, args.timeout)
-    grades = ex.grade_all(cases, outcomes, str(file))
+    grades = ex.grade_all(cases, outcomes)
     out.write(ex.report_text(grades, args.file))
     if made.set_aside:
         out.write(f"(Blender's answer set aside, float32 against float64: {', '.join(made.set_aside)})\n")

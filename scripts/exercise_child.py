@@ -20,7 +20,6 @@ import importlib.util
 import json
 import os
 import sys
-import traceback
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -36,19 +35,6 @@ def load_exercise():
     sys.modules["pickball_addon"] = module
     spec.loader.exec_module(module)
     return importlib.import_module("pickball_addon.lecture.exercise")
-
-
-def import_error(exc, file):
-    """Where the student's file failed to import: its message and its line."""
-    if isinstance(exc, SyntaxError) and exc.filename and os.path.abspath(exc.filename) == file:
-        text = f"{type(exc).__name__}: {exc.msg}"
-        return {"import": "error", "message": text, "line": exc.lineno}
-    line = None
-    for frame in traceback.extract_tb(exc.__traceback__):
-        if os.path.abspath(frame.filename) == file:
-            line = frame.lineno
-    text = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
-    return {"import": "error", "message": text, "line": line}
 
 
 def main():
@@ -75,7 +61,8 @@ def main():
         sys.modules["pickball_exercise"] = module
         loader.exec_module(module)
     except BaseException as exc:  # (whatever the student's file raises, SystemExit too, is its grade)
-        send(import_error(exc, file))
+        message, line = exercise.import_failure(exc, file)
+        send({"import": "error", "message": message, "line": line})
         return
     send({"import": "ok"})
     for step in request["steps"]:

@@ -655,14 +655,20 @@ def test_the_exercise_package_is_pure(pb):
                     assert first == "numpy" or first in sys.stdlib_module_names, ast.unparse(node)
 
 
-def test_call_step_falls_back_to_the_reference(ex):
-    """The viewport's call: a student's right answer is used; a missing step, one that raises,
-    returns NaN or a wrong shape gives the reference's answer and says why."""
+def test_call_step_falls_back_to_the_reference(ex, tmp_path):
+    """The viewport's call: a student's file loaded (or why not, with its line), a student's right
+    answer used; a missing step, one that raises, returns NaN or a wrong shape gives the
+    reference's answer and says why."""
     from types import SimpleNamespace
-    args = (np.array([0.0, 0.0, -5.0]), np.array([0.0, 0.0, 1.0]), np.zeros(3), 1.0)
-    good = SimpleNamespace(ray_sphere=lambda s, d, c, r: 4.0)
+    args = (np.array([0.0, 0.0, -5.0]), np.array([0.0, 0.0, 1.0]), np.zeros(3), 1.0)  # t = 4 by hand
+    good, why = ex.load_student(write(tmp_path, "good.py", SOLUTION), name="pickball_test_student")
+    assert why is None
     call = ex.call_step(good, "ray_sphere", *args)
     assert call.student and call.answer == 4.0 and call.failure is None
+    broken = write(tmp_path, "broken.py", "import numpy\n\ndef ray_sphere(:\n    pass\n")
+    module, why = ex.load_student(broken, name="pickball_test_broken")
+    assert module is None and why.startswith(f"{broken}, line 3: SyntaxError"), why
+    assert "pickball_test_broken" not in sys.modules
 
     def raising(*a):
         raise ValueError("oops")

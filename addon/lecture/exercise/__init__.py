@@ -12,7 +12,8 @@ answers         what a step returned, as plain data, checked for its shape and f
 mistakes        the known mistakes, as wrong variants of the reference, and their hints
 grading         one step's cases and answers -> pass or fail, the first failing case, hints;
                 the text report and Gradescope's results.json
-viewport        ``call_step``: a loaded student module's step, or why not (for a fallback)
+viewport        ``load_student`` and ``call_step``: a student module's step, or why not (and
+                Pickball's answer in its place)
 ==============  ===========================================================================
 
 (One package, one module: ``tests/test_layout.py`` lists the folders it knows, and this one's
@@ -28,8 +29,12 @@ matrices, ``Matrix.inverted``) are made on Blender's side (``addon/blender/exerc
 handed in here as numbers (``blender_case``).
 """
 
+import importlib.machinery
+import importlib.util
 import json
 import math
+import os
+import sys
 import traceback
 from dataclasses import dataclass, field
 
@@ -1284,7 +1289,7 @@ def _yours(case, result):
     return format_raw(result.raw)
 
 
-def grade_step(step, cases, outcome, points=POINTS, file=None):
+def grade_step(step, cases, outcome, points=POINTS):
     """One step's grade.  ``outcome``: {"results": [per case]} from the child process, or
     {"failed": reason} when the step could not run (it timed out, the file did not import...)."""
     name = PIPELINE_TEST if step == "pipeline" else CONTRACT[step].signature
@@ -1388,10 +1393,10 @@ def format_blender(case):
 
 # --- the whole grade -------------------------------------------------------------------------------
 
-def grade_all(cases, outcomes, file=None):
+def grade_all(cases, outcomes):
     """Every step's grade, in the contract's order (the steps in ``cases``), ``cases`` a dict step ->
     list of Case and ``outcomes`` step -> the child's outcome."""
-    return [grade_step(step, cases[step], outcomes[step], 0.0 if step == "pipeline" else POINTS, file)
+    return [grade_step(step, cases[step], outcomes[step], 0.0 if step == "pipeline" else POINTS)
             for step in [*STEPS, "pipeline"] if step in cases]
 
 
@@ -1479,6 +1484,40 @@ def describe_exception(exc, file=None):
 # =================================================================================================
 # viewport: a student's step called with a fallback
 # =================================================================================================
+
+def import_failure(exc, file):
+    """Why the student's ``file`` did not import: (message, line of the file or None).  A syntax
+    error names its own line; another exception the file's last line in its traceback."""
+    if isinstance(exc, SyntaxError) and exc.filename and os.path.abspath(exc.filename) == os.path.abspath(file):
+        return f"{type(exc).__name__}: {exc.msg}", exc.lineno
+    line = None
+    for frame in traceback.extract_tb(exc.__traceback__):
+        if os.path.abspath(frame.filename) == os.path.abspath(file):
+            line = frame.lineno
+    return (f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__), line
+
+
+def load_student(path, name="pickball_exercise"):
+    """The student's file imported as module ``name`` (in this process: the viewport's, for
+    ``call_step``; the grader imports it only in its child process): (module, None), or (None,
+    "FILE, line N: the message") when it does not import.  Helper modules beside the file are
+    not found here (nothing in the add-on touches sys.path); the grader's child finds them."""
+    path = os.path.abspath(path)
+    loader = importlib.machinery.SourceFileLoader(name, path)
+    module = importlib.util.module_from_spec(importlib.util.spec_from_loader(name, loader))
+    old = sys.modules.get(name)
+    sys.modules[name] = module  # (a dataclass in the file looks its module up there)
+    try:
+        loader.exec_module(module)
+    except Exception as exc:  # (the student's code: whatever it raises is the reason)
+        if old is None:
+            sys.modules.pop(name, None)
+        else:
+            sys.modules[name] = old
+        message, line = import_failure(exc, path)
+        return None, f"{path}{f', line {line}' if line else ''}: {message}"
+    return module, None
+
 
 @dataclass(frozen=True)
 class StepCall:
