@@ -182,13 +182,14 @@ class Child:
             return "garbled"
 
     def end(self):
-        """Stop it (its whole process group: what the student's code started too)."""
-        if self.process.poll() is None:
+        """Stop it and what the student's code started (its whole process group, its own: made by
+        start_new_session, and signalled before the child is reaped, so its id is still ours)."""
+        if self.process.returncode is None:
             try:
                 os.killpg(self.process.pid, signal.SIGKILL)
             except OSError:
-                self.process.kill()
-        self.process.wait()
+                pass
+            self.process.wait()
         self.process.stdout.close()
 
     def how_it_ended(self):
@@ -198,6 +199,10 @@ class Child:
         self.log.seek(0)
         tail = [line for line in self.log.read()[-4000:].decode(errors="replace").splitlines() if line.strip()]
         return why + (f"; its last words: {tail[-1].strip()}" if tail else "")
+
+    def close(self):
+        self.end()
+        self.log.close()
 
 
 def run_student(file, steps, cases, timeout):
@@ -246,7 +251,7 @@ def run_student(file, steps, cases, timeout):
                     outcomes[step] = {"failed": f"it ended the process ({child.how_it_ended()})"}
                 break  # a new child for the steps left
         finally:
-            child.end()
+            child.close()
     return outcomes
 
 
