@@ -476,7 +476,8 @@ def same_answer(step, mine, expected, scale, rtol=RTOL, case=None):
     if mine is None or expected is None:
         return mine is None and expected is None
     if step in ("camera_ray", "camera_to_world", "world_to_object"):
-        return _near(mine[0], expected[0], scale, rtol) and _near(mine[1], expected[1], scale, rtol)
+        first, second = case.scales if case is not None and case.scales else (scale, scale)
+        return _near(mine[0], expected[0], first, rtol) and _near(mine[1], expected[1], second, rtol)
     if step in ("ray_sphere", "ray_aabb"):
         return _near(mine, expected, scale, rtol)
     if step == "ray_triangle":
@@ -514,6 +515,7 @@ class Case:
     accepted: list = field(default_factory=list)
     blender: tuple | None = None
     boundary: bool = False
+    scales: tuple | None = None  # (start, direction): the steps that answer a ray, each its own scale
 
     def accepts(self, answer):
         return any(same_answer(self.step, answer, ok, self.scale, case=self) for ok in [self.expected, *self.accepted])
@@ -619,8 +621,9 @@ def _size(*xs):
 
 
 def camera_ray_case(label, x_s, y_s, w, h, n, m11, m22):
+    direction = 1 / abs(m11) + 1 / abs(m22) + 1
     return Case("camera_ray", label, (float(x_s), float(y_s), float(w), float(h), float(n), float(m11), float(m22)),
-                scale=float(n) * (1 / abs(m11) + 1 / abs(m22) + 1))
+                scale=float(n) * direction, scales=(float(n) * direction, direction))
 
 
 def _camera_numbers(rng):
@@ -660,7 +663,8 @@ def _camera_ray_cases(rng, count):
 
 def camera_to_world_case(label, start_c, direction_c, u, v, n_axis, eye):
     args = tuple(np.asarray(x, dtype=float) for x in (start_c, direction_c, u, v, n_axis, eye))
-    return Case("camera_to_world", label, args, scale=_size(start_c, direction_c, eye))
+    return Case("camera_to_world", label, args, scale=_size(start_c, direction_c, eye),
+                scales=(_size(start_c, eye), _size(direction_c)))
 
 
 def _camera_to_world_cases(rng, count):
@@ -678,8 +682,10 @@ def _camera_to_world_cases(rng, count):
 def world_to_object_case(label, start_w, direction_w, world):
     world = np.asarray(world, dtype=float)
     inv = np.linalg.inv(world)
-    scale = float(np.abs(inv).max()) * (_size(start_w, direction_w) + float(np.abs(world[3]).sum()))
-    return Case("world_to_object", label, (_vec(start_w), _vec(direction_w), world), scale=scale)
+    size = float(np.abs(inv).max())
+    scales = (size * (_size(start_w) + float(np.abs(world[3, :3]).sum())), size * _size(direction_w))
+    return Case("world_to_object", label, (_vec(start_w), _vec(direction_w), world), scale=sum(scales),
+                scales=scales)
 
 
 def _world_to_object_cases(rng, count):
