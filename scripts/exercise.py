@@ -151,8 +151,9 @@ class Child:
 
     def __init__(self, file, steps, cases):
         self.log = tempfile.TemporaryFile()  # the student's own output (a pipe could fill and stall it)
+        # -I: none of this environment's Python settings; -B: no __pycache__ beside the student's file
         env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-        self.process = subprocess.Popen([sys.executable, "-I", str(CHILD), str(file)], stdin=subprocess.PIPE,
+        self.process = subprocess.Popen([sys.executable, "-I", "-B", str(CHILD), str(file)], stdin=subprocess.PIPE,
                                         stdout=subprocess.PIPE, stderr=self.log, env=env, start_new_session=True)
         self.buffer = b""
         request = json.dumps({"steps": steps, "cases": cases}).encode()

@@ -3,7 +3,7 @@
 steps on the cases it is sent, so that nothing the student's code does (hang, crash, exit, print)
 reaches the grader's own process.
 
-    python -I scripts/exercise_child.py FILE  < request.json
+    python -I -B scripts/exercise_child.py FILE  < request.json
 
 The request (stdin, read whole before the student's file is imported): {"steps": [names],
 "cases": {step: [encoded arguments]}}.  The answers go out on stdout, one JSON line each:

@@ -410,6 +410,7 @@ def test_a_correct_solution_written_another_way_scores_everything(tmp_path):
     assert code == 0, err
     assert results["score"] == 100, out
     assert all(t["output"].startswith("pass") for t in results["tests"]), out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pickball_exercise.py", "pickball_exercise.results.json"]
 
 
 # --- the known mistakes ------------------------------------------------------------------------------
@@ -669,6 +670,7 @@ def test_call_step_falls_back_to_the_reference(ex, tmp_path):
     module, why = ex.load_student(broken, name="pickball_test_broken")
     assert module is None and why.startswith(f"{broken}, line 3: SyntaxError"), why
     assert "pickball_test_broken" not in sys.modules
+    assert not (tmp_path / "__pycache__").exists()  # (nothing written beside the student's file)
 
     def raising(*a):
         raise ValueError("oops")

@@ -29,13 +29,13 @@ matrices, ``Matrix.inverted``) are made on Blender's side (``addon/blender/exerc
 handed in here as numbers (``blender_case``).
 """
 
-import importlib.machinery
 import importlib.util
 import json
 import math
 import os
 import sys
 import traceback
+import types
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -1509,12 +1509,14 @@ def load_student(path, name="pickball_exercise"):
     "FILE, line N: the message") when it does not import.  Helper modules beside the file are
     not found here (nothing in the add-on touches sys.path); the grader's child finds them."""
     path = os.path.abspath(path)
-    loader = importlib.machinery.SourceFileLoader(name, path)
-    module = importlib.util.module_from_spec(importlib.util.spec_from_loader(name, loader))
+    module = types.ModuleType(name)
+    module.__file__ = path
     old = sys.modules.get(name)
     sys.modules[name] = module  # (a dataclass in the file looks its module up there)
     try:
-        loader.exec_module(module)
+        with open(path, "rb") as f:  # (compiled here: no __pycache__ is written beside the file)
+            code = compile(importlib.util.decode_source(f.read()), path, "exec")
+        exec(code, module.__dict__)
     except Exception as exc:  # (the student's code: whatever it raises is the reason)
         if old is None:
             sys.modules.pop(name, None)
