@@ -795,6 +795,10 @@ def _mesh_triangles(kind):
 
 
 KINDS = ("cube", "tetrahedron", "octahedron")
+#: How a report names them (the triangles themselves are too many to print).
+KIND_NAMES = {"cube": "the cube with corners (+-1, +-1, +-1)",
+              "tetrahedron": "the tetrahedron (1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1)",
+              "octahedron": "the octahedron with corners +-1 on the axes"}
 
 
 def pick_object(kind, world, offset=(0.0, 0.0, 0.0)):
@@ -1341,7 +1345,10 @@ def _vecs(v):
 def format_value(x):
     if isinstance(x, dict):  # one of pick's objects
         tris = np.asarray(x["triangles"])
-        return (f"{{world: {_matrix(x['world'])}, {len(tris)} triangles, centre {_vecs(x['centre'])}, radius "
+        kind = next((f"{KIND_NAMES[k]} ({len(tris)} triangles)" for k in KINDS
+                     if _mesh_triangles(k).shape == tris.shape and np.array_equal(_mesh_triangles(k), tris)),
+                    f"{len(tris)} triangles")
+        return (f"{{world: {_matrix(x['world'])}, {kind}, centre {_vecs(x['centre'])}, radius "
                 f"{_num(x['radius'])}, box {_vecs(x['box_min'])} to {_vecs(x['box_max'])}}}")
     if isinstance(x, list):
         return "[" + ", ".join(format_value(o) for o in x) + "]"
