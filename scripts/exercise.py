@@ -106,14 +106,14 @@ def ensure_bpy(argv, needs_bpy=True):
     python = cache / "venv-4.2" / "bin" / "python"
     if os.environ.get("PICKBALL_EXERCISE_SETUP") == "1":
         cli.fail(f"{python} has no bpy even after scripts/setup.sh --module", status=1)
-    if not python.is_file():
-        sys.stderr.write(f"exercise.py: no Blender in this Python ({sys.executable}): setting up Blender as a "
-                         f"Python module (bpy 4.2 LTS) in {python.parent.parent} with scripts/setup.sh --module, "
-                         "then running there\n")
-        sys.stderr.flush()
-        setup = subprocess.run(["bash", str(HERE / "setup.sh"), "--module"], stdout=sys.stderr)
-        if setup.returncode:
-            cli.fail(f"scripts/setup.sh --module failed (exit {setup.returncode})", status=1)
+    what = "Blender" if needs_bpy else "numpy"
+    sys.stderr.write(f"exercise.py: no {what} in this Python ({sys.executable}): setting up Blender as a "
+                     f"Python module (bpy 4.2 LTS) in {python.parent.parent} with scripts/setup.sh --module, "
+                     "then running there\n")
+    sys.stderr.flush()
+    setup = subprocess.run(["bash", str(HERE / "setup.sh"), "--module"], stdout=sys.stderr)  # (idempotent)
+    if setup.returncode:
+        cli.fail(f"scripts/setup.sh --module failed (exit {setup.returncode})", status=1)
     os.environ["PICKBALL_EXERCISE_SETUP"] = "1"
     os.environ["PICKBALL_CACHE"] = str(cache)
     os.execv(str(python), [str(python), str(Path(__file__).resolve()), *argv])
