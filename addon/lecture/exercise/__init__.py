@@ -1304,6 +1304,10 @@ def grade_step(step, cases, outcome, points=POINTS):
     {"failed": reason} when the step could not run (it timed out, the file did not import...)."""
     name = PIPELINE_TEST if step == "pipeline" else CONTRACT[step].signature
     grade = StepGrade(step, name, False, points, cases=len(cases))
+    answers = outcome.get("results")
+    if "failed" not in outcome and not (isinstance(answers, list) and len(answers) == len(cases)
+                                        and all(isinstance(o, dict) for o in answers)):
+        outcome = {"failed": "its answers came back garbled (did the file change the grader's child process?)"}
     if "failed" in outcome:
         grade.output = f"FAIL: {outcome['failed']}"
         return grade
