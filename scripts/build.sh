@@ -44,7 +44,7 @@ import sys, zipfile
 names = zipfile.ZipFile(sys.argv[1]).namelist()
 missing = [p for p in ("__init__.py", "blender_manifest.toml", "addon/", "operators/", "operators/icons/pickball.tool.dat")
            if not any(n == p or (p.endswith("/") and n.startswith(p)) for n in names)]
-unwanted = [n for n in names if n.split("/")[0] in ("tests", "scripts", "docs", "dist", "README.md", "ruff.toml")
+unwanted = [n for n in names if n.split("/")[0] in ("tests", "scripts", "docs", "dist", "README.md", "CHANGELOG.md", "ruff.toml")
             or any(part.startswith(".") or part == "__pycache__" for part in n.split("/"))
             or n.endswith((".pyc", ".zip"))]
 for what, paths in (("missing", missing), ("should not be there", unwanted)):
