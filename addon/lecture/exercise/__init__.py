@@ -1518,7 +1518,8 @@ def load_student(path, name="pickball_exercise"):
     """The student's file imported as module ``name`` (in this process: the viewport's, for
     ``call_step``; the grader imports it only in its child process): (module, None), or (None,
     "FILE, line N: the message") when it does not import.  Helper modules beside the file are
-    not found here (nothing in the add-on touches sys.path); the grader's child finds them."""
+    not found here (the add-on leaves Python's module search path alone); the grader's child
+    finds them."""
     path = os.path.abspath(path)
     module = types.ModuleType(name)
     module.__file__ = path
