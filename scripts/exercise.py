@@ -156,7 +156,7 @@ class Child:
         self.process = subprocess.Popen([sys.executable, "-I", "-B", str(CHILD), str(file)], stdin=subprocess.PIPE,
                                         stdout=subprocess.PIPE, stderr=self.log, env=env, start_new_session=True)
         self.buffer = b""
-        request = json.dumps({"steps": steps, "cases": cases}).encode()
+        request = json.dumps({"steps": steps, "cases": cases, "memory": child_memory()}).encode()
         try:
             self.process.stdin.write(request)
             self.process.stdin.close()
@@ -204,6 +204,18 @@ class Child:
     def close(self):
         self.end()
         self.log.close()
+
+
+#: The child's address space: half the memory this process could take now, within these bounds.
+CHILD_MEMORY = (2 ** 30, 4 * 2 ** 30)
+
+
+def child_memory():
+    """How much address space the child process may take (``CHILD_MEMORY``, from
+    ``cli.memory_limits``): a student's step that asks for more gets a MemoryError."""
+    limits = cli.memory_limits()
+    free = min(size for size, _ in limits) if limits else CHILD_MEMORY[1] * 2
+    return int(min(max(free // 2, CHILD_MEMORY[0]), CHILD_MEMORY[1]))
 
 
 def run_student(file, steps, cases, timeout):

@@ -6,11 +6,11 @@ reaches the grader's own process.
     python -I -B scripts/exercise_child.py FILE  < request.json
 
 The request (stdin, read whole before the student's file is imported): {"steps": [names],
-"cases": {step: [encoded arguments]}}.  The answers go out on stdout, one JSON line each:
-{"ready": true} (this process has started); {"import": "ok"} or {"import": "error", "message":
-..., "line": ...}; then per step {"start": step} and {"step": step, "results": [{"ok": answer}
-or {"error": message}]} (or {"step": step, "missing": [names]}).  The student's own output (fd 1
-included) goes to stderr.
+"cases": {step: [encoded arguments]}, "memory": the address space it may take, in bytes}.  The
+answers go out on stdout, one JSON line each: {"ready": true} (this process has started);
+{"import": "ok"} or {"import": "error", "message": ..., "line": ...}; then per step {"start":
+step} and {"step": step, "results": [{"ok": answer} or {"error": message}]} (or {"step": step,
+"missing": [names]}).  The student's own output (fd 1 included) goes to stderr.
 Only numpy and the add-on's pure exercise package are imported here, never bpy.
 """
 
@@ -37,6 +37,21 @@ def load_exercise():
     return importlib.import_module("pickball_addon.lecture.exercise")
 
 
+def limit_memory(size):
+    """At most ``size`` bytes of address space for this process (RLIMIT_AS): a student's step that
+    asks for more gets a MemoryError (its answer) instead of the machine's memory, which the
+    grader needs too.  Where the limit cannot be set it is left as it is."""
+    if not size:
+        return
+    try:
+        import resource
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        if soft == resource.RLIM_INFINITY or soft > size:
+            resource.setrlimit(resource.RLIMIT_AS, (size if hard == resource.RLIM_INFINITY else min(size, hard), hard))
+    except (ImportError, ValueError, OSError):
+        pass
+
+
 def main():
     file = os.path.abspath(sys.argv[1])
     request = json.loads(sys.stdin.read())
@@ -51,6 +66,7 @@ def main():
         out.write(json.dumps(message) + "\n")
         out.flush()
 
+    limit_memory(request.get("memory"))
     exercise = load_exercise()
     send({"ready": True})  # (the time limits start here: this process's own start is not the student's)
     sys.path.insert(0, os.path.dirname(file))  # (the student's own helper modules beside the file)

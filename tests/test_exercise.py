@@ -458,9 +458,9 @@ def test_the_issues_hints_are_all_there(ex):
 # --- students whose code misbehaves --------------------------------------------------------------------
 
 def test_hanging_crashing_raising_nan_and_wrong_shapes_fail_their_step_alone(tmp_path):
-    """A step that hangs is stopped at --timeout, one that kills its process or raises or returns NaN or
-    a wrong shape fails alone, with its reason; the steps after it are still graded (a new child
-    process), the grade is written, exit status 0."""
+    """A step that hangs is stopped at --timeout, one that kills its process, raises, returns NaN or a
+    wrong shape, or asks for more memory than the child may take fails alone, with its reason; the
+    steps after it are still graded (a new child process), the grade is written, exit status 0."""
     text = SOLUTION + '''
 
 def axis_angle(v0, v1):
@@ -485,19 +485,25 @@ def axis_to_object(axis_ball, u, v, n_axis, rotation):
 
 def ray_triangle(s, d, a, b, c):
     return 1.0, 0.5, 0.5
+
+
+def ray_sphere(s, d, centre, radius):
+    memory = np.empty(5 << 27)  # 5 GiB (not touched: without the child's limit it would be granted)
+    return None
 '''
     code, out, err, results = check(write(tmp_path, "student.py", text), "--timeout", "3")
     assert code == 0, err
     tests = by_step(results)
     reasons = {"axis_angle": "longer than 3 s", "ball_point": "signal 11", "ray_aabb": "NaN",
-               "axis_to_object": "RuntimeError: not finished (line ", "ray_triangle": "should be (t, u, v, w)"}
+               "axis_to_object": "RuntimeError: not finished (line ", "ray_triangle": "should be (t, u, v, w)",
+               "ray_sphere": "MemoryError"}
     for step, reason in reasons.items():
         assert tests[step]["score"] == 0 and reason in tests[step]["output"], (step, tests[step]["output"])
     for step in set(STEPS) - set(reasons):
         assert tests[step]["score"] == tests[step]["max_score"], (step, tests[step]["output"])
     assert tests["pipeline"]["output"].startswith("pass")
     assert "a student's print" not in out
-    assert results["score"] == 50
+    assert results["score"] == 40
 
 
 def test_a_file_that_does_not_import_fails_every_step_with_its_line(tmp_path):
