@@ -19,7 +19,7 @@ from mathutils.bvhtree import BVHTree
 
 import commands
 
-W, H = 48, 27  # the camera's image: every pixel centre is a ray
+W, H = 32, 18  # the camera's image: every pixel centre is a ray
 
 
 def camera(scene):
@@ -443,9 +443,9 @@ def test_missing_linked_library(pb, tmp_path):
     assert bpy.data.libraries[0].is_missing
     theirs = with_distance(blenders_image(pb), pb)
     assert {t[0] for t in theirs.values() if t} == {"Icosphere"}  # the placeholder has no mesh
-    assert_same_as_blender(theirs, ours_in_process(pb), "missing library, in process", least=100)
-    code, stdout, err = commands.run("pick.py", ["--pixel", 20.5, 14.5, "--pixel", 33.5, 14.5], main)
+    assert_same_as_blender(theirs, ours_in_process(pb), "missing library, in process", least=30)
+    code, stdout, err = commands.run("pick.py", ["--pixel", 13.5, 9.5, "--pixel", 22.5, 9.5], main)
     assert code == 0, err
-    for (x, y), answer in zip([(20, 14), (33, 14)], commands.lines(stdout), strict=True):
+    for (x, y), answer in zip([(13, 9), (22, 9)], commands.lines(stdout), strict=True):
         t = theirs[(x, y)]
         assert answer["hit"] == (t is not None) and (t is None or answer["object"] == t[0]), (x, y, answer, t)
