@@ -14,6 +14,7 @@ bpy has started already: the caller must pass ``BLENDER_USER_RESOURCES=<empty di
 
 import atexit
 import importlib
+import json
 import os
 import pkgutil
 import runpy
@@ -98,9 +99,39 @@ def pytest_configure(config):
     config.addinivalue_line("filterwarnings", "error::RuntimeWarning")
 
 
+def shards(modules, weights, n):
+    """``modules`` (test file names) in ``n`` groups of about equal time: the longest first, each
+    to the group with the least so far (``weights``: seconds per file; a file not in it counts as
+    the median).  The same on every build and run, so each shard is one fixed set of files."""
+    known = sorted(weights.values())
+    default = known[len(known) // 2] if known else 1.0
+    groups = [[] for _ in range(n)]
+    totals = [0.0] * n
+    for name in sorted(modules, key=lambda m: (-weights.get(m, default), m)):
+        k = totals.index(min(totals))
+        groups[k].append(name)
+        totals[k] += weights.get(name, default)
+    return groups
+
+
+def pytest_collection_modifyitems(config, items):
+    """``PICKBALL_SHARD=K/N`` (scripts/test.sh, which runs the shards of a build side by side):
+    only the K-th of N groups of test files, ``shards`` by ``tests/durations.json``."""
+    shard = os.environ.get("PICKBALL_SHARD")
+    if not shard:
+        return
+    k, n = (int(x) for x in shard.split("/"))
+    weights = json.loads((REPO / "tests" / "durations.json").read_text())["seconds"]
+    mine = set(shards({item.path.name for item in items}, weights, n)[k - 1])
+    keep = [item for item in items if item.path.name in mine]
+    config.hook.pytest_deselected(items=[item for item in items if item.path.name not in mine])
+    items[:] = keep
+
+
 def pytest_report_header(config):
     where = bpy.app.binary_path or "bpy module"
-    return [f"blender: {bpy.app.version_string} ({where}), PICKBALL_SEED={SEED}",
+    return [f"blender: {bpy.app.version_string} ({where}), PICKBALL_SEED={SEED}"
+            + (f", shard {os.environ['PICKBALL_SHARD']}" if os.environ.get("PICKBALL_SHARD") else ""),
             f"pickball: {os.environ.get('PICKBALL_ZIP') or 'newest dist/pickball-*.zip'},"
             f" user folder {USER_DIR}"]
 
