@@ -17,7 +17,9 @@ per triangle; for C and D: the first click after a file load and clicks as ``pic
 them (``operators.pick.pick_at``, the add-on's update handlers on) against Blender's first and warm
 Scene.ray_cast on the same pixels, and the bytes a row; for ``map``: the whole process of
 ``pick.py --pick-map`` against the whole process of a Cycles object-ID render of scene A, at
-640 × 360 and 1920 × 1080, with each process's peak memory.  Every figure with its ratio
+640 × 360, 1920 × 1080 and 3840 × 2160, against Cycles in each configuration that gives a
+correct object-ID image (``CYCLES_CONFIGS``, the ratio against the fastest), with each process's
+peak memory.  Every figure with its ratio
 Pickball / Blender, and issue #10's targets where it sets one.  Not a test: the tests check
 correctness.
 """
@@ -35,31 +37,55 @@ HERE = Path(__file__).resolve().parent
 cli = runpy.run_path(str(HERE / "cli.py"))["load"]("bench.py")
 
 CYCLES_ID = r'''
-# The object-ID image by Cycles: every object's pass index, a flat emission material, one sample,
-# box filter one pixel wide, no bounces: the IndexOB pass written as a multilayer EXR.
+# The object-ID image by Cycles (the IndexOB pass, every object's pass index, written as a
+# multilayer EXR), CPU on every core, one sample, no bounces, no denoising, in one of the
+# configurations that give a correct object-ID image (CONFIGS in bench.py says each).
 import sys
 import bpy
-blend, out = sys.argv[-2], sys.argv[-1]
+blend, out, config = sys.argv[-3], sys.argv[-2], sys.argv[-1]
 bpy.ops.wm.open_mainfile(filepath=blend)
 scene = bpy.context.scene
 scene.render.engine = "CYCLES"
 scene.cycles.device = "CPU"
+scene.render.threads_mode = "AUTO"
 scene.cycles.samples = 1
 scene.cycles.use_adaptive_sampling = False
 scene.cycles.use_denoising = False
 scene.cycles.max_bounces = 0
 scene.cycles.pixel_filter_type = "BOX"
-scene.cycles.filter_width = 1.0
 for i, ob in enumerate(scene.objects):
     ob.pass_index = i + 1
-mat = bpy.data.materials.new("flat")
-mat.use_nodes = True
-nodes = mat.node_tree.nodes
-nodes.clear()
-mat.node_tree.links.new(nodes.new("ShaderNodeEmission").outputs[0], nodes.new("ShaderNodeOutputMaterial").inputs[0])
 layer = scene.view_layers[0]
-layer.material_override = mat
 layer.use_pass_object_index = True
+
+
+def emission(name):
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    nodes.clear()
+    mat.node_tree.links.new(nodes.new("ShaderNodeEmission").outputs[0],
+                            nodes.new("ShaderNodeOutputMaterial").inputs[0])
+    return mat
+
+
+if config == "override":  # one flat emission material for every object, by the view layer
+    scene.cycles.filter_width = 1.0
+    layer.material_override = emission("flat")
+elif config == "emission":  # a flat emission material of its own on each object
+    scene.cycles.filter_width = 1.0
+    for ob in scene.objects:
+        if ob.type == "MESH":
+            ob.data.materials.clear()
+            ob.data.materials.append(emission(f"flat {ob.name}"))
+elif config == "plain":  # the scene as it is: the Object Index pass needs no material at all
+    scene.cycles.filter_width = 1.0
+elif config == "fastest":  # plain, the one sample at each pixel's centre, nothing after the render
+    scene.cycles.filter_width = 0.01
+    scene.render.use_compositing = False
+    scene.render.use_sequencer = False
+else:
+    sys.exit(f"cycles_id.py: no configuration {config!r}")
 settings = scene.render.image_settings
 if hasattr(settings, "media_type"):  # Blender 5: a multilayer EXR is a media type
     settings.media_type = "MULTI_LAYER_IMAGE"
@@ -68,6 +94,19 @@ else:
 scene.render.filepath = out
 bpy.ops.render.render(write_still=True)
 '''
+
+#: The Cycles configurations the pick map is measured against (each gives a correct object-ID
+#: image; the comparison is against the fastest of them in the same run): name -> what it is.
+CYCLES_CONFIGS = {
+    "override": "view_layer.material_override (one emission material), box filter 1 px",
+    "emission": "an emission material on each object, box filter 1 px",
+    "plain": "no material change (the IndexOB pass needs none), box filter 1 px",
+    "fastest": "no material change, box filter 0.01 px (the sample at the pixel centre), "
+               "compositing and sequencer off",
+}
+
+#: The image sizes of the pick-map comparison.
+MAP_SIZES = ((640, 360), (1920, 1080), (3840, 2160))
 
 #: Runs a command and prints, as JSON, its wall time and its peak memory (the largest resident set
 #: of the processes it ran: this wrapper's own children only).
@@ -420,8 +459,9 @@ def measured(command):
 def bench_pick_map(args, report):
     """Scene A's object-ID image, whole process against whole process: ``pick.py --pick-map``
     (load, gather, one ray a pixel in tiles, write the .npz) and a Cycles render of the same image
-    (load, sync, build its BVH, render one sample a pixel, write the EXR), at two sizes, with each
-    process's peak memory."""
+    (load, sync, build its BVH, render one sample a pixel, write the EXR) in each configuration of
+    ``CYCLES_CONFIGS``, at each of ``MAP_SIZES``, with each process's peak memory; the ratio is
+    against the fastest configuration of that size (its peak memory beside it)."""
     import bpy
     import numpy as np
     out = Path(args.out)
@@ -431,22 +471,30 @@ def bench_pick_map(args, report):
     scene = bpy.context.scene
     report.append(f"\n## object-ID image of scene A (whole processes, medians of {args.repeat}; peak memory "
                   "of each process)")
-    report.append(f"{'size':>11s}  {'pick.py --pick-map':>22s}  {'Cycles ID render':>22s}  {'time':>6s}  "
-                  f"{'memory':>6s}  target ≤ 1.0× both")
-    for w, h in ((640, 360), (1920, 1080)):
+    report.append("Cycles configurations (CPU, every core, 1 sample, no bounces, no denoising, the IndexOB pass):")
+    report += [f"  {name:9s} {what}" for name, what in CYCLES_CONFIGS.items()]
+    report.append(f"{'size':>11s}  {'pick.py --pick-map':>22s}  {'Cycles: fastest':>31s}  {'time':>6s}  "
+                  f"{'memory':>6s}  target ≤ 1.0× both   (each configuration: s, MB)")
+    for w, h in MAP_SIZES:
         scene.render.resolution_x, scene.render.resolution_y = w, h
         blend = out / f"bench_a_{w}x{h}.blend"
         with cli.captured_output():
             bpy.ops.wm.save_as_mainfile(filepath=str(blend))
-        ours, theirs = [], []
-        for _ in range(args.repeat):
+        ours, theirs = [], {name: [] for name in CYCLES_CONFIGS}
+        for _ in range(args.repeat):  # interleaved: each round measures every process once
             ours.append(measured([sys.executable, HERE / "pick.py", "--blend", blend,
                                   "--pick-map", out / f"pickball_{w}x{h}.npz"]))
-            theirs.append(measured([sys.executable, out / "cycles_id.py", blend, out / f"cycles_{w}x{h}.exr"]))
-        (o_s, o_mb), (c_s, c_mb) = ([statistics.median(v) for v in zip(*runs, strict=True)] for runs in (ours, theirs))
+            for name in CYCLES_CONFIGS:
+                theirs[name].append(measured([sys.executable, out / "cycles_id.py", blend,
+                                              out / f"cycles_{name}_{w}x{h}.exr", name]))
+        o_s, o_mb = (statistics.median(v) for v in zip(*ours, strict=True))
+        medians = {name: tuple(statistics.median(v) for v in zip(*runs, strict=True)) for name, runs in theirs.items()}
+        best = min(medians, key=lambda name: medians[name][0])
+        c_s, c_mb = medians[best]
         met = o_s <= c_s and o_mb <= c_mb
-        report.append(f"{w:>5d} × {h:<4d}  {o_s:8.2f} s {o_mb:7.0f} MB  {c_s:8.2f} s {c_mb:7.0f} MB  "
-                      f"{o_s / c_s:5.2f}×  {o_mb / c_mb:5.2f}×  {'met' if met else 'SHORT'}")
+        report.append(f"{w:>5d} × {h:<4d}  {o_s:8.2f} s {o_mb:7.0f} MB  {best:>9s} {c_s:8.2f} s {c_mb:7.0f} MB  "
+                      f"{o_s / c_s:5.2f}×  {o_mb / c_mb:5.2f}×  {'met' if met else 'SHORT':5s}   "
+                      + ", ".join(f"{name} {t:.2f} s {mb:.0f} MB" for name, (t, mb) in medians.items()))
 
 
 def machine():
