@@ -3,8 +3,9 @@
 (the modal arcball), the toolbar ``tool`` (its icon in ``icons/``), the ``overlay`` drawing, the
 sidebar's two panels: ``lecture`` (the lecture drawn live in the viewport, step by step; its gpu
 drawing in ``lecture_draw``) and ``panel`` (the last pick's and drag's numbers, kept by
-``reports``; how both show numbers in ``display``), ``viewports`` (finding and redrawing 3D
-views), ``warmup`` (the live pick scene brought up to date in idle time).  Their classes are
+``reports``; how both show numbers in ``display``), ``student`` (a student's exercise file
+loaded, its steps run by the tool), ``viewports`` (finding and redrawing 3D views), ``warmup``
+(the live pick scene brought up to date in idle time).  Their classes are
 registered here in order and unregistered in reverse, with the handlers that end a drag when a
 file loads or an undo runs."""
 
@@ -12,9 +13,9 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ..addon.blender import cache
-from . import lecture, panel, pick, preferences, rotate, tool, warmup
+from . import lecture, panel, pick, preferences, rotate, student, tool, warmup
 
-_modules = (preferences, pick, rotate, lecture, panel)
+_modules = (preferences, pick, rotate, student, lecture, panel)
 
 
 @persistent
@@ -57,3 +58,4 @@ def unregister():
     for module in reversed(_modules):
         for cls in reversed(module.classes):
             bpy.utils.unregister_class(cls)
+    student.forget()

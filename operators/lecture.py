@@ -4,7 +4,8 @@ WindowManager ("Show the lecture in the viewport"), its button in the sidebar's 
 (``PICKBALL_PT_lecture``, with the step buttons and the step's numbers) and in the tool's header.
 
 While it is on, each 3D view of the window of the last pick draws that pick as the lecture
-takes it (``addon/lecture/marks.py``, drawn by ``lecture_draw``): the whole pick, or one step at
+takes it (``addon/lecture/marks.py``, drawn by ``lecture_draw``; with a student's file loaded,
+its ray, volumes and hit beside Pickball's where they differ, ``student``): the whole pick, or one step at
 a time (``pickball_lecture_step``: 1 to 8, 0 for the whole), each step only what its slide adds,
 the sidebar highlighting that step's numbers in the slides' form or Blender's (the report
 panel's switch).  During a drag and after it (until the next pick) it draws the drag instead:
@@ -30,7 +31,7 @@ from mathutils import Vector
 from ..addon import arcball
 from ..addon.lecture import labels
 from ..addon.lecture import marks as lecture_marks
-from . import display, lecture_draw, overlay, reports, viewports
+from . import display, lecture_draw, overlay, reports, student, viewports
 
 PROP = "pickball_show_lecture"   # on the WindowManager, per session
 STEP_PROP = "pickball_lecture_step"
@@ -161,8 +162,9 @@ def _source():
         r, numbers = reports.last_pick(), reports.form("pick", form)
         if r is None or numbers is None:
             return None
-        return ("pick", stamp, step, form), _state["pick_where"], \
-            lambda eye: lecture_marks.pick_marks(r, numbers, step, eye)
+        click = student.click_of(stamp)  # a student's file's answers, drawn beside Pickball's
+        return ("pick", stamp, step, form, click is not None), _state["pick_where"], \
+            lambda eye: lecture_marks.pick_marks(r, numbers, step, eye) + lecture_marks.student_marks(click, step)
     return None
 
 
@@ -304,6 +306,7 @@ class PICKBALL_PT_lecture(bpy.types.Panel):
         wm = context.window_manager
         on = bool(getattr(wm, PROP, False))
         layout.prop(wm, PROP, icon="HIDE_OFF" if on else "HIDE_ON")
+        student.draw(layout.box(), context)  # the student's file: the tool runs its steps
         if not on:
             return
         step = int(getattr(wm, STEP_PROP, 0))

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..addon import conventions, picking, rays
 from ..addon.blender import live, selectable, views
-from . import overlay, preferences, reports
+from . import overlay, preferences, reports, student
 
 MODE_ITEMS = preferences.MODE_ITEMS
 CYCLE_RADIUS = 4  # pixels: a click this close to the last one cycles through what lies behind
@@ -90,15 +90,25 @@ def selectable_hits(context, view, x, y, mode, every=True):
     (``selectable.ClickSelect``: its toggles, local view, the clipping region), nearest first, and
     the scene picked in (``live``: kept between clicks).  With ``every`` False only the nearest
     is looked for (``picking.pick``, front to back), unless the viewport's rules skip it: a click
-    that does not cycle needs no more."""
+    that does not cycle needs no more.  With a student's file loaded (``student``) its steps
+    make the ray and the hits, Pickball's where they fail."""
     depsgraph = context.evaluated_depsgraph_get()
     scene = live.pick_scene(depsgraph, context.view_layer)
-    origin, direction = ray_at(view, x, y)
+    exercise = student.active()
+    if exercise is None:
+        origin, direction = ray_at(view, x, y)
+    else:
+        origin, direction = student.world_ray(exercise, view, *conventions.screen_from_region(x, y, view.height),
+                                              mode, lambda: ray_at(view, x, y))
     rules = selectable.ClickSelect.of(context)
     clipped = rules.clip_ray(origin, direction)
     if clipped is None:  # the ray misses the clipping region: nothing there is drawn
         return [], scene
     start, planes = clipped
+    if exercise is not None:
+        hits = student.hits(exercise, scene, start, direction, mode)
+        if hits is not None:
+            return rules.filter(hits, planes, target=selection_target), scene
     if not every:
         nearest, _ = picking.pick(scene, start, direction, mode)
         hits = rules.filter([nearest] if nearest is not None else [], planes, target=selection_target)
@@ -126,6 +136,7 @@ def pick_at(context, x, y, *, extend=False, deselect=False, mode="exact", cycle=
     # every hit along the ray only where the click may cycle through them
     hits, scene = selectable_hits(context, view, x, y, mode, every=near_last)
     reports.record_pick(view, scene, *conventions.screen_from_region(x, y, view.height), mode)
+    student.note_pick(reports.latest()[1])
     targets, target_hits = [], []
     for hit in hits:  # one entry per selectable object, nearest first
         t = selection_target(hit)

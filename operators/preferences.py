@@ -27,12 +27,21 @@ class PICKBALL_AP_preferences(bpy.types.AddonPreferences):
                                       items=MODE_ITEMS, default="exact")
     ball: bpy.props.EnumProperty(name="Arcball", description="Which arcball a drag turns", items=BALL_ITEMS,
                                  default="lecture")
+    student_file: bpy.props.StringProperty(
+        name="Student File", subtype="FILE_PATH",
+        description="A student's exercise file (scripts/exercise.py new): Load runs it inside Blender, and the "
+                    "Pickball tool then picks and turns with its steps (Pickball's where they fail)")
 
     def draw(self, context):
+        from . import student  # (it imports this module)
         layout = self.layout
         layout.use_property_split = True
         layout.prop(self, "pick_mode")
         layout.prop(self, "ball")
+        box = layout.box()
+        box.use_property_split = False
+        box.label(text="Exercise: the student's code in the viewport")
+        student.draw(box, context)
 
 
 def default(context, name, fallback):

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..addon import conventions
 from ..addon.blender import drag as dragging
-from . import overlay, pick, preferences, reports
+from . import overlay, pick, preferences, reports, student
 
 NAVIGATION = {"MIDDLEMOUSE", "WHEELUPMOUSE", "WHEELDOWNMOUSE", "WHEELINMOUSE", "WHEELOUTMOUSE",
               "TRACKPADPAN", "TRACKPADZOOM", "NDOF_MOTION", "NDOF_BUTTON_MENU"}
@@ -75,7 +75,8 @@ class DragSession:
         self.cycled = None  # the release's pick.Pick, when it cycled
         self.recorded = None  # the confirmed turn, as the operator's properties (``confirm``)
         self.drag = dragging.ArcballDrag(obj, view, self.screen(*press_xy), ball,
-                                         hit.item.geometry if hit is not None and hit.item else None)
+                                         hit.item.geometry if hit is not None and hit.item else None,
+                                         student=student.active())
         self.context_area = context.area
         self.workspace = context.workspace
         window = getattr(context, "window", None)

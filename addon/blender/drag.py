@@ -214,9 +214,14 @@ class ArcballDrag:
 
     ``steps`` holds, for every pair of successive positions, the rotation it added: axis in
     camera space, the same axis in the object's space (at that moment), angle in radians.
+
+    ``student``: a loaded exercise file (``addon/lecture/student.Student``), or None.  With one,
+    the lecture's ball takes its ball points and each pair's rotation from the student's steps
+    (``Student.drag_steps``: ball_point, axis_angle, axis_to_object, Pickball's where they fail);
+    everything else is the same.
     """
 
-    def __init__(self, obj, view, start, ball="lecture", geometry=None):
+    def __init__(self, obj, view, start, ball="lecture", geometry=None, student=None):
         if ball not in ("lecture", "shoemake"):
             raise ValueError(f"ball must be 'lecture' or 'shoemake', not {ball!r}")
         self.obj = obj
@@ -238,6 +243,8 @@ class ArcballDrag:
         self.typed_free_axis = None  # the world axis a typed angle turns about, unconstrained
         self.totals = [arcball.IDENTITY.copy()]  # camera-space rotation after each position
         self.steps = []
+        self.student_steps = student.drag_steps(view, self.turn) if student is not None and ball == "lecture" \
+            else None
 
     # --- input ------------------------------------------------------------------------------
 
@@ -314,7 +321,9 @@ class ArcballDrag:
         """Screen point p (y down) -> v on the drag's ball (the lecture's or Shoemake's), projected
         onto the plane perpendicular to the constraint axis when there is one."""
         w, h = self.view.width, self.view.height
-        if self.ball == "lecture":
+        if self.student_steps is not None:
+            v = self.student_steps.ball_point(p[0], p[1], w, h)
+        elif self.ball == "lecture":
             v = arcball.project_to_sphere(arcball.normalize_to_square(p[0], p[1], w, h))
         else:
             v = arcball.ball_point(p[0], p[1], self.centre, self.radius)
@@ -327,7 +336,10 @@ class ArcballDrag:
         if self.ball == "lecture":
             before = self.totals[i - 1]
             v_i, v_j = self.ball_vector(self.points[i - 1]), self.ball_vector(self.points[i])
-            axis, angle = arcball.rotation_between(v_i, v_j)
+            if self.student_steps is not None:
+                axis, angle = self.student_steps.rotation(v_i, v_j, before)
+            else:
+                axis, angle = arcball.rotation_between(v_i, v_j)
             return arcball.multiply(arcball.quaternion(axis, angle), before) if axis.any() else before
         return arcball.shoemake_quaternion(self.ball_vector(self.points[0]), self.ball_vector(self.points[i]))
 

@@ -17,6 +17,8 @@ labels          the words the figures and the viewport write beside what they dr
                 numbers of each step the panel highlights
 marks           what the lecture draws in the viewport of one pick (step by step) and one drag:
                 world-space lines, triangles, dots and labels, and the 2D parts of the action
+student         a student's exercise file in the viewport: a click's and a drag's steps by its
+                functions (Pickball's where they fail), and what they did against Pickball's
 exercise        (a package) the lecture as exercises: the ten functions a student writes, the
                 template file, the reference, the cases, the hints and the grade as data
 ==============  ===========================================================================

@@ -126,6 +126,17 @@ def no_triangle(mode):
     return f"no triangle: mode {mode}"
 
 
+# --- a student's answers, beside Pickball's ----------------------------------------------------
+
+def yours(text):
+    """A label of the student's answer: "yours: text"."""
+    return f"yours: {text}"
+
+
+def yours_missed(name):
+    return yours(f"{name} missed")
+
+
 # --- the drag ----------------------------------------------------------------------------------
 
 def angle(degrees):

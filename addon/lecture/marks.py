@@ -36,7 +36,7 @@ import numpy as np
 from .. import rays
 from . import labels, shapes
 from .report import array, kind_of
-from .style import ARC, AXIS, BALL, FAIL, GREY, HIT, INK, NEAR, PASS, RAY, U_COL, V_COL, W_COL, tint
+from .style import ARC, AXIS, BALL, FAIL, GREY, HIT, INK, NEAR, PASS, RAY, STUDENT, U_COL, V_COL, W_COL, tint
 
 PICK_STEPS = (
     ("screen", "Screen point (x_s, y_s)"),
@@ -369,6 +369,67 @@ def pick_marks(report, numbers=None, step=WHOLE, eye=None):
     if not (isinstance(step, int) and 0 <= step < len(steps)):
         raise ValueError(f"no pick step {step!r}: 0 (the whole pick) to {len(steps) - 1}")
     return steps[step](eye)
+
+
+def student_marks(click, step=WHOLE):
+    """What a student's steps made of a click (``student.Click``) drawn beside Pickball's, in the
+    student's colour (``style.STUDENT``), wherever it differs: the ray (steps 4 on), each volume
+    met at another t or not at all (step 6), the hit (step 8).  Nothing where they agree."""
+    if click is None or click.ray is None:
+        return []
+    out = []
+    s, d = (np.asarray(x, dtype=float) for x in click.ray)
+    ts = [click.hit[1]] if click.hit is not None else []
+    if click.ref_hit is not None:
+        ts.append(click.ref_hit[1])
+    for v in click.volumes:
+        centre = rays.transform_points(v.matrix_world, v.centre)
+        ts.append(float((centre - s) @ d / (d @ d)) + v.radius * float(np.abs(v.matrix_world[:3, :3]).sum())
+                  / max(float(np.linalg.norm(d)), 1e-300))
+    t_far = 1.25 * max([t for t in ts if np.isfinite(t)] + [1.0])
+    shown = step == WHOLE or step >= 4
+    if shown and click.ray_differs:
+        end = click.hit[2] if click.hit is not None else s + t_far * d
+        out += [Mark(4 if step != WHOLE else 8, "student ray", LINES, np.array([s, end]), STUDENT, 3.0),
+                Mark(4 if step != WHOLE else 8, "student ray beyond", LINES, dashes(end, s + t_far * d), STUDENT, 2.0),
+                Mark(4 if step != WHOLE else 8, "student ray label", LABEL, s[None] + 0.15 * t_far * d[None], STUDENT,
+                     text=labels.yours("the ray o + t·d"), offset=(10.0, -20.0))]
+    if step in (WHOLE, 6):
+        for v in click.volumes[:MAX_LABELLED]:
+            if not v.differs:
+                continue
+            for name, t, ref in (("sphere", v.t_sphere, v.ref_t_sphere), ("box", v.t_box, v.ref_t_box)):
+                if _same(t, ref):
+                    continue
+                if t is None:
+                    at = rays.transform_points(v.matrix_world, v.centre)
+                    out.append(Mark(6, "student volume", LABEL, at[None], STUDENT,
+                                    text=labels.step(6, labels.yours_missed(f"{v.label}'s {name}")),
+                                    offset=(0.0, -40.0), obj=v.label, align="centre"))
+                    continue
+                at = rays.transform_points(v.matrix_world, v.start + t * v.direction)
+                out += [Mark(6, "student volume", DOTS, at[None], STUDENT, 5.0, obj=v.label),
+                        Mark(6, "student volume", LABEL, at[None], STUDENT,
+                             text=labels.step(6, labels.yours(labels.volume_t(name, t))), offset=(10.0, -22.0),
+                             obj=v.label)]
+    if step in (WHOLE, 8) and click.hit_differs:
+        if click.hit is None:
+            out.append(Mark(8, "student hit label", LABEL, (s + t_far * d)[None], STUDENT,
+                            text=labels.step(8, labels.yours(labels.no_hit())), offset=(10.0, -22.0)))
+        else:
+            label, t, at = click.hit
+            at = np.asarray(at, dtype=float)
+            out += [Mark(8, "student hit ring", DOTS, at[None], INK, 7.0, obj=label),
+                    Mark(8, "student hit", DOTS, at[None], STUDENT, 5.0, obj=label),
+                    Mark(8, "student hit label", LABEL, at[None], STUDENT,
+                         text=labels.step(8, labels.yours(labels.hit(label, t))), offset=(12.0, -26.0), obj=label)]
+    return out
+
+
+def _same(a, b):
+    if a is None or b is None:
+        return a is None and b is None
+    return abs(a - b) <= 1e-6 * (abs(b) + 1.0)
 
 
 # --- the drag ----------------------------------------------------------------------------------

@@ -24,6 +24,8 @@ BALL = (0.20, 0.22, 0.30)         # the arcball's rim and centre
 ARC = (0.0, 0.62, 0.90)           # the arc dragged on the ball, v_0 and v_n
 AXIS = (0.80, 0.10, 0.62)         # the rotation axis
 
+STUDENT = (0.58, 0.16, 1.0)       # a student's answer drawn beside Pickball's (ray, volumes, hit)
+
 
 def srgb_to_linear(colour):
     """An sRGB colour (any number of channels, each in [0, 1]) in scene-linear values: the sRGB

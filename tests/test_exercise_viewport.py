@@ -1,0 +1,286 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The student's code in the viewport (issue 17): a student's exercise file loaded by its operator
+(``pickball.student_load``), the pick operator then picking with the student's steps on a
+viewport a live UI drew (``views``), the panel naming the step that failed (with its line) or
+that differs first, the lecture's marks drawing the student's ray beside Pickball's, and a drag
+turning by the student's arcball steps; a file that is missing or does not import is reported,
+cancels and changes nothing."""
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Vector
+
+from standins import Layout
+from views import open_live_view
+
+#: A correct solution in the slides' conventions (the textbook way, as a student writes it).
+SOLUTION = '''
+import math
+
+import numpy as np
+
+
+def camera_ray(x_s, y_s, w, h, n, m11, m22):
+    start = np.array([n / m11 * (2 * x_s / w - 1), n / m22 * (1 - 2 * y_s / h), n])
+    return start, start / n
+
+
+def camera_to_world(start_c, direction_c, u, v, n_axis, eye):
+    m = np.array([[*u, 0.0], [*v, 0.0], [*n_axis, 0.0], [*eye, 1.0]])
+    return (np.append(start_c, 1.0) @ m)[:3], (np.append(direction_c, 0.0) @ m)[:3]
+
+
+def world_to_object(start_w, direction_w, world):
+    inv = np.linalg.inv(world)
+    return (np.append(start_w, 1.0) @ inv)[:3], (np.append(direction_w, 0.0) @ inv)[:3]
+
+
+def ray_sphere(s, d, centre, radius):
+    oc = s - centre
+    a, b, c = d @ d, 2 * (d @ oc), oc @ oc - radius * radius
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        return None
+    r = math.sqrt(disc)
+    for t in sorted(((-b - r) / (2 * a), (-b + r) / (2 * a))):
+        if t >= 0:
+            return t
+    return None
+
+
+def ray_aabb(s, d, box_min, box_max):
+    enter, leave = -math.inf, math.inf
+    for k in range(3):
+        if d[k] == 0:
+            if not box_min[k] <= s[k] <= box_max[k]:
+                return None
+            continue
+        t0, t1 = (box_min[k] - s[k]) / d[k], (box_max[k] - s[k]) / d[k]
+        enter, leave = max(enter, min(t0, t1)), min(leave, max(t0, t1))
+    if enter > leave or leave < 0:
+        return None
+    return max(enter, 0.0)
+
+
+def det(x, y, z):
+    return float(np.dot(x, np.cross(y, z)))
+
+
+def ray_triangle(s, d, a, b, c):
+    A, B, S = c - a, c - b, c - s
+    den = det(d, A, B)
+    if abs(den) <= 1e-12 * np.linalg.norm(d) * np.linalg.norm(A) * np.linalg.norm(B):
+        return None
+    t, u, v = det(S, A, B) / den, det(d, S, B) / den, det(d, A, S) / den
+    if t < 0 or u < 0 or v < 0 or u + v > 1:
+        return None
+    return t, u, v, 1 - u - v
+
+
+def ball_point(x_s, y_s, w, h):
+    qx, qy = 2 * x_s / w - 1, 1 - 2 * y_s / h
+    r2 = qx * qx + qy * qy
+    if r2 > 1:
+        r = math.sqrt(r2)
+        return np.array([qx / r, qy / r, 0.0])
+    return np.array([qx, qy, math.sqrt(1 - r2)])
+
+
+def axis_angle(v0, v1):
+    axis = np.cross(v0, v1)
+    length = np.linalg.norm(axis)
+    dot = min(1.0, max(-1.0, float(np.dot(v0, v1))))
+    return (axis / length if length > 0 else np.zeros(3)), math.acos(dot)
+
+
+def axis_to_object(axis_ball, u, v, n_axis, rotation):
+    world = axis_ball[0] * u + axis_ball[1] * v - axis_ball[2] * n_axis
+    a = world @ np.linalg.inv(rotation)
+    return a / np.linalg.norm(a)
+'''
+
+#: One wrong step: y not flipped (the slide's misprint taken as it is).
+WRONG_CAMERA_RAY = '''
+
+def camera_ray(x_s, y_s, w, h, n, m11, m22):
+    start = np.array([n / m11 * (2 * x_s / w - 1), n / m22 * (2 * y_s / h - 1), n])
+    return start, start / n
+'''
+
+#: One step that raises, on a line of its own.
+RAISING_TRIANGLE = '''
+
+def ray_triangle(s, d, a, b, c):
+    return 1 / 0
+'''
+
+
+def write(tmp_path, text, name="pickball_exercise.py"):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.fixture
+def live(pb):
+    """The fixtures' perspective view, no student file before or after."""
+    pb.operators.student.forget()
+    screen, area, region, rv3d = open_live_view("persp")
+    yield pb, screen, area, region, rv3d
+    pb.operators.student.forget()
+    bpy.context.window_manager.pickball_show_lecture = False
+    bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def region_xy(region, rv3d, point):
+    from bpy_extras import view3d_utils
+    x, y = view3d_utils.location_3d_to_region_2d(region, rv3d, Vector(point))
+    return int(round(x)), int(round(y))
+
+
+def click(screen, area, region, x, y):
+    with bpy.context.temp_override(screen=screen, area=area, region=region):
+        return bpy.ops.pickball.pick(x=x, y=y)
+
+
+def panel_lines(pb, screen, area, region):
+    log = []
+    panel = pb.operators.lecture.PICKBALL_PT_lecture
+    with bpy.context.temp_override(screen=screen, area=area, region=region):
+        panel.draw(type("P", (), {"layout": Layout(log)})(), bpy.context)
+    return [(text, alert) for kind, text, alert, _ in log if kind == "label"]
+
+
+def test_a_wrong_step_picks_with_the_students_steps_and_is_named(live, tmp_path):
+    pb, screen, area, region, rv3d = live
+    student, lecture = pb.operators.student, pb.operators.lecture
+    path = write(tmp_path, SOLUTION + WRONG_CAMERA_RAY)
+    assert bpy.ops.pickball.student_load(filepath=path) == {"FINISHED"}
+    loaded = student.active()
+    assert loaded is not None and loaded.path == path and len(loaded.steps) == 9  # (no pick: not needed here)
+    cube = bpy.data.objects["Cube"]
+    x, y = region_xy(region, rv3d, cube.matrix_world.translation)
+    # the student's ray goes through the point mirrored about the region's middle row: what
+    # Pickball picks there is what the student's click selects
+    mirrored = region.height - y
+    bpy.context.window_manager.pickball_show_lecture = True
+    click(screen, area, region, x, y)
+    c = loaded.click
+    assert c is not None and c.diverged is not None and c.diverged[0] == "camera_ray"
+    assert not c.failures and "camera_ray" in c.used and "ray_triangle" in c.used
+    view = pb.operators.pick.view_of(SimpleContext(region, rv3d, area))
+    want = pb.operators.pick.ray_at(view, x, mirrored)
+    np.testing.assert_allclose(c.ray[0], want[0], atol=1e-9)
+    np.testing.assert_allclose(c.ray[1], want[1], atol=1e-9)
+    assert c.ray_differs and np.linalg.norm(c.ray[1] - c.ref_ray[1]) > 1e-3
+    assert c.ref_hit is not None and c.ref_hit[0] == "Cube"  # Pickball's own ray hits the cube
+    picked = [o.name for o in bpy.context.selected_objects]
+    student.forget()
+    bpy.ops.object.select_all(action="DESELECT")
+    click(screen, area, region, x, mirrored)  # Pickball's own pick at the mirrored point
+    assert picked == [o.name for o in bpy.context.selected_objects]
+    # loaded again: the panel names the step, the lecture draws the student's ray in its colour
+    assert bpy.ops.pickball.student_load(filepath=path) == {"FINISHED"}
+    click(screen, area, region, x, y)
+    lecture.flush()
+    lines = panel_lines(pb, screen, area, region)
+    assert ("First step that differs: camera_ray", True) in lines, lines
+    key, where, make = lecture._source()
+    marks = make(pb.addon.lecture.marks.Eye.of_view(np.array(rv3d.view_matrix), rv3d.is_perspective))
+    ray = [m for m in marks if m.part == "student ray"]
+    assert len(ray) == 1 and ray[0].colour == pb.addon.lecture.style.STUDENT
+    np.testing.assert_allclose(ray[0].points[0], loaded.click.ray[0], atol=1e-9)
+    own = [m for m in marks if m.part == "ray"]
+    assert own and own[0].colour != pb.addon.lecture.style.STUDENT
+
+
+class SimpleContext:
+    def __init__(self, region, rv3d, area):
+        self.region, self.region_data, self.area = region, rv3d, area
+
+
+def test_a_raising_step_falls_back_and_is_named_with_its_line(live, tmp_path):
+    pb, screen, area, region, rv3d = live
+    student = pb.operators.student
+    text = SOLUTION + RAISING_TRIANGLE
+    line = text.splitlines().index("    return 1 / 0") + 1
+    assert bpy.ops.pickball.student_load(filepath=write(tmp_path, text)) == {"FINISHED"}
+    cube = bpy.data.objects["Cube"]
+    x, y = region_xy(region, rv3d, cube.matrix_world.translation)
+    assert click(screen, area, region, x, y) == {"FINISHED"}
+    assert [o.name for o in bpy.context.selected_objects] == ["Cube"]  # Pickball's ray_triangle, in its place
+    c = student.active().click
+    assert set(c.failures) == {"ray_triangle"}
+    assert "ZeroDivisionError" in c.failures["ray_triangle"] and f"line {line}" in c.failures["ray_triangle"]
+    assert c.diverged is None and not c.ray_differs and not c.hit_differs
+    lines = panel_lines(pb, screen, area, region)
+    assert any(t.startswith("ray_triangle: ZeroDivisionError") and f"line {line}" in t and alert
+               for t, alert in lines), lines
+
+
+def test_a_missing_or_broken_file_is_reported_cancels_and_changes_nothing(live, tmp_path):
+    pb, screen, area, region, rv3d = live
+    student = pb.operators.student
+    with pytest.raises(RuntimeError, match="No such file"):
+        bpy.ops.pickball.student_load(filepath=str(tmp_path / "nowhere.py"))
+    assert student.active() is None
+    good = write(tmp_path, SOLUTION)
+    assert bpy.ops.pickball.student_load(filepath=good) == {"FINISHED"}
+    before = student.active()
+    broken = write(tmp_path, SOLUTION + "\ndef pick(s_w, d_w, objects)\n    return None\n", "broken.py")
+    with pytest.raises(RuntimeError, match=r"does not load: .*broken\.py, line \d+: SyntaxError"):
+        bpy.ops.pickball.student_load(filepath=broken)
+    with pytest.raises(RuntimeError, match="No such file"):
+        bpy.ops.pickball.student_load(filepath=str(tmp_path / "nowhere.py"))
+    assert student.active() is before  # the file loaded before stays
+    # a correct file agrees with Pickball on every step of a click
+    cube = bpy.data.objects["Cube"]
+    x, y = region_xy(region, rv3d, cube.matrix_world.translation)
+    assert click(screen, area, region, x, y) == {"FINISHED"}
+    c = student.active().click
+    assert not c.failures and c.diverged is None and not c.ray_differs and not c.hit_differs
+    assert [o.name for o in bpy.context.selected_objects] == ["Cube"]
+    assert bpy.ops.pickball.student_clear() == {"FINISHED"} and student.active() is None
+
+
+WRONG_AXIS_TO_OBJECT = '''
+
+def axis_to_object(axis_ball, u, v, n_axis, rotation):
+    world = axis_ball[0] * u + axis_ball[1] * v + axis_ball[2] * n_axis
+    a = world @ np.linalg.inv(rotation)
+    return a / np.linalg.norm(a)
+'''
+
+
+def test_a_drag_turns_by_the_students_arcball_steps(live, tmp_path):
+    """A correct student's ball turns the object as Pickball's does; a wrong axis_to_object (the
+    ball's z taken into the screen) turns it otherwise and is the first step that differs."""
+    pb, screen, area, region, rv3d = live
+    ex, steps = pb.addon.lecture.exercise, pb.addon.lecture.student
+    view = pb.operators.pick.view_of(SimpleContext(region, rv3d, area))
+    cube = bpy.data.objects["Cube"]
+    w, h = view.width, view.height
+    points = [(0.45 * w, 0.40 * h), (0.52 * w, 0.46 * h), (0.60 * w, 0.55 * h), (0.66 * w, 0.52 * h)]
+    own, _ = _drag(pb, cube, view, None, points)
+    good = steps.Student(ex.load_student(write(tmp_path, SOLUTION))[0], str(tmp_path / "pickball_exercise.py"))
+    theirs, _ = _drag(pb, cube, view, good, points)
+    np.testing.assert_allclose(theirs, own, atol=1e-9)
+    assert good.drag.diverged is None and not good.drag.failures
+    assert {"ball_point", "axis_angle", "axis_to_object"} <= set(good.drag.used)
+    path = write(tmp_path, SOLUTION + WRONG_AXIS_TO_OBJECT, "wrong.py")
+    wrong = steps.Student(ex.load_student(path)[0], path)
+    theirs, _ = _drag(pb, cube, view, wrong, points)
+    assert wrong.drag.diverged[0] == "axis_to_object" and not np.allclose(theirs, own, atol=1e-4)
+
+
+def _drag(pb, obj, view, student, points):
+    """The object's world matrix after a lecture-ball drag through ``points`` (then restored)."""
+    drag = pb.addon.blender.drag.ArcballDrag(obj, view, points[0], "lecture", None, student=student)
+    for p in points[1:]:
+        drag.move(*p)
+    bpy.context.view_layer.update()
+    out = np.array(obj.matrix_world)
+    drag.restore()
+    bpy.context.view_layer.update()
+    return out, drag
