@@ -145,10 +145,14 @@ class DragRecord(Record):
 
 
 def _describe(step, answer):
-    if answer is None:
-        return "None"
-    text = exercise.format_answer(step, answer)
-    return text if len(text) <= 160 else text[:157] + "..."
+    """An answer in a line of the panel: its numbers to 4 significant digits."""
+    def short(x):
+        if x is None:
+            return "None"
+        if isinstance(x, (tuple, list, np.ndarray)):
+            return "(" + ", ".join(short(y) for y in x) + ")"
+        return f"{float(x):.4g}"
+    return short(answer)
 
 
 class Student:
@@ -342,10 +346,16 @@ class Student:
 
     def drag_steps(self, view, turn):
         """The steps a lecture-ball drag on the object of ``turn`` (``drag.Turn``) takes with the
-        student's ball_point, axis_angle and axis_to_object: a ``DragSteps``; a new drag recorded."""
-        self.drag = DragRecord()
-        self.stamp, self.latest = self.stamp + 1, "drag"
-        return DragSteps(self, self.drag, view, turn.local_axes)
+        student's ball_point, axis_angle and axis_to_object: a ``DragSteps`` (recorded as the
+        last drag once it asks for a step)."""
+        return DragSteps(self, DragRecord(), view, turn.local_axes)
+
+    def _dragged(self, record):
+        """A drag's steps were first asked for (a press that never moves is no drag: the click's
+        record stays the last)."""
+        if self.drag is not record:
+            self.drag = record
+            self.stamp, self.latest = self.stamp + 1, "drag"
 
 
 class DragSteps:
@@ -360,6 +370,7 @@ class DragSteps:
         self.local_axes = np.asarray(local_axes, dtype=float)
 
     def ball_point(self, x_s, y_s, w, h):
+        self.student._dragged(self.record)
         return np.asarray(self.student.call(self.record, "ball_point", (float(x_s), float(y_s), float(w), float(h))),
                           dtype=float)
 
@@ -369,6 +380,7 @@ class DragSteps:
         ``before_camera``, the drag's camera-space rotation so far) and back into the ball's frame
         by Pickball's inverse (so a wrong axis_to_object turns the object wrongly)."""
         record = self.record
+        self.student._dragged(record)
         record.pairs += 1
         axis, angle = self.student.call(record, "axis_angle", (np.asarray(v_i, dtype=float),
                                                                 np.asarray(v_j, dtype=float)))

@@ -72,6 +72,11 @@ far) and has one method per scenario, each a generator that ``uiloop.Loop`` runs
                           scene gathered in idle time without a click (with another tool active,
                           nothing); the click after it gathers nothing and picks what
                           Scene.ray_cast hits
+    student_file          (issue #17) a student's exercise file with one wrong step (camera_ray, y
+                          not flipped) loaded by its operator, the lecture on: the click picks with
+                          the student's steps (its ray through the mirrored point hits the sphere),
+                          the panel's lines name camera_ray, and seen from another side the
+                          student's ray is drawn in its own colour beside Pickball's
     two_views_two_windows the viewport split in two 3D views, the same; then a second window, which
                           draws nothing of a drag in the first
 
@@ -266,7 +271,7 @@ class Driver:
                  "burst_of_moves", "esc_restores", "constraint_x", "ctrl_snaps", "nothing_left_behind",
                  "undo_redo", "drag_from_same_spot", "file_load_mid_drag", "delete_mid_drag", "undo_mid_drag",
                  "disable_mid_drag", "autokey_esc", "tool_icon", "select_rules", "redo_and_repeat", "typed_angle",
-                 "quad_view", "lecture_quad_view", "warmup_in_idle", "two_views_two_windows")
+                 "quad_view", "lecture_quad_view", "warmup_in_idle", "student_file", "two_views_two_windows")
 
     def __init__(self):
         self.checks = []
@@ -1831,6 +1836,85 @@ class Driver:
                    live.builds == builds and blender.obj is not None and picked == [blender.obj.name],
                    f"builds {builds} -> {live.builds}, picked {picked}, Blender "
                    f"{blender.obj.name if blender.obj is not None else None}")
+
+    #: A student's exercise file with one step wrong (y not flipped) and camera_to_world right; the
+    #: other steps missing (Pickball's own in their place).
+    STUDENT_FILE = (
+        "import numpy as np\n\n\n"
+        "def camera_ray(x_s, y_s, w, h, n, m11, m22):\n"
+        "    start = np.array([n / m11 * (2 * x_s / w - 1), n / m22 * (2 * y_s / h - 1), n])\n"
+        "    return start, start / n\n\n\n"
+        "def camera_to_world(start_c, direction_c, u, v, n_axis, eye):\n"
+        "    m = np.array([[*u, 0.0], [*v, 0.0], [*n_axis, 0.0], [*eye, 1.0]])\n"
+        "    return (np.append(start_c, 1.0) @ m)[:3], (np.append(direction_c, 0.0) @ m)[:3]\n")
+
+    def student_file(self):
+        """Issue 17: a student's file with one wrong step, loaded, the lecture on: the click picks
+        with its steps, the panel names the step, its ray is drawn in its own colour."""
+        student = sys.modules[MODULE + ".operators.student"]
+        style = palette()
+        self.find_viewport()
+        yield from self.redraw(1)
+        path = os.path.join(bpy.app.tempdir, "pickball_exercise.py")
+        with open(path, "w") as f:
+            f.write(self.STUDENT_FILE)
+        with bpy.context.temp_override(**self.override()):
+            loaded = bpy.ops.pickball.student_load(filepath=path)
+        st = student.active()
+        self.check("student file: Load loads it", loaded == {"FINISHED"} and st is not None and st.path == path,
+                   f"{loaded}, steps {st.steps if st else None}")
+        wm = bpy.context.window_manager
+        sphere_px = Vector([round(v) for v in self.to_region(self.sphere.matrix_world.translation)])
+        mirrored = Vector((sphere_px.x, self.region.height - sphere_px.y))  # the student's ray: the sphere's
+        try:
+            wm.pickball_show_lecture = True
+            yield from self.click(mirrored)
+            yield from self.redraw(3)
+            c = st.click
+            self.check("student file: the click picks with the student's steps (its ray through the mirrored "
+                       "point hits the sphere), camera_ray the first step that differs",
+                       c is not None and c.diverged is not None and c.diverged[0] == "camera_ray"
+                       and c.hit is not None and c.hit[0] == "Sphere"
+                       and [o.name for o in bpy.context.selected_objects] == ["Sphere"],
+                       f"diverged {c.diverged if c else None}, hit {c.hit[0] if c and c.hit else None}, "
+                       f"selected {[o.name for o in bpy.context.selected_objects]}")
+            lines = [t for t, alert, _ in student.status_lines(st) if alert]
+            self.check("student file: the panel names the step that differs",
+                       "First step that differs: camera_ray" in lines, f"{lines}")
+            # seen from another side (the view orbited about its centre): the student's ray a line
+            rv3d = self.rv3d
+            saved = rv3d.view_rotation.copy(), rv3d.view_distance
+            rv3d.view_rotation = Quaternion((0.0, 0.0, 1.0), math.radians(50)) @ rv3d.view_rotation
+            rv3d.view_distance = saved[1] * 1.6
+            yield from self.redraw(3)
+            shot = "student-ray"
+            self.screenshot(shot)
+            drawn = lecture_draw_module().drawn.get(overlay_module().where(
+                SimpleNamespace(window=self.win, region=self.region)), {"parts": set(), "labels": {}})
+            rec = SimpleNamespace(labels=drawn["labels"])
+            names = {p for _, p, _ in drawn["parts"]}
+            s, _ = c.ray
+            ends = {"student": (Vector(s), Vector(c.hit[2]))}
+            if c.ref_hit is not None:
+                ends["pickball"] = (Vector(c.ref_ray[0]), Vector(c.ref_hit[2]))
+            else:
+                ends["pickball"] = (Vector(c.ref_ray[0]), Vector(c.ref_ray[0]) + 8.0 * Vector(c.ref_ray[1]))
+            seen = {}
+            for who, colour in (("student", style.STUDENT), ("pickball", style.RAY)):
+                a, b = ends[who]
+                pts = self.uncovered(rec, self.region, [self.project(self.region, a.lerp(b, f))
+                                                        for f in (0.25, 0.4, 0.55, 0.7, 0.85)])
+                seen[who] = (sum((self.colour_at(shot, q, colour, 40) or 0) >= 2 for q in pts), len(pts))
+            self.check("student file: its ray drawn in its own colour, beside Pickball's in the ray's",
+                       "student ray" in names and seen["student"][1] >= 3
+                       and seen["student"][0] >= seen["student"][1] - 1 and seen["pickball"][0] >= 2,
+                       f"points of the colour / looked at: {seen}; parts {sorted(names)}")
+            rv3d.view_rotation, rv3d.view_distance = saved
+        finally:
+            wm.pickball_show_lecture = False
+            student.forget()
+        yield from self.redraw(1)
+        self.check("student file: Clear forgets it", student.active() is None, "")
 
     def two_views_two_windows(self):
         """The 3D viewport split in two (two 3D views side by side), then a second window: a drag in
