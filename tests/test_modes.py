@@ -446,6 +446,9 @@ def test_missing_linked_library(pb, tmp_path):
     assert_same_as_blender(theirs, ours_in_process(pb), "missing library, in process", least=30)
     code, stdout, err = commands.run("pick.py", ["--pixel", 13.5, 9.5, "--pixel", 22.5, 9.5], main)
     assert code == 0, err
-    for (x, y), answer in zip([(13, 9), (22, 9)], commands.lines(stdout), strict=True):
+    # (a blender binary reads the file before pick.py starts, and prints its warnings about the
+    # missing library on stdout then: pick.py's own lines are the JSON ones)
+    answers = [commands.strict_json(line) for line in stdout.splitlines() if line.startswith("{")]
+    for (x, y), answer in zip([(13, 9), (22, 9)], answers, strict=True):
         t = theirs[(x, y)]
         assert answer["hit"] == (t is not None) and (t is None or answer["object"] == t[0]), (x, y, answer, t)
