@@ -8,7 +8,9 @@ own view projects them to.
 Two draw handlers, in place only while the lecture is on (``start``, ``stop``: ``lecture`` calls
 them from its toggle, a file load and unregister): POST_VIEW draws the world's lines and filled
 triangles (depth test off: over the scene, as the figures draw over their renders), POST_PIXEL
-the dots, the labels (on a panel, as the figures write them) and the action's 2D parts.  What
+the dots, the labels (on a panel, as the figures write them; never over one another, nor under a
+sidebar or toolbar drawn over the region: ``place_label``, ``visible_part``) and the action's 2D
+parts.  What
 to draw comes from ``lecture`` (``start(source)``: a function returning (key, where, make) or
 None; ``make(eye)`` gives the marks as that view sees them, kept per region while key and the
 region's view stay the same).  Shaders are made on first draw, never in background mode (no
@@ -25,14 +27,15 @@ from . import overlay, viewports
 
 LABEL_SIZE = 12.0  # points at UI scale 1
 #: where a label looks for room off the labels and dots before it: lines down (−) and up (+)
-LABEL_MOVES = (0, -1, 1, -2, 2, -3, 3, -4, 4, -5, 5)
+LABEL_MOVES = (0, -1, 1, -2, 2, -3, 3, -4, 4, -5, 5, -6, 6, -7, 7, -8, 8)
 HALO, HALO_ALPHA = 2.0, 0.55  # the light casing under lines and dots: pixels wider, its opacity
 _handlers = viewports.DrawHandlers()
 _source = {"fn": None}
 _cache = {}        # region pointer -> ((key, the view it was made for), marks)
 #: (window, region) pointers -> {"parts": {(step, part, obj)}, "dots": {(part, obj): [(x, y)]},
 #: "labels": {(part, obj): (text, anchor (x, y), where the text went (x, y), its panel (x0, y0,
-#: x1, y1))}}: what that region drew last (region pixels, y up) since ``changed``
+#: x1, y1))}, "dropped": [(part, obj)] (labels with no room left)}: what that region drew last
+#: (region pixels, y up) since ``changed``
 drawn = {}
 
 
@@ -87,7 +90,7 @@ def _marks_here():
 
 
 def _record(here):
-    return drawn.setdefault(here, {"parts": set(), "dots": {}, "labels": {}})
+    return drawn.setdefault(here, {"parts": set(), "dots": {}, "labels": {}, "dropped": []})
 
 
 def _begin():
@@ -175,27 +178,61 @@ def _disc(centre, radius, segments=20):
                     1).reshape(-1, 2)
 
 
-def _label(text, xy, colour, scale, size, align, placed):
+def visible_part(region, regions, overlap=True):
+    """The part of ``region`` (region pixels: x0, y0, x1, y1) not under a toolbar or sidebar that
+    overlaps it (``preferences.system.use_region_overlap``: they are drawn over the viewport, and
+    Blender keeps its own text out of them): each TOOLS or UI region of the area (``regions``)
+    shown over it cuts the side it is on."""
+    x0, y0, x1, y1 = 0.0, 0.0, float(region.width), float(region.height)
+    if not overlap:
+        return x0, y0, x1, y1
+    for r in regions:
+        if r.type not in ("TOOLS", "UI") or r.width <= 1 or r.height <= 1:
+            continue
+        if r.x >= region.x + region.width or r.x + r.width <= region.x or \
+                r.y >= region.y + region.height or r.y + r.height <= region.y:
+            continue  # not over this region (another quadrant's side, or beside it: no overlap)
+        if r.x + r.width / 2.0 < region.x + region.width / 2.0:
+            x0 = max(x0, float(r.x + r.width - region.x))
+        else:
+            x1 = min(x1, float(r.x - region.x))
+    return x0, y0, x1, y1
+
+
+def place_label(x, y, w, h, pad, rect, placed):
+    """Where a label of text w × h (its start at x, y; ``pad`` around it) goes: the first place,
+    a line at a time down and up (``LABEL_MOVES``), then beside its point on the other side, that
+    lies inside ``rect`` (the region's visible part) and off every box in ``placed``; moved inside
+    ``rect`` if it would cross its edge.  Returns (x, y, its panel) or None where no place is free
+    (the label is not drawn: labels never cover one another)."""
+    line = h + 2.0 * pad + 2.0
+    x0, y0, x1, y1 = rect
+    for dx in (0.0, -(w + 2.0 * pad + 24.0)):
+        for move in LABEL_MOVES:
+            bx = min(max(x + dx, x0 + pad), x1 - w - pad)
+            bx = max(bx, x0 + pad)  # (wider than the region: from its left edge)
+            by = min(max(y + move * line, y0 + pad), y1 - h - pad)
+            box = (bx - pad, by - pad, bx + w + pad, by + h + pad)
+            if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed):
+                return bx, by, box
+    return None
+
+
+def _label(text, xy, colour, scale, size, align, placed, rect):
     """Text at region pixel xy (its start, or its middle: ``align``) on a white panel with a
-    border in its colour, as the figures write their labels; moved down or up, a line at a time,
-    off the boxes ``placed`` before it (dots and panels: a list it adds this one's to).  Returns
-    where it went and its panel."""
+    border in its colour, as the figures write their labels, where ``place_label`` finds room
+    inside ``rect`` off the boxes ``placed`` before it (dots and panels: a list it adds this
+    one's to).  Returns where it went and its panel, or None (no room: not drawn)."""
     import blf
 
     font = 0
     blf.size(font, LABEL_SIZE * scale)
     w, h = blf.dimensions(font, text)
     pad = 3.0 * scale
-    x, y0 = float(xy[0]) - (w / 2.0 if align == "centre" else 0.0), float(xy[1])
-    line = h + 2.0 * pad + 2.0
-    for move in LABEL_MOVES:  # the first place free of the boxes before it (else where it belongs)
-        y = y0 + move * line
-        box = (x - pad, y - pad, x + w + pad, y + h + pad)
-        if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed):
-            break
-    else:
-        y = y0
-        box = (x - pad, y - pad, x + w + pad, y + h + pad)
+    got = place_label(float(xy[0]) - (w / 2.0 if align == "centre" else 0.0), float(xy[1]), w, h, pad, rect, placed)
+    if got is None:
+        return None
+    x, y, box = got
     placed.append(box)
     corners = [(box[0], box[1]), (box[2], box[1]), (box[2], box[3]), (box[0], box[3])]
     _tris([corners[0], corners[1], corners[2], corners[0], corners[2], corners[3]], PAPER)
@@ -212,7 +249,11 @@ def _draw_2d():
     if got is None:
         return
     marks, region, rv3d, size, record = got
-    scale = bpy.context.preferences.system.ui_scale
+    context = bpy.context
+    scale = context.preferences.system.ui_scale
+    area = context.area
+    rect = visible_part(region, area.regions if area is not None else (),
+                        bool(getattr(context.preferences.system, "use_region_overlap", False)))
 
     def pixels(m):
         if m.screen:  # the lecture's screen (y down) -> region pixels (y up)
@@ -239,8 +280,12 @@ def _draw_2d():
     for m in sorted((m for m in marks if m.kind == lecture_marks.LABEL), key=lambda m: -m.step):
         xy = pixels(m)[0]
         if np.isfinite(xy).all():
-            at, box = _label(m.text, xy + np.asarray(m.offset, dtype=float) * scale, m.colour, scale, size,
-                             m.align, placed)
+            got = _label(m.text, xy + np.asarray(m.offset, dtype=float) * scale, m.colour, scale, size,
+                         m.align, placed, rect)
+            if got is None:  # no room left in the region's visible part
+                record["dropped"].append((m.part, m.obj))
+                continue
+            at, box = got
             record["parts"].add((m.step, m.part, m.obj))
             record["labels"][m.part, m.obj] = (m.text, (float(xy[0]), float(xy[1])), at, box)
     _end()

@@ -6,6 +6,8 @@ that differs first, the lecture's marks drawing the student's ray beside Pickbal
 turning by the student's arcball steps; a file that is missing or does not import is reported,
 cancels and changes nothing."""
 
+from types import SimpleNamespace
+
 import bpy
 import numpy as np
 import pytest
@@ -284,3 +286,50 @@ def _drag(pb, obj, view, student, points):
     drag.restore()
     bpy.context.view_layer.update()
     return out, drag
+
+
+# --- the live overlay's labels (issue 17, "Also, for the class") ----------------------------------
+
+def overlaps(a, b):
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def test_labels_keep_out_of_an_overlapping_sidebar_and_toolbar(pb):
+    """With region overlap, the toolbar and the sidebar are drawn over the viewport: the labels'
+    room is the part between them (each quadrant of a quad view its own); a hidden one, or none
+    overlapping, takes nothing."""
+    part = pb.operators.lecture_draw.visible_part
+    R = SimpleNamespace
+    region = R(type="WINDOW", x=0, y=0, width=1000, height=600)
+    tools, ui = R(type="TOOLS", x=0, y=0, width=40, height=600), R(type="UI", x=760, y=0, width=240, height=600)
+    assert part(region, [region, tools, ui]) == (40, 0, 760, 600)
+    assert part(region, [region, tools, ui], overlap=False) == (0, 0, 1000, 600)
+    hidden = R(type="UI", x=999, y=0, width=1, height=600)
+    assert part(region, [tools, hidden]) == (40, 0, 1000, 600)
+    left, right = R(type="WINDOW", x=0, y=300, width=500, height=300), R(type="WINDOW", x=500, y=300, width=500,
+                                                                          height=300)
+    assert part(left, [tools, ui]) == (40, 0, 500, 300) and part(right, [tools, ui]) == (0, 0, 260, 300)
+    # a label at the sidebar's edge moves in, whole
+    x, y, box = pb.operators.lecture_draw.place_label(700.0, 100.0, 150.0, 14.0, 3.0, (40, 0, 760, 600), [])
+    assert box[2] <= 760 and box[0] >= 40 and y == 100.0
+
+
+def test_labels_that_collide_stack_and_never_cover_one_another(pb):
+    """Many labels at one point (a zoomed-out view, five objects culled): each goes a line down or
+    up, then to the other side, inside the region's visible part; where no room is left it is
+    not drawn (None), never over another."""
+    place = pb.operators.lecture_draw.place_label
+    rect = (40.0, 0.0, 760.0, 600.0)
+    placed = []
+    for _ in range(30):
+        got = place(400.0, 300.0, 120.0, 14.0, 3.0, rect, placed)
+        if got is None:
+            break
+        placed.append(got[2])
+    assert len(placed) >= 20
+    for i, a in enumerate(placed):
+        assert rect[0] <= a[0] and a[2] <= rect[2] and rect[1] <= a[1] and a[3] <= rect[3]
+        assert not any(overlaps(a, b) for b in placed[i + 1:])
+    tiny = (0.0, 0.0, 100.0, 20.0)
+    first = place(10.0, 2.0, 90.0, 14.0, 3.0, tiny, [])
+    assert first is not None and place(10.0, 2.0, 90.0, 14.0, 3.0, tiny, [first[2]]) is None

@@ -59,9 +59,9 @@ def _size(*xs):
 
 @dataclass
 class Volume:
-    """One object's bounding volumes as the student's and Pickball's steps met them (object space):
-    t of the sphere and the box (None: missed; not tested: None too) and the object's world
-    matrix (Blender's form), for drawing."""
+    """One object's bounding volumes as the student's steps met them on the student's ray and
+    Pickball's on Pickball's (object space): t of the sphere and the box (None: missed, or not
+    tested), and the object's world matrix (Blender's form), for drawing."""
     label: str
     matrix_world: np.ndarray
     centre: np.ndarray
@@ -280,7 +280,8 @@ class Student:
         world = conventions.row_from_column(item.matrix_world)
         s, d = self.call(click, "world_to_object", (origin_w, direction_w, world), _size(origin_w, world))
         s, d = np.asarray(s, dtype=float), np.asarray(d, dtype=float)
-        ref_s, ref_d = exercise.reference_world_to_object(origin_w, direction_w, world)
+        # Pickball's own volumes are met by Pickball's own ray (what the lecture draws of them)
+        ref_s, ref_d = exercise.reference_world_to_object(*(click.ref_ray or (origin_w, direction_w)), world)
         volume = Volume(item.label, np.asarray(item.matrix_world, dtype=float), geo.sphere_centre,
                         float(geo.sphere_radius), geo.box_min, geo.box_max, s, d)
         click.volumes.append(volume)

@@ -19,6 +19,9 @@ from pickball.addon.lecture.text import fmt, vec
 from .canvas import SIZE, Canvas, runs
 from .render import compose
 
+#: the room the drawn "√" takes in a text (its font has no such glyph): two spaces
+ROOT_ROOM = "  "
+
 
 def draw(bpy, view, turned, drag, background, before, out):
     """arcball.png at ``out``, for ``turned`` (the drag's report) of ``drag`` (the ArcballDrag, for
@@ -71,8 +74,15 @@ def draw(bpy, view, turned, drag, background, before, out):
                 f"whole drag: angle = {fmt(total['angle_degrees'], 4)}° about {vec(total['axis_camera'], 3)} (camera)",
                 f"= {vec(total['axis_world'], 3)} (world), {vec(total['axis_object'], 3)} ({turned['object']}'s space)",
                 "(faint: the teapot before the drag)"]
-        c.text("\n".join(rows), 36, SIZE[1] - 36 - 35 * (len(rows) - 1) - 14, 26, box=PAPER,
-               border=GREY)
+        # "√" is drawn (the text font has no such glyph): two spaces of room for it in the text
+        root = 1
+        head, tail = rows[root].split("√", 1)
+        radicand = tail[:tail.index(")") + 1]
+        rows[root] = head + ROOT_ROOM + tail
+        top = SIZE[1] - 36 - 35 * (len(rows) - 1) - 14
+        c.text("\n".join(rows), 36, top, 26, box=PAPER, border=GREY)
+        baseline = top + root * c.line_pitch(26)
+        c.radical(36 + c.advance(head, 26), 36 + c.advance(head + ROOT_ROOM + radicand, 26), baseline, 26)
         _ball_inset(c, turned, pairs)
         compose(bpy, background, c, out, ghost_png=before, ghost=0.35)
     finally:

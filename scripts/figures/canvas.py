@@ -161,6 +161,35 @@ class Canvas:
                 edge.location.z = z - 0.02
         return x0, y0, x1, y1
 
+    def _extent(self, body, size):
+        """The x and y ranges (lo, hi) of ``body``'s glyphs at ``size``, from its origin (y up)."""
+        bpy = self.bpy
+        cu = bpy.data.curves.new("pickball-figure-measure", "FONT")
+        cu.body, cu.size, cu.space_line, cu.align_y = body, size, 1.15, "TOP_BASELINE"
+        obj = bpy.data.objects.new("pickball-figure-measure", cu)
+        self.scene.collection.objects.link(obj)
+        self.scene.view_layers[0].update()
+        corners = np.array([list(c) for c in obj.bound_box])[:, :2]
+        bpy.data.objects.remove(obj)
+        bpy.data.curves.remove(cu)
+        return corners.min(axis=0), corners.max(axis=0)
+
+    def advance(self, body, size):
+        """How far right of a text's origin the next character after ``body`` (one line) starts."""
+        return float(self._extent(body + "l", size)[1][0] - self._extent("l", size)[1][0])
+
+    def line_pitch(self, size):
+        """The distance between two lines' baselines of a text at ``size`` (``text``'s spacing)."""
+        return float(self._extent("l", size)[0][1] - self._extent("l\nl", size)[0][1])
+
+    def radical(self, x0, x1, baseline, size, color=INK, width=2.0):
+        """The square-root sign drawn (the text font has no "√": it renders as a tick): its hook
+        from x0, its bar over the radicand to x1, for text of ``size`` on ``baseline`` (y down)."""
+        top = baseline - 0.80 * size
+        self.line([(x0 + 0.04 * size, baseline - 0.32 * size), (x0 + 0.15 * size, baseline - 0.40 * size),
+                   (x0 + 0.30 * size, baseline + 0.04 * size), (x0 + 0.52 * size, top), (x1, top)],
+                  width, color)
+
     def render(self, path):
         """The drawing, on a transparent background, to the PNG ``path``."""
         workbench_render(self.bpy, self.scene, (self.w, self.h), path, light="FLAT", transparent=True,

@@ -10,6 +10,8 @@ from pickball.addon.lecture.style import GREY, INK, PAPER, RAY
 from .canvas import SIZE, Canvas
 from .render import compose
 
+ORIGIN = 16  # pixels: where the screen's axes start, in from the figure's top-left corner
+
 
 def draw(bpy, view, pick, background, out):
     """click.png at ``out``, over ``background`` (the camera's render at ``SIZE``), for ``pick``
@@ -20,15 +22,17 @@ def draw(bpy, view, pick, background, out):
     x, y = sc["x_s"] * s, sc["y_s"] * s
     c = Canvas(bpy)
     try:
-        # the screen's axes from the top-left corner
-        c.arrow((6, 6), (250, 6), 6, INK)
-        c.arrow((6, 6), (6, 250), 6, INK)
-        c.text("x_s", 262, 8, 30, valign="CENTER")
-        c.text("y_s", 22, 262, 30, valign="CENTER")
-        c.text(labels.screen_origin(), 26, 40, 24, color=GREY, valign="CENTER")
+        # the screen's axes from the top-left corner (ORIGIN in from the edges: the arrows' heads
+        # and the x_s label whole inside the figure)
+        o = ORIGIN
+        c.arrow((o, o), (250, o), 6, INK)
+        c.arrow((o, o), (o, 250), 6, INK)
+        c.text("x_s", 262, o + 4, 30, valign="CENTER")
+        c.text("y_s", o + 16, 262, 30, valign="CENTER")
+        c.text(labels.screen_origin(), o + 20, o + 34, 24, color=GREY, valign="CENTER")
         # guides and the cross at the pixel
-        c.line([(6, y), (x - 30, y)], 2, INK, dash=(10, 8))
-        c.line([(x, 6), (x, y - 30)], 2, INK, dash=(10, 8))
+        c.line([(o, y), (x - 30, y)], 2, INK, dash=(10, 8))
+        c.line([(x, o), (x, y - 30)], 2, INK, dash=(10, 8))
         c.line([(x - 26, y), (x + 26, y)], 4, RAY)
         c.line([(x, y - 26), (x, y + 26)], 4, RAY)
         c.disc((x, y), 6, RAY)

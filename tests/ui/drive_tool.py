@@ -1909,6 +1909,34 @@ class Driver:
                        "student ray" in names and seen["student"][1] >= 3
                        and seen["student"][0] >= seen["student"][1] - 1 and seen["pickball"][0] >= 2,
                        f"points of the colour / looked at: {seen}; parts {sorted(names)}")
+            # the sidebar open over the viewport (region overlap): every label in the part left
+            # visible, none over another
+            space = self.area.spaces.active
+            sidebar = space.show_region_ui
+            space.show_region_ui = True
+            try:
+                yield from self.redraw(4)
+                self.screenshot("student-sidebar")
+                draw = lecture_draw_module()
+                drawn = draw.drawn.get(overlay_module().where(SimpleNamespace(window=self.win, region=self.region)),
+                                       {"labels": {}})
+                overlap = bpy.context.preferences.system.use_region_overlap
+                x0, y0, x1, y1 = draw.visible_part(self.region, self.area.regions, overlap)
+                boxes = [box for *_, box in drawn["labels"].values()]
+                inside = [b for b in boxes if x0 - 0.5 <= b[0] and b[2] <= x1 + 0.5 and y0 - 0.5 <= b[1]
+                          and b[3] <= y1 + 0.5]
+                crossing = [(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:]
+                            if a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]]
+                ui_region = next((r for r in self.area.regions if r.type == "UI"), None)
+                self.check("student file: with the sidebar open, every label inside the viewport's visible part, "
+                           "none over another",
+                           len(boxes) >= 5 and len(inside) == len(boxes) and not crossing
+                           and (not overlap or x1 < self.region.width - 50),
+                           f"{len(inside)}/{len(boxes)} inside ({x0:.0f}, {x1:.0f}) of {self.region.width}, "
+                           f"{len(crossing)} pairs crossing; overlap {overlap}, sidebar "
+                           f"{ui_region.width if ui_region else None} wide")
+            finally:
+                space.show_region_ui = sidebar
             rv3d.view_rotation, rv3d.view_distance = saved
         finally:
             wm.pickball_show_lecture = False
