@@ -243,6 +243,15 @@ def test_a_missing_or_broken_file_is_reported_cancels_and_changes_nothing(live, 
     c = student.active().click
     assert not c.failures and c.diverged is None and not c.ray_differs and not c.hit_differs
     assert [o.name for o in bpy.context.selected_objects] == ["Cube"]
+    # the preferences show the file, Load/Reload and Clear, and the file loaded
+    log = []
+    prefs = bpy.context.preferences.addons[pb.operators.preferences.ADDON_PACKAGE].preferences
+    type(prefs).draw(SimpleNamespace(layout=Layout(log), **{k: getattr(prefs, k) for k in ("pick_mode", "ball",
+                                                                                          "student_file")}),
+                     bpy.context)
+    assert ("prop", "student_file", False, None) in log
+    assert {"pickball.student_load", "pickball.student_clear"} <= {e[1] for e in log if e[0] == "op"}
+    assert any(e[0] == "label" and e[1].startswith("Running pickball_exercise.py: 9 of 10 steps") for e in log), log
     assert bpy.ops.pickball.student_clear() == {"FINISHED"} and student.active() is None
 
 

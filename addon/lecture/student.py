@@ -339,6 +339,8 @@ class Student:
     @staticmethod
     def _hit(item, k, t, origin_w, direction_w, n_obj, polygon, tri, bary):
         location = origin_w + float(t) * direction_w
+        if not np.isfinite(location).all():  # (a t too big to be a point: no hit)
+            return None
         return picking.Hit(item.object, item.name, item.instance, item.instance_name, polygon, tri, location,
                            picking.world_normal(np.asarray(n_obj, dtype=float), item.inverse_world),
                            float(picking.distance(location, origin_w)), bary, float(t), item=item, index=k)
