@@ -9,6 +9,7 @@ not, the first step whose answer differs from Pickball's.  Every call into Pickb
 on the student's answers is guarded too (``world_ray``, ``hits``): a click never fails for it."""
 
 import os
+import re
 import sys
 import traceback
 
@@ -90,6 +91,13 @@ class PICKBALL_OT_student_load(bpy.types.Operator):
     filepath: bpy.props.StringProperty(name="File", description="The student's exercise file (a .py file); "
                                        "empty: the preferences' Student File", subtype="FILE_PATH",
                                        options={"SKIP_SAVE"})
+    filter_glob: bpy.props.StringProperty(default="*.py", options={"HIDDEN", "SKIP_SAVE"})
+
+    def invoke(self, context, event):
+        if self.filepath or _path(context):
+            return self.execute(context)
+        context.window_manager.fileselect_add(self)  # no file chosen yet: the file browser
+        return {"RUNNING_MODAL"}
 
     def execute(self, context):
         chosen = self.filepath or _path(context)
@@ -152,6 +160,17 @@ def draw(layout, context):
         sub.label(text=_clip(line), icon=icon)
 
 
+def _failure(step, text):
+    """A failure as the panel writes it, the step and the line first (a long message is cut at its
+    end): "ray_triangle, line 12: ZeroDivisionError: division by zero (Pickball's used)"."""
+    message = text[len(step) + 2:] if text.startswith(step + ": ") else text
+    found = re.search(r" \(line (\d+)\)$", message)
+    where = f"{step}, line {found.group(1)}" if found else step
+    if found:
+        message = message[:found.start()]
+    return f"{where}: {message} (Pickball's used)"
+
+
 def status_lines(student):
     """What the student's steps did in the last click or drag: [(text, alert, icon)]."""
     record = student.click if student.latest == "click" else student.drag
@@ -161,7 +180,7 @@ def status_lines(student):
     out = []
     for step in record.order:
         if step in record.failures:
-            out.append((f"{record.failures[step]} (Pickball's {step} used)", True, "ERROR"))
+            out.append((_failure(step, record.failures[step]), True, "ERROR"))
     if getattr(record, "error", None):
         out.append((record.error, True, "ERROR"))
     if record.missing:

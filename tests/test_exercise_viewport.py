@@ -217,8 +217,8 @@ def test_a_raising_step_falls_back_and_is_named_with_its_line(live, tmp_path):
     assert "ZeroDivisionError" in c.failures["ray_triangle"] and f"line {line}" in c.failures["ray_triangle"]
     assert c.diverged is None and not c.ray_differs and not c.hit_differs
     lines = panel_lines(pb, screen, area, region)
-    assert any(t.startswith("ray_triangle: ZeroDivisionError") and f"line {line}" in t and alert
-               for t, alert in lines), lines
+    assert (f"ray_triangle, line {line}: ZeroDivisionError: division by zero (Pickball's used)", True) in lines, \
+        lines
 
 
 def test_a_missing_or_broken_file_is_reported_cancels_and_changes_nothing(live, tmp_path):
