@@ -24,7 +24,9 @@ Pickball / Blender, and issue #10's targets where it sets one.  Not a test: the 
 correctness.
 """
 
+import argparse
 import json
+import os
 import runpy
 import statistics
 import subprocess
@@ -35,6 +37,12 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 cli = runpy.run_path(str(HERE / "cli.py"))["load"]("bench.py")
+
+#: Every figure measured in this process, for --json (and so for --against): dicts with part, row,
+#: ours and blender (ms, or s for the pick map), blender_row.
+FIGURES = []
+#: The checkout whose add-on is measured (--code; this one by default).
+CODE = HERE.parent
 
 CYCLES_ID = r'''
 # The object-ID image by Cycles (the IndexOB pass, every object's pass index, written as a
@@ -310,6 +318,7 @@ def bench_scene(name, build, args, rng_seed, report):
                   f"first picks on {args.first} fresh builds")
     report.append(f"{'Pickball':46s} {'ms':>9s}   {'Blender':38s} {'ms':>9s}  ratio")
     for ours, ours_v, theirs, theirs_v in rows:
+        FIGURES.append({"part": name, "row": ours, "ours": ours_v, "blender_row": theirs, "blender": theirs_v})
         report.append(f"{ours:46s} {ours_v:9.3f}   {theirs:38s} {theirs_v:9.3f}  {ours_v / theirs_v:6.1f}×")
     if name == "A" and small is None:
         report.append("(no ray found whose volumes pass one small sphere alone: that row is missing)")
@@ -440,6 +449,7 @@ def bench_clicks(name, build, args, rng_seed, report):
             ("click as pickball.pick makes it, median", median_ms(ours_warm),
              "warm Scene.ray_cast, median", median_ms(blender_warm), 0.5)):
         ratio = ours_v / theirs_v
+        FIGURES.append({"part": name, "row": ours, "ours": ours_v, "blender_row": theirs, "blender": theirs_v})
         report.append(f"{ours:46s} {ours_v:9.3f}   {theirs:38s} {theirs_v:9.3f}  {ratio:5.2f}×  "
                       f"≤ {target}× {'met' if ratio <= target else 'SHORT'}")
     report.append(f"{per_row:.0f} bytes a row beyond the shared geometry (target ≤ 200); the scene gathered "
@@ -482,7 +492,7 @@ def bench_pick_map(args, report):
             bpy.ops.wm.save_as_mainfile(filepath=str(blend))
         ours, theirs = [], {name: [] for name in CYCLES_CONFIGS}
         for _ in range(args.repeat):  # interleaved: each round measures every process once
-            ours.append(measured([sys.executable, HERE / "pick.py", "--blend", blend,
+            ours.append(measured([sys.executable, CODE / "scripts" / "pick.py", "--blend", blend,
                                   "--pick-map", out / f"pickball_{w}x{h}.npz"]))
             for name in CYCLES_CONFIGS:
                 theirs[name].append(measured([sys.executable, out / "cycles_id.py", blend,
@@ -492,6 +502,8 @@ def bench_pick_map(args, report):
         best = min(medians, key=lambda name: medians[name][0])
         c_s, c_mb = medians[best]
         met = o_s <= c_s and o_mb <= c_mb
+        FIGURES.append({"part": "map", "row": f"pick map {w} x {h}, s", "ours": o_s,
+                        "blender_row": f"Cycles ({best}), s", "blender": c_s})
         report.append(f"{w:>5d} × {h:<4d}  {o_s:8.2f} s {o_mb:7.0f} MB  {best:>9s} {c_s:8.2f} s {c_mb:7.0f} MB  "
                       f"{o_s / c_s:5.2f}×  {o_mb / c_mb:5.2f}×  {'met' if met else 'SHORT':5s}   "
                       + ", ".join(f"{name} {t:.2f} s {mb:.0f} MB" for name, (t, mb) in medians.items()))
@@ -535,6 +547,13 @@ def parser():
                         help="scenes C and D clicked in Blender's real UI instead (Debian's Blender or $BLENDER, "
                              "under Xvfb: scripts/bench_ui.py), with the built zip installed")
     parser.add_argument("--out", help="where the scenes and images go (default: a new temporary folder)")
+    parser.add_argument("--against", metavar="REV",
+                        help="also measure the add-on of commit REV (git), on the same scenes, in processes "
+                             "interleaved with this checkout's, and print both with their ratio")
+    parser.add_argument("--rounds", type=int, default=2,
+                        help="with --against: how many processes of each code, alternating (default %(default)s)")
+    parser.add_argument("--code", metavar="DIR", help=argparse.SUPPRESS)  # --against's children
+    parser.add_argument("--json", metavar="FILE", help=argparse.SUPPRESS)  # --against's children
     return parser
 
 
@@ -546,7 +565,7 @@ def main():
         args = p.parse_args(cli.arguments())
         parts = ["A", "C", "D"] if args.quick else [part.strip() for part in args.only.split(",") if part.strip()]
         unknown = [part for part in parts if part not in PARTS]
-        if unknown or min(args.rays, args.repeat, args.first, args.clicks) < 1:
+        if unknown or min(args.rays, args.repeat, args.first, args.clicks, args.rounds) < 1:
             p.error(f"unknown part {unknown[0]!r}" if unknown else "counts must be at least 1")
         if not parts:
             p.error(f"--only {args.only!r} names nothing to run: give some of {', '.join(PARTS)}")
@@ -556,6 +575,9 @@ def main():
             if set(parts) - {"C", "D"}:
                 p.error("--ui runs scenes C and D (--only C, D or C,D)")
             cli.newest_zip()
+        if args.against is not None and args.ui:
+            p.error("--against measures the bpy parts (not --ui)")
+        against = resolve_commit(args.against) if args.against is not None else None
         out = cli.check_folder(args.out, "bench's folder") if args.out is not None else None
     except cli.UsageError as exc:
         cli.fail(str(exc))
@@ -568,9 +590,13 @@ def main():
     if args.ui:
         return run_ui(args, parts)
     args.out = args.out or tempfile.mkdtemp(prefix="pickball-bench-")
+    if against is not None:
+        return run_against(args, parts, against)
+    global CODE
+    CODE = Path(args.code) if args.code else CODE
     import bpy
     import numpy as np
-    cli.load_pickball()
+    cli.import_path("pickball", CODE)
     print(f"# Pickball benchmark: Blender {bpy.app.version_string}, numpy {np.__version__}, {machine()}", flush=True)
     run = {"A": lambda r: bench_scene("A", build_scene_a, args, 1, r),
            "C": lambda r: bench_clicks("C", build_scene_c, args, 3, r),
@@ -581,6 +607,58 @@ def main():
         report = []
         run[part](report)
         print("\n".join(report), flush=True)
+    if args.json:
+        cli.write_atomic(args.json, lambda tmp: Path(tmp).write_text(json.dumps(FIGURES, allow_nan=False)))
+
+
+def resolve_commit(rev):
+    """The full hash of ``rev`` in this checkout's git history; UsageError if it names none."""
+    p = subprocess.run(["git", "-C", str(HERE.parent), "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"],
+                       capture_output=True, text=True)
+    if p.returncode != 0 or not p.stdout.strip():
+        raise cli.UsageError(f"--against {rev!r}: no such commit in {HERE.parent}")
+    return p.stdout.strip()
+
+
+def run_against(args, parts, commit):
+    """--against REV: REV's tree (``git archive``, into the bench folder) and this checkout each
+    measured by this bench.py in processes of their own, ``--rounds`` of each, alternating (the
+    order swapped each round), on the same scenes (the same seeds); then each figure's median over
+    the rounds, REV's and this code's, with their ratio and Blender's figures beside (measured in
+    the same processes)."""
+    out = Path(args.out)
+    theirs_dir = out / f"code-{commit[:12]}"
+    if not (theirs_dir / "__init__.py").is_file():
+        theirs_dir.mkdir(parents=True, exist_ok=True)
+        archive = subprocess.run(["git", "-C", str(HERE.parent), "archive", commit], capture_output=True, check=True)
+        subprocess.run(["tar", "-x", "-C", str(theirs_dir)], input=archive.stdout, check=True)
+    codes = {"REV": theirs_dir, "this": HERE.parent}
+    runs = {name: [] for name in codes}
+    passthrough = ["--rays", args.rays, "--repeat", args.repeat, "--first", args.first, "--clicks", args.clicks,
+                   "--only", ",".join(parts), "--out", out]
+    head = subprocess.run(["git", "-C", str(HERE.parent), "rev-parse", "--short=12", "HEAD"],
+                          capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "-C", str(HERE.parent), "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True).stdout.strip()
+    print(f"# bench.py --against {commit[:12]}: REV = {commit[:12]}, this = {head}{' + changes' if dirty else ''}; "
+          f"{args.rounds} rounds, each measuring both in processes of their own", flush=True)
+    for k in range(args.rounds):
+        for name in (("REV", "this") if k % 2 == 0 else ("this", "REV")):
+            figures = out / f"figures-{name}-{k}.json"
+            child = subprocess.run([sys.executable, __file__, *map(str, passthrough), "--code", str(codes[name]),
+                                    "--json", str(figures)], stdout=subprocess.PIPE, text=True,
+                                   env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+            if child.returncode != 0:
+                sys.exit(f"bench.py: the run of {name} ({codes[name]}) failed with exit status {child.returncode}")
+            runs[name].append(json.loads(figures.read_text()))
+            print(f"round {k + 1}: {name} done", flush=True)
+    print(f"\n{'part':4s} {'row':46s} {'REV':>9s} {'this':>9s} {'this/REV':>8s}   Blender (REV's run, this run)")
+    for i, row in enumerate(runs["this"][0]):
+        med = {name: statistics.median(r[i]["ours"] for r in rs) for name, rs in runs.items()}
+        blender = {name: statistics.median(r[i]["blender"] for r in rs) for name, rs in runs.items()}
+        ratio = med["this"] / med["REV"]
+        print(f"{row['part']:4s} {row['row']:46s} {med['REV']:9.3f} {med['this']:9.3f} {ratio:7.2f}×   "
+              f"{row['blender_row']}: {blender['REV']:.3f}, {blender['this']:.3f}")
 
 
 if __name__ == "__main__":
