@@ -1864,19 +1864,26 @@ class Driver:
         self.check("student file: Load loads it", loaded == {"FINISHED"} and st is not None and st.path == path,
                    f"{loaded}, steps {st.steps if st else None}")
         wm = bpy.context.window_manager
-        sphere_px = Vector([round(v) for v in self.to_region(self.sphere.matrix_world.translation)])
-        mirrored = Vector((sphere_px.x, self.region.height - sphere_px.y))  # the student's ray: the sphere's
+        # the student's ray goes through the click mirrored about the region's middle row: a click
+        # at the mirror of a point on the sphere's upper half (away from the middle row, and from
+        # the clicks before: no cycling) picks the sphere there by the student's steps
+        up = self.rv3d.view_matrix.inverted().to_3x3() @ Vector((0.0, 1.0, 0.0))
+        target = self.to_region(self.sphere.matrix_world.translation + 0.55 * up)
+        mirrored = Vector((round(target.x), self.region.height - round(target.y)))
         try:
             wm.pickball_show_lecture = True
             yield from self.click(mirrored)
             yield from self.redraw(3)
             c = st.click
+            at = self.to_region(c.hit[2]) if c is not None and c.hit is not None else None
+            off = (at - Vector((round(target.x), round(target.y)))).length if at is not None else math.inf
             self.check("student file: the click picks with the student's steps (its ray through the mirrored "
-                       "point hits the sphere), camera_ray the first step that differs",
+                       "point hits the sphere there), camera_ray the first step that differs",
                        c is not None and c.diverged is not None and c.diverged[0] == "camera_ray"
-                       and c.hit is not None and c.hit[0] == "Sphere"
+                       and c.hit is not None and c.hit[0] == "Sphere" and off < 2.0
                        and [o.name for o in bpy.context.selected_objects] == ["Sphere"],
-                       f"diverged {c.diverged if c else None}, hit {c.hit[0] if c and c.hit else None}, "
+                       f"diverged {c.diverged if c else None}, hit {c.hit[0] if c and c.hit else None} "
+                       f"{off:.2f} pixels from the mirrored point, "
                        f"selected {[o.name for o in bpy.context.selected_objects]}")
             lines = [t for t, alert, _ in student.status_lines(st) if alert]
             self.check("student file: the panel names the step that differs",
