@@ -181,6 +181,8 @@ def status_lines(student):
     for step in record.order:
         if step in record.failures:
             out.append((_failure(step, record.failures[step]), True, "ERROR"))
+    for step, why in record.skipped.items():
+        out.append((f"{step}: Pickball's ({why})", False, "INFO"))
     if getattr(record, "error", None):
         out.append((record.error, True, "ERROR"))
     if record.missing:

@@ -14,7 +14,7 @@ import pytest
 from mathutils import Vector
 
 from standins import Layout
-from views import open_live_view
+from views import live_views, open_live_view, view_in
 
 #: A correct solution in the slides' conventions (the textbook way, as a student writes it).
 SOLUTION = '''
@@ -253,6 +253,35 @@ def test_a_missing_or_broken_file_is_reported_cancels_and_changes_nothing(live, 
     assert {"pickball.student_load", "pickball.student_clear"} <= {e[1] for e in log if e[0] == "op"}
     assert any(e[0] == "label" and e[1].startswith("Running pickball_exercise.py: 9 of 10 steps") for e in log), log
     assert bpy.ops.pickball.student_clear() == {"FINISHED"} and student.active() is None
+
+
+@pytest.mark.parametrize("mode", ["exact", "sphere", "box"])
+def test_a_correct_file_picks_as_pickball_in_every_mode_and_view(live, tmp_path, mode):
+    """A correct file agrees with Pickball on every step it takes, in each pick mode (a volume
+    mode asks only its volume), in a perspective view and an orthographic one (where the
+    exercise's camera_ray, a centred perspective view's, is not asked: Pickball's, and said so)."""
+    pb, screen, area, region, rv3d = live
+    student = pb.operators.student
+    assert bpy.ops.pickball.student_load(filepath=write(tmp_path, SOLUTION)) == {"FINISHED"}
+    cube = bpy.data.objects["Cube"]
+    for name in ("persp", "ortho"):
+        if name == "ortho":
+            _, data = live_views()
+            area, region, rv3d = view_in(screen, next(v for v in data["views"] if v["name"] == "ortho"))
+        x, y = region_xy(region, rv3d, cube.matrix_world.translation)
+        bpy.ops.object.select_all(action="DESELECT")
+        with bpy.context.temp_override(screen=screen, area=area, region=region):
+            assert bpy.ops.pickball.pick(x=x, y=y, mode=mode) == {"FINISHED"}
+        c = student.active().click
+        assert [o.name for o in bpy.context.selected_objects] == ["Cube"], name
+        assert not c.failures and c.diverged is None and not c.ray_differs and not c.hit_differs, (name, c)
+        want = {"exact": {"ray_sphere", "ray_aabb", "ray_triangle"}, "sphere": {"ray_sphere"}, "box": {"ray_aabb"}}
+        assert want[mode] <= set(c.used) and not ({"ray_sphere", "ray_aabb", "ray_triangle"} - want[mode]) & set(
+            c.used), (mode, c.used)
+        assert ("camera_ray" in c.skipped) == (name == "ortho") and ("camera_ray" in c.used) == (name == "persp")
+        if name == "ortho":
+            lines = pb.operators.student.status_lines(student.active())
+            assert any(t.startswith("camera_ray: Pickball's (") and not alert for t, alert, _ in lines), lines
 
 
 WRONG_AXIS_TO_OBJECT = '''

@@ -89,13 +89,15 @@ def _same_t(a, b):
 @dataclass
 class Record:
     """What a student's steps did in one click or drag: ``failures`` (step -> why Pickball's was
-    used: the message and the line), ``missing`` (the steps the file does not have), ``diverged``
+    used: the message and the line), ``missing`` (the steps the file does not have), ``skipped``
+    (step -> why its contract does not apply to this view: Pickball's used), ``diverged``
     (the first step, in the lecture's order, whose answer differs from Pickball's on the same
     inputs, and how), and ``used`` (the steps of the file that answered)."""
     failures: dict = field(default_factory=dict)
     missing: list = field(default_factory=list)
     used: list = field(default_factory=list)
     differed: dict = field(default_factory=dict)   # step -> the first difference's text
+    skipped: dict = field(default_factory=dict)    # step -> why its contract does not apply here
     order: tuple = PICK_ORDER
 
     @property
@@ -218,8 +220,8 @@ class Student:
             args = (float(x_s), float(y_s), float(view.width), float(view.height), view.near, view.m11, view.m22)
             start_c, direction_c = self.call(click, "camera_ray", args, _size(view.near))
         else:  # the contract's camera_ray is a centred perspective view's
-            click.failures.setdefault("camera_ray", "camera_ray: not this view's (orthographic, or a lens "
-                                                    "shift): Pickball's")
+            click.skipped["camera_ray"] = ("the exercise's camera_ray is a centred perspective view's; this view "
+                                           "is orthographic or shifted")
         u, v, n_axis, eye = view_axes(view)
         s_w, d_w = self.call(click, "camera_to_world",
                              (np.asarray(start_c, dtype=float), np.asarray(direction_c, dtype=float), u, v, n_axis,
