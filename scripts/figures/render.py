@@ -51,7 +51,7 @@ def workbench_render(bpy, scene, size, path, *, light, transparent, outline, spe
     r.image_settings.file_format = "PNG"
     r.image_settings.color_mode = "RGBA"
     r.filepath = str(path)
-    scene.display.render_aa = "16"
+    scene.display.render_aa = "8"
     shading.light = light
     shading.color_type = "OBJECT"
     shading.show_object_outline = outline is not None
