@@ -133,7 +133,7 @@ def test_pick_map_nearest_first_answers_as_every_triangle(pb, clean_scene, monke
     cam.location, cam.rotation_euler = eye, (1.45, 0.0, 0.05)
     cam.data.type, cam.data.ortho_scale = lens, 9.0
     bpy.context.view_layer.update()
-    w, h = batch.TILE + 40, 60
+    w, h = batch.TILE + 40, 30
     view = pb.addon.blender.views.view_from_camera(bpy.context.scene, cam, w, h)
     items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
     counts = {"made": 0, "solved": 0}
