@@ -493,7 +493,7 @@ def test_property_junk_pixels_files(pb, tmp_path_factory, data):
     """Random junk: either the pixels, all finite, or a UsageError with one line, never another
     exception."""
     pick, cli = pick_script(), cli_module()
-    path = tmp_path_factory.mktemp("junk") / "pixels.txt"
+    path = tmp_path_factory.getbasetemp() / "junk-pixels.txt"  # (one file, written anew each example)
     path.write_bytes(data)
     try:
         pixels = pick.read_pixels_file(str(path))
