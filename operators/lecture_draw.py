@@ -29,6 +29,9 @@ LABEL_SIZE = 12.0  # points at UI scale 1
 #: where a label looks for room off the labels and dots before it: lines down (−) and up (+)
 LABEL_MOVES = (0, -1, 1, -2, 2, -3, 3, -4, 4, -5, 5, -6, 6, -7, 7, -8, 8)
 HALO, HALO_ALPHA = 2.0, 0.55  # the light casing under lines and dots: pixels wider, its opacity
+#: the regions drawn over a 3D view's with region overlap: the toolbar and sidebar at its sides,
+#: the header and the tool settings at its top (or bottom)
+OVERLAPPING = ("TOOLS", "UI", "HEADER", "TOOL_HEADER")
 _handlers = viewports.DrawHandlers()
 _source = {"fn": None}
 _cache = {}        # region pointer -> ((key, the view it was made for), marks)
@@ -179,23 +182,28 @@ def _disc(centre, radius, segments=20):
 
 
 def visible_part(region, regions, overlap=True):
-    """The part of ``region`` (region pixels: x0, y0, x1, y1) not under a toolbar or sidebar that
-    overlaps it (``preferences.system.use_region_overlap``: they are drawn over the viewport, and
-    Blender keeps its own text out of them): each TOOLS or UI region of the area (``regions``)
-    shown over it cuts the side it is on."""
+    """The part of ``region`` (region pixels: x0, y0, x1, y1) not under a toolbar, sidebar or
+    header that overlaps it (``preferences.system.use_region_overlap``: they are drawn over the
+    viewport, and Blender keeps its own text out of them): each such region of the area
+    (``regions``, ``OVERLAPPING``) shown over it cuts the side it is on."""
     x0, y0, x1, y1 = 0.0, 0.0, float(region.width), float(region.height)
     if not overlap:
         return x0, y0, x1, y1
     for r in regions:
-        if r.type not in ("TOOLS", "UI") or r.width <= 1 or r.height <= 1:
+        if r.type not in OVERLAPPING or r.width <= 1 or r.height <= 1:
             continue
         if r.x >= region.x + region.width or r.x + r.width <= region.x or \
                 r.y >= region.y + region.height or r.y + r.height <= region.y:
             continue  # not over this region (another quadrant's side, or beside it: no overlap)
-        if r.x + r.width / 2.0 < region.x + region.width / 2.0:
-            x0 = max(x0, float(r.x + r.width - region.x))
-        else:
-            x1 = min(x1, float(r.x - region.x))
+        if r.type in ("TOOLS", "UI"):  # a side
+            if r.x + r.width / 2.0 < region.x + region.width / 2.0:
+                x0 = max(x0, float(r.x + r.width - region.x))
+            else:
+                x1 = min(x1, float(r.x - region.x))
+        elif r.y + r.height / 2.0 > region.y + region.height / 2.0:  # a header at the top
+            y1 = min(y1, float(r.y - region.y))
+        else:  # or at the bottom
+            y0 = max(y0, float(r.y + r.height - region.y))
     return x0, y0, x1, y1
 
 

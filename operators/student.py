@@ -144,7 +144,8 @@ def draw(layout, context):
     addon = context.preferences.addons.get(preferences.ADDON_PACKAGE)
     col = layout.column(align=True)
     if addon is not None:
-        col.prop(addon.preferences, "student_file")
+        col.label(text="Student's exercise file")
+        col.prop(addon.preferences, "student_file", text="")
     student = active()
     row = col.row(align=True)
     reload = student is not None and os.path.abspath(bpy.path.abspath(_path(context))) == student.path

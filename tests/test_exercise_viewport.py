@@ -333,8 +333,8 @@ def overlaps(a, b):
 
 
 def test_labels_keep_out_of_an_overlapping_sidebar_and_toolbar(pb):
-    """With region overlap, the toolbar and the sidebar are drawn over the viewport: the labels'
-    room is the part between them (each quadrant of a quad view its own); a hidden one, or none
+    """With region overlap, the toolbar, the sidebar and the header are drawn over the viewport: the
+    labels' room is the part between them (each quadrant of a quad view its own); a hidden one, or none
     overlapping, takes nothing."""
     part = pb.operators.lecture_draw.visible_part
     R = SimpleNamespace
@@ -342,6 +342,8 @@ def test_labels_keep_out_of_an_overlapping_sidebar_and_toolbar(pb):
     tools, ui = R(type="TOOLS", x=0, y=0, width=40, height=600), R(type="UI", x=760, y=0, width=240, height=600)
     assert part(region, [region, tools, ui]) == (40, 0, 760, 600)
     assert part(region, [region, tools, ui], overlap=False) == (0, 0, 1000, 600)
+    header = R(type="HEADER", x=0, y=574, width=1000, height=26)
+    assert part(region, [tools, header]) == (40, 0, 1000, 574)
     hidden = R(type="UI", x=999, y=0, width=1, height=600)
     assert part(region, [tools, hidden]) == (40, 0, 1000, 600)
     left, right = R(type="WINDOW", x=0, y=300, width=500, height=300), R(type="WINDOW", x=500, y=300, width=500,
