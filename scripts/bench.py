@@ -246,14 +246,16 @@ def bench_scene(name, build, args, rng_seed, report):
             cam = build(bpy, np.random.default_rng(rng_seed))
         scene = bpy.context.scene
         depsgraph = bpy.context.evaluated_depsgraph_get()
+        vo, vd = Vector(o), Vector(d)  # (Blender's own vectors made before its clock starts)
         t0 = time.perf_counter()
-        scene.ray_cast(depsgraph, Vector(o), Vector(d))
+        scene.ray_cast(depsgraph, vo, vd)
         blender_first.append(time.perf_counter() - t0)
     blender_warm = []
     answers = []
-    for o, d in ray_list:
+    vectors = [(Vector(o), Vector(d)) for o, d in ray_list]
+    for vo, vd in vectors:
         t0 = time.perf_counter()
-        ok, _, _, _, ob, _ = scene.ray_cast(depsgraph, Vector(o), Vector(d))
+        ok, _, _, _, ob, _ = scene.ray_cast(depsgraph, vo, vd)
         blender_warm.append(time.perf_counter() - t0)
         answers.append(ob.name if ok else None)
     o, d = ray_list[0]
@@ -294,9 +296,9 @@ def bench_scene(name, build, args, rng_seed, report):
     big_name = big.name
     one = picking.PickScene([big_item])  # (made once, as the BVHTree is: a script would keep both)
     bvh_warm, ours_big = [], []
-    for o, d in ray_list:
+    for (o, d), (vo, vd) in zip(ray_list, vectors, strict=True):
         t0 = time.perf_counter()
-        tree.ray_cast(Vector(o), Vector(d))
+        tree.ray_cast(vo, vd)
         bvh_warm.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         picking.pick(one, o, d)
@@ -363,8 +365,9 @@ def first_on_one_small_object(bpy, build, rng_seed, args):
     for _ in range(args.first):
         build(bpy, np.random.default_rng(rng_seed))
         depsgraph = bpy.context.evaluated_depsgraph_get()
+        vo, vd = Vector(ray[0]), Vector(ray[1])
         t0 = time.perf_counter()
-        bpy.context.scene.ray_cast(depsgraph, Vector(ray[0]), Vector(ray[1]))
+        bpy.context.scene.ray_cast(depsgraph, vo, vd)
         theirs.append(time.perf_counter() - t0)
         build(bpy, np.random.default_rng(rng_seed))
         depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -406,8 +409,9 @@ def bench_clicks(name, build, args, rng_seed, report):
 
     def blender_ray(scene, depsgraph, view, x, y):
         o, d = pick_operator.ray_at(view, x, y)
+        vo, vd = Vector(o), Vector(d)  # (made before Blender's clock starts)
         t0 = time.perf_counter()
-        ok, _, _, _, ob, _ = scene.ray_cast(depsgraph, Vector(o), Vector(d))
+        ok, _, _, _, ob, _ = scene.ray_cast(depsgraph, vo, vd)
         return time.perf_counter() - t0, (ob.name if ok else None)
 
     def our_click(view, x, y):
