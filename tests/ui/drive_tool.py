@@ -76,7 +76,9 @@ far) and has one method per scenario, each a generator that ``uiloop.Loop`` runs
                           not flipped) loaded by its operator, the lecture on: the click picks with
                           the student's steps (its ray through the mirrored point hits the sphere),
                           the panel's lines name camera_ray, and seen from another side the
-                          student's ray is drawn in its own colour beside Pickball's
+                          student's ray is drawn in its own colour beside Pickball's; then in quad
+                          view, zoomed out with five more objects culled and the sidebar open, every
+                          label inside each quadrant's visible part, none over another
     two_views_two_windows the viewport split in two 3D views, the same; then a second window, which
                           draws nothing of a drag in the first
 
@@ -1950,6 +1952,66 @@ class Driver:
             student.forget()
         yield from self.redraw(1)
         self.check("student file: Clear forgets it", student.active() is None, "")
+        yield from self.labels_in_quad_view()
+
+    def labels_in_quad_view(self):
+        """The lecture's labels in quad view, zoomed out, five more objects culled, the sidebar open
+        (issue 17's "Also, for the class"): in each quadrant every label inside the part no toolbar,
+        sidebar or header covers, none over another."""
+        draw, ov = lecture_draw_module(), overlay_module()
+        wm, space = bpy.context.window_manager, self.area.spaces.active
+        extra = []
+        for k in range(5):  # off the ray, each culled
+            obj = bpy.data.objects.new(f"Culled{k}", self.cube.data)
+            obj.location = self.sphere.matrix_world.translation + Vector((2.5 * (k - 2), 6.0, 2.0 + 0.5 * k))
+            obj.scale = (0.4, 0.4, 0.4)
+            bpy.context.scene.collection.objects.link(obj)
+            extra.append(obj)
+        sidebar = space.show_region_ui
+        space.show_region_ui = True
+        with bpy.context.temp_override(**self.override()):
+            bpy.ops.screen.region_quadview()
+        yield from self.redraw(3)
+        regions = self.lecture_regions()
+        user = regions[0]
+        keep = (self.region, self.rv3d)
+        try:
+            for r in regions:
+                r.data.view_distance *= 2.5  # zoomed out: the labels close together
+            yield from self.redraw(2)
+            self.region, self.rv3d = user, user.data
+            wm.pickball_show_lecture = True
+            yield from self.click(Vector([round(v) for v in self.to_region(self.sphere.matrix_world.translation)]))
+            yield from self.redraw(3)
+            self.screenshot("labels-quad-zoomed-out")
+            overlap = bpy.context.preferences.system.use_region_overlap
+            seen = []
+            for r in regions:
+                rec = draw.drawn.get(ov.where(SimpleNamespace(window=self.win, region=r)),
+                                     {"labels": {}, "dropped": []})
+                x0, y0, x1, y1 = draw.visible_part(r, self.area.regions, overlap)
+                boxes = [box for *_, box in rec["labels"].values()]
+                outside = [b for b in boxes if not (x0 - 0.5 <= b[0] and b[2] <= x1 + 0.5 and y0 - 0.5 <= b[1]
+                                                    and b[3] <= y1 + 0.5)]
+                crossing = sum(a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+                               for i, a in enumerate(boxes) for b in boxes[i + 1:])
+                seen.append((len(boxes), len(outside), crossing, len(rec.get("dropped", []))))
+            culled = [o["label"] for o in reports_module().last_pick()["objects"] if not o["passed"]]
+            self.check("lecture labels: quad view zoomed out, five more objects culled, the sidebar open: in each "
+                       "quadrant every label in its visible part, none over another",
+                       len(regions) == 4 and len(culled) >= 5 and all(n >= 3 and not out and not cross
+                                                                      for n, out, cross, _ in seen),
+                       f"(labels, outside, pairs crossing, left out) per quadrant: {seen}; culled {culled}")
+        finally:
+            wm.pickball_show_lecture = False
+            self.region, self.rv3d = keep
+            with bpy.context.temp_override(**self.override(region=user)):
+                bpy.ops.screen.region_quadview()
+            space.show_region_ui = sidebar
+            for obj in extra:
+                bpy.data.objects.remove(obj)
+            yield from self.redraw(2)
+            self.find_viewport()
 
     def two_views_two_windows(self):
         """The 3D viewport split in two (two 3D views side by side), then a second window: a drag in
