@@ -172,7 +172,7 @@ class Student:
 
     @property
     def steps(self):
-        """The ten steps the file has."""
+        """The contract's steps the file has (of ``exercise.STEPS``)."""
         return [s for s in exercise.STEPS if self.has(s)]
 
     # --- one call --------------------------------------------------------------------------------
