@@ -304,8 +304,15 @@ def test_a_drag_turns_by_the_students_arcball_steps(live, tmp_path):
     points = [(0.45 * w, 0.40 * h), (0.52 * w, 0.46 * h), (0.60 * w, 0.55 * h), (0.66 * w, 0.52 * h)]
     own, _ = _drag(pb, cube, view, None, points)
     good = steps.Student(ex.load_student(write(tmp_path, SOLUTION))[0], str(tmp_path / "pickball_exercise.py"))
-    theirs, _ = _drag(pb, cube, view, good, points)
+    calls = []
+    ball_point = good.module.ball_point
+    good.module.ball_point = lambda *a: calls.append(a) or ball_point(*a)
+    theirs, drag = _drag(pb, cube, view, good, points)
     np.testing.assert_allclose(theirs, own, atol=1e-9)
+    # the lecture's drawing of the drag asks for the points' vectors again (in a draw callback):
+    # the student's code is not run again there
+    asked = len(calls)
+    assert asked == len(points) and [drag.ball_vector(p) for p in drag.points] and len(calls) == asked
     assert good.drag.diverged is None and not good.drag.failures
     assert {"ball_point", "axis_angle", "axis_to_object"} <= set(good.drag.used)
     path = write(tmp_path, SOLUTION + WRONG_AXIS_TO_OBJECT, "wrong.py")

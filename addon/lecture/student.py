@@ -36,6 +36,8 @@ ALL_ROWS_UP_TO = picking.FLAT_VOLUMES
 #: how far apart the student's answer and Pickball's may be and still be the same (relative, as the
 #: grader compares: ``exercise.RTOL``)
 RTOL = exercise.RTOL
+#: screen points whose ball vectors a drag keeps (a drag has one per mouse position)
+MAX_POINTS = 100_000
 #: the order the steps are taken in a click and a drag (the first that differs is named)
 PICK_ORDER = ("camera_ray", "camera_to_world", "world_to_object", "ray_sphere", "ray_aabb", "ray_triangle")
 DRAG_ORDER = ("ball_point", "axis_angle", "axis_to_object")
@@ -373,11 +375,18 @@ class DragSteps:
         self.u, self.v, self.n_axis, _ = view_axes(view)
         self.view_rotation = np.asarray(view.view_matrix, dtype=float)[:3, :3]
         self.local_axes = np.asarray(local_axes, dtype=float)
+        self.points = {}  # (x_s, y_s, w, h) -> v, as the student's ball_point gave it
 
     def ball_point(self, x_s, y_s, w, h):
-        self.student._dragged(self.record)
-        return np.asarray(self.student.call(self.record, "ball_point", (float(x_s), float(y_s), float(w), float(h))),
-                          dtype=float)
+        """v for the screen point, each point's asked once (the lecture's drawing of the drag asks
+        again, from a draw callback: the student's code is not run there)."""
+        key = (float(x_s), float(y_s), float(w), float(h))
+        if key not in self.points:
+            self.student._dragged(self.record)
+            if len(self.points) >= MAX_POINTS:
+                self.points.clear()
+            self.points[key] = np.asarray(self.student.call(self.record, "ball_point", key), dtype=float)
+        return self.points[key].copy()
 
     def rotation(self, v_i, v_j, before_camera):
         """(unit camera-space axis, angle) of the turn from v_i to v_j: the student's axis_angle,
