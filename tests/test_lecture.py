@@ -460,7 +460,8 @@ def test_step_buttons(pb):
 
 def draw(panel_class, wm):
     log = []
-    panel_class.draw(SimpleNamespace(layout=Layout(log)), SimpleNamespace(window_manager=wm))
+    panel_class.draw(SimpleNamespace(layout=Layout(log)),
+                     SimpleNamespace(window_manager=wm, preferences=bpy.context.preferences))
     return log
 
 
@@ -476,7 +477,10 @@ def test_the_panels_highlight_the_steps_numbers(pb, scene):
     try:
         wm.pickball_show_lecture = False
         log = draw(lecture.PICKBALL_PT_lecture, wm)
-        assert log == [("prop", "pickball_show_lecture", False, "HIDE_ON")]  # off: the toggle alone
+        student_rows = []
+        pb.operators.student.draw(Layout(student_rows), SimpleNamespace(preferences=bpy.context.preferences))
+        # off: the toggle, and the student file's rows (the tool runs its steps, lecture or not), alone
+        assert log == [("prop", "pickball_show_lecture", False, "HIDE_ON"), *student_rows]
         wm.pickball_show_lecture = True
         for form_on in (True, False):
             setattr(wm, display.CONVENTIONS_PROP, form_on)
