@@ -308,7 +308,8 @@ def test_a_drag_turns_by_the_students_arcball_steps(live, tmp_path):
     ball_point = good.module.ball_point
     good.module.ball_point = lambda *a: calls.append(a) or ball_point(*a)
     theirs, drag = _drag(pb, cube, view, good, points)
-    np.testing.assert_allclose(theirs, own, atol=1e-9)
+    # (matrix_world is float32: the two turns, equal in float64, may round a unit apart there)
+    np.testing.assert_allclose(theirs, own, rtol=0, atol=1e-7)
     # the lecture's drawing of the drag asks for the points' vectors again (in a draw callback):
     # the student's code is not run again there
     asked = len(calls)

@@ -145,6 +145,16 @@ def overlay_module():
     return sys.modules[MODULE + ".operators.overlay"]
 
 
+def hold_pick_markers(seconds=120.0):
+    """The pick markers kept for ``seconds`` instead of the add-on's few (PICK_SECONDS): the
+    checks look at where they are drawn, and under load (the other builds' tests on the same
+    cores) a quad view's click, two redraws and a screenshot took 3.4 s, past the 3 s they stay.
+    Set again before each scenario (disabling and enabling the add-on loads the module anew)."""
+    overlay = sys.modules.get(MODULE + ".operators.overlay")
+    if overlay is not None:
+        overlay.PICK_SECONDS = seconds
+
+
 def overlay_handlers():
     return overlay_module().handlers()
 
@@ -298,6 +308,7 @@ class Driver:
         for name in scenarios:
             self.scenario = name
             self.log(f"scenario {name}")
+            hold_pick_markers()
             yield from getattr(self, name)()
         ok = all(c["ok"] for c in self.checks)
         self.write_report(ok)
