@@ -108,7 +108,11 @@ class PICKBALL_OT_student_load(bpy.types.Operator):
         if not os.path.isfile(path):
             self.report({"ERROR"}, f"No such file: {path}")
             return {"CANCELLED"}
-        module, error = exercise.load_student(path, MODULE_NAME)
+        try:  # (the file's own code runs here: one that never ends, or exits, must not take Blender)
+            with student_steps.time_limit(student_steps.LOAD_SECONDS):
+                module, error = exercise.load_student(path, MODULE_NAME)
+        except (student_steps.StepTookTooLong, SystemExit) as exc:
+            module, error = None, f"{path}: {exc or 'it called sys.exit()'}"
         if module is None:  # nothing changed: the file loaded before (if any) stays
             self.report({"ERROR"}, f"The student file does not load: {error}")
             return {"CANCELLED"}

@@ -4,8 +4,10 @@
 viewport a live UI drew (``views``), the panel naming the step that failed (with its line) or
 that differs first, the lecture's marks drawing the student's ray beside Pickball's, and a drag
 turning by the student's arcball steps; a file that is missing or does not import is reported,
-cancels and changes nothing."""
+cancels and changes nothing; a step that never returns is stopped."""
 
+import sys
+import time
 from types import SimpleNamespace
 
 import bpy
@@ -381,3 +383,35 @@ def test_labels_that_collide_stack_and_never_cover_one_another(pb):
     tiny = (0.0, 0.0, 100.0, 20.0)
     first = place(10.0, 2.0, 90.0, 14.0, 3.0, tiny, [])
     assert first is not None and place(10.0, 2.0, 90.0, 14.0, 3.0, tiny, [first[2]]) is None
+
+
+HANGING_TRIANGLE = '''
+
+def ray_triangle(s, d, a, b, c):
+    while True:
+        pass
+'''
+
+
+def test_a_step_that_never_returns_is_stopped_and_named(live, tmp_path):
+    """A step that never returns costs its click that step (Pickball's used, the panel names it)
+    after ``student.STEP_SECONDS``, instead of hanging Blender; a file whose own code never ends
+    or exits does not load, and the file loaded before stays."""
+    pb, screen, area, region, rv3d = live
+    student, steps = pb.operators.student, pb.addon.lecture.student
+    assert bpy.ops.pickball.student_load(filepath=write(tmp_path, SOLUTION + HANGING_TRIANGLE)) == {"FINISHED"}
+    cube = bpy.data.objects["Cube"]
+    x, y = region_xy(region, rv3d, cube.matrix_world.translation)
+    t0 = time.perf_counter()
+    assert click(screen, area, region, x, y) == {"FINISHED"}
+    took = time.perf_counter() - t0
+    assert [o.name for o in bpy.context.selected_objects] == ["Cube"]  # Pickball's ray_triangle in its place
+    c = student.active().click
+    assert set(c.failures) == {"ray_triangle"} and "took longer than" in c.failures["ray_triangle"], c.failures
+    assert steps.STEP_SECONDS <= took < steps.STEP_SECONDS + 10, took  # stopped once, not once per triangle
+    before = student.active()
+    for name, body in (("hangs.py", "while True:\n    pass\n"), ("exits.py", "import sys\nsys.exit(3)\n")):
+        with pytest.raises(RuntimeError, match="does not load"):
+            bpy.ops.pickball.student_load(filepath=write(tmp_path, SOLUTION + body, name))
+        assert student.active() is before
+    assert "pickball_exercise" not in sys.modules or sys.modules["pickball_exercise"] is before.module

@@ -20,7 +20,10 @@ Pickball's acceleration (the leaf clusters the student's object ray reaches, nea
 most ``MAX_TRIANGLES``), not a step of the lecture.
 """
 
+import contextlib
 import math
+import signal
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,6 +32,38 @@ from .. import arcball, clusters, conventions, picking, rays
 from . import exercise
 
 #: triangles of one object the student's ray_triangle is asked about in a click (nearest first)
+#: seconds one call of a student's step may take in the viewport before it is stopped (and
+#: Pickball's answer used for that click): a step that never returns must not hang Blender
+STEP_SECONDS = 1.0
+#: seconds the file's own top-level code may take when it is loaded
+LOAD_SECONDS = 5.0
+
+
+class StepTookTooLong(BaseException):
+    """Raised inside a student's step that runs past ``STEP_SECONDS`` (by SIGALRM)."""
+
+
+@contextlib.contextmanager
+def time_limit(seconds):
+    """Stop the Python code run inside after ``seconds`` (a timer signal raising
+    ``StepTookTooLong`` between its bytecodes) where that can be done: on the main thread of a
+    system with SIGALRM, the signal's own handler put back after.  A step stuck inside one long C
+    call (a numpy call on a huge array) ends when that call returns."""
+    if not hasattr(signal, "setitimer") or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(_signum, _frame):
+        raise StepTookTooLong(f"took longer than {seconds:g} s (stopped)")
+    old = signal.signal(signal.SIGALRM, stop)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
 MAX_TRIANGLES = 2048
 #: rows up to which every row's volumes are tested (as ``picking.FLAT_VOLUMES``); past it only the
 #: rows whose world boxes the student's ray reaches
@@ -190,7 +225,10 @@ class Student:
         if step in record.failures:
             return exercise.REFERENCE[step](*args)
         try:
-            got = exercise.call_step(self.module, step, *args, fallback=False)
+            with time_limit(STEP_SECONDS):
+                got = exercise.call_step(self.module, step, *args, fallback=False)
+        except StepTookTooLong as exc:
+            got = exercise.StepCall(None, False, f"{step}: {exc}")
         except BaseException as exc:  # (the student's code: even SystemExit costs this click only)
             got = exercise.StepCall(None, False, f"{step}: {exercise.describe_exception(exc, self.path)}")
         if not got.student:

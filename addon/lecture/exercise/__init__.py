@@ -1529,11 +1529,13 @@ def load_student(path, name="pickball_exercise"):
         with open(path, "rb") as f:  # (compiled here: no __pycache__ is written beside the file)
             code = compile(importlib.util.decode_source(f.read()), path, "exec")
         exec(code, module.__dict__)
-    except Exception as exc:  # (the student's code: whatever it raises is the reason)
+    except BaseException as exc:  # (the student's code: whatever it raises is the reason)
         if old is None:
             sys.modules.pop(name, None)
         else:
             sys.modules[name] = old
+        if not isinstance(exc, Exception):  # (SystemExit, a time limit, Ctrl-C: the caller's to say)
+            raise
         message, line = import_failure(exc, path)
         return None, f"{path}{f', line {line}' if line else ''}: {message}"
     return module, None
