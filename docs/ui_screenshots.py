@@ -6,7 +6,7 @@ those); run by hand when the UI changes:
     python3 scripts/demo.py --out /tmp/pickball-demo --no-figures
     user=$(mktemp -d) && bash scripts/build.sh
     scripts/chroot.sh env BLENDER_USER_RESOURCES=$user blender --command extension install-file \\
-        -r user_default -e dist/pickball-0.2.0.zip
+        -r user_default -e dist/pickball-0.3.0.zip
     BLENDER_USER_RESOURCES=$user scripts/xvfb_blender.sh /tmp/pickball-demo/demo.blend \\
         --python docs/ui_screenshots.py -- /tmp/pickball-demo/demo.json /tmp/pickball-shots
 
