@@ -16,93 +16,8 @@ import pytest
 from mathutils import Vector
 
 from standins import Layout
+from students import SOLUTION
 from views import live_views, open_live_view, view_in
-
-#: A correct solution in the slides' conventions (the textbook way, as a student writes it).
-SOLUTION = '''
-import math
-
-import numpy as np
-
-
-def camera_ray(x_s, y_s, w, h, n, m11, m22):
-    start = np.array([n / m11 * (2 * x_s / w - 1), n / m22 * (1 - 2 * y_s / h), n])
-    return start, start / n
-
-
-def camera_to_world(start_c, direction_c, u, v, n_axis, eye):
-    m = np.array([[*u, 0.0], [*v, 0.0], [*n_axis, 0.0], [*eye, 1.0]])
-    return (np.append(start_c, 1.0) @ m)[:3], (np.append(direction_c, 0.0) @ m)[:3]
-
-
-def world_to_object(start_w, direction_w, world):
-    inv = np.linalg.inv(world)
-    return (np.append(start_w, 1.0) @ inv)[:3], (np.append(direction_w, 0.0) @ inv)[:3]
-
-
-def ray_sphere(s, d, centre, radius):
-    oc = s - centre
-    a, b, c = d @ d, 2 * (d @ oc), oc @ oc - radius * radius
-    disc = b * b - 4 * a * c
-    if disc < 0:
-        return None
-    r = math.sqrt(disc)
-    for t in sorted(((-b - r) / (2 * a), (-b + r) / (2 * a))):
-        if t >= 0:
-            return t
-    return None
-
-
-def ray_aabb(s, d, box_min, box_max):
-    enter, leave = -math.inf, math.inf
-    for k in range(3):
-        if d[k] == 0:
-            if not box_min[k] <= s[k] <= box_max[k]:
-                return None
-            continue
-        t0, t1 = (box_min[k] - s[k]) / d[k], (box_max[k] - s[k]) / d[k]
-        enter, leave = max(enter, min(t0, t1)), min(leave, max(t0, t1))
-    if enter > leave or leave < 0:
-        return None
-    return max(enter, 0.0)
-
-
-def det(x, y, z):
-    return float(np.dot(x, np.cross(y, z)))
-
-
-def ray_triangle(s, d, a, b, c):
-    A, B, S = c - a, c - b, c - s
-    den = det(d, A, B)
-    if abs(den) <= 1e-12 * np.linalg.norm(d) * np.linalg.norm(A) * np.linalg.norm(B):
-        return None
-    t, u, v = det(S, A, B) / den, det(d, S, B) / den, det(d, A, S) / den
-    if t < 0 or u < 0 or v < 0 or u + v > 1:
-        return None
-    return t, u, v, 1 - u - v
-
-
-def ball_point(x_s, y_s, w, h):
-    qx, qy = 2 * x_s / w - 1, 1 - 2 * y_s / h
-    r2 = qx * qx + qy * qy
-    if r2 > 1:
-        r = math.sqrt(r2)
-        return np.array([qx / r, qy / r, 0.0])
-    return np.array([qx, qy, math.sqrt(1 - r2)])
-
-
-def axis_angle(v0, v1):
-    axis = np.cross(v0, v1)
-    length = np.linalg.norm(axis)
-    dot = min(1.0, max(-1.0, float(np.dot(v0, v1))))
-    return (axis / length if length > 0 else np.zeros(3)), math.acos(dot)
-
-
-def axis_to_object(axis_ball, u, v, n_axis, rotation):
-    world = axis_ball[0] * u + axis_ball[1] * v - axis_ball[2] * n_axis
-    a = world @ np.linalg.inv(rotation)
-    return a / np.linalg.norm(a)
-'''
 
 #: One wrong step: y not flipped (the slide's misprint taken as it is).
 WRONG_CAMERA_RAY = '''
@@ -162,7 +77,7 @@ def test_a_wrong_step_picks_with_the_students_steps_and_is_named(live, tmp_path)
     path = write(tmp_path, SOLUTION + WRONG_CAMERA_RAY)
     assert bpy.ops.pickball.student_load(filepath=path) == {"FINISHED"}
     loaded = student.active()
-    assert loaded is not None and loaded.path == path and len(loaded.steps) == 9  # (no pick: not needed here)
+    assert loaded is not None and loaded.path == path and len(loaded.steps) == 10  # (every step: pick too)
     cube = bpy.data.objects["Cube"]
     x, y = region_xy(region, rv3d, cube.matrix_world.translation)
     # the student's ray goes through the point mirrored about the region's middle row: what
@@ -253,7 +168,7 @@ def test_a_missing_or_broken_file_is_reported_cancels_and_changes_nothing(live, 
                      bpy.context)
     assert ("prop", "student_file", False, None) in log
     assert {"pickball.student_load", "pickball.student_clear"} <= {e[1] for e in log if e[0] == "op"}
-    assert any(e[0] == "label" and e[1].startswith("Running pickball_exercise.py: 9 of 10 steps") for e in log), log
+    assert any(e[0] == "label" and e[1].startswith("Running pickball_exercise.py: 10 of 10 steps") for e in log), log
     assert bpy.ops.pickball.student_clear() == {"FINISHED"} and student.active() is None
 
 
