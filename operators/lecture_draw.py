@@ -207,6 +207,25 @@ def visible_part(region, regions, overlap=True):
     return x0, y0, x1, y1
 
 
+#: regions that float over a corner of the viewport (Adjust Last Operation's panel): labels keep
+#: off their boxes, as off one another's
+FLOATING = ("HUD",)
+
+
+def covering_boxes(region, regions):
+    """The boxes (region pixels: x0, y0, x1, y1) of the floating panels (``FLOATING``) shown over
+    ``region``: labels are not drawn under them."""
+    boxes = []
+    for r in regions:
+        if r.type not in FLOATING or r.width <= 1 or r.height <= 1:
+            continue
+        box = (float(r.x - region.x), float(r.y - region.y), float(r.x + r.width - region.x),
+               float(r.y + r.height - region.y))
+        if box[0] < region.width and box[2] > 0 and box[1] < region.height and box[3] > 0:
+            boxes.append(box)
+    return boxes
+
+
 def place_label(x, y, w, h, pad, rect, placed):
     """Where a label of text w × h (its start at x, y; ``pad`` around it) goes: the first place,
     a line at a time down and up (``LABEL_MOVES``), then beside its point on the other side, that
@@ -272,7 +291,8 @@ def _draw_2d():
         if m.screen and m.kind in (lecture_marks.LINES, lecture_marks.STRIP) and len(m.points) > 1:
             _lines(pixels(m), m.kind, m.colour, m.width, size)
             record["parts"].add((m.step, m.part, m.obj))
-    placed = []  # the boxes labels keep off: the dots', then each label's
+    # the boxes labels keep off: floating panels', the dots', then each label's
+    placed = covering_boxes(region, area.regions) if area is not None else []
     for m in marks:
         if m.kind == lecture_marks.DOTS:
             xy = pixels(m)

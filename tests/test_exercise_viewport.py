@@ -274,6 +274,14 @@ def test_labels_keep_out_of_an_overlapping_sidebar_and_toolbar(pb):
     left, right = R(type="WINDOW", x=0, y=300, width=500, height=300), R(type="WINDOW", x=500, y=300, width=500,
                                                                           height=300)
     assert part(left, [tools, ui]) == (40, 0, 500, 300) and part(right, [tools, ui]) == (0, 0, 260, 300)
+    # Adjust Last Operation's panel floats over a corner: labels keep off its box, hidden it takes none
+    hud = R(type="HUD", x=10, y=10, width=250, height=180)
+    boxes = pb.operators.lecture_draw.covering_boxes(region, [region, tools, ui, hud])
+    assert boxes == [(10.0, 10.0, 260.0, 190.0)]
+    assert pb.operators.lecture_draw.covering_boxes(right, [hud]) == []  # (another quadrant's corner)
+    assert pb.operators.lecture_draw.covering_boxes(region, [R(type="HUD", x=10, y=10, width=1, height=1)]) == []
+    got = pb.operators.lecture_draw.place_label(100.0, 100.0, 120.0, 14.0, 3.0, (40, 0, 760, 600), boxes)
+    assert got is not None and not overlaps(got[2], boxes[0])
     # a label at the sidebar's edge moves in, whole
     x, y, box = pb.operators.lecture_draw.place_label(700.0, 100.0, 150.0, 14.0, 3.0, (40, 0, 760, 600), [])
     assert box[2] <= 760 and box[0] >= 40 and y == 100.0
