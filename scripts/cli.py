@@ -339,6 +339,22 @@ def _end_by_signal(signum, frame):
     os._exit(128 + signum)  # (only if the signal did not end the process)
 
 
+def quiet_exit():
+    """What Blender prints as it shuts down ("Not freed memory blocks" from Blender as a module,
+    "Blender quit") says nothing to the user of a script that has finished: send it nowhere.  Only
+    in the background (in Blender's UI the script's output is not the terminal's), and only once
+    bpy is there."""
+    bpy = sys.modules.get("bpy")
+    if bpy is None or not bpy.app.background:
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.dup2(null, 2)
+    os.close(null)
+
+
 def end_quietly():
     """From now on SIGTERM, SIGHUP and SIGINT end the process quietly (``_end_by_signal``): in
     the middle of a pick map or a drag as in a write.  Only in Python's main thread (where

@@ -356,23 +356,8 @@ def main():
         code = run(args)
     except cli.UsageError as exc:
         cli.fail(str(exc))
-    quiet_exit()
+    cli.quiet_exit()
     return code
-
-
-def quiet_exit():
-    """What Blender prints as it shuts down ("Not freed memory blocks" from Blender as a module,
-    "Blender quit") says nothing to the user of a demo that has finished: send it nowhere.  Only
-    in the background (in Blender's UI the script's output is not the terminal's)."""
-    import bpy
-    if not bpy.app.background:
-        return
-    sys.stdout.flush()
-    sys.stderr.flush()
-    null = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(null, 1)
-    os.dup2(null, 2)
-    os.close(null)
 
 
 if __name__ == "__main__":

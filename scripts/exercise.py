@@ -316,22 +316,8 @@ def main():
         check(args, out)
     except cli.UsageError as exc:
         cli.fail(str(exc))
-    quiet_exit()
+    cli.quiet_exit()
     return 0
-
-
-def quiet_exit():
-    """What Blender prints as it shuts down says nothing to a grader's user: send it nowhere (in
-    the background only)."""
-    bpy = sys.modules.get("bpy")
-    if bpy is None or not bpy.app.background:
-        return
-    sys.stdout.flush()
-    sys.stderr.flush()
-    null = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(null, 1)
-    os.dup2(null, 2)
-    os.close(null)
 
 
 if __name__ == "__main__":
