@@ -339,6 +339,37 @@ def _end_by_signal(signum, frame):
     os._exit(128 + signum)  # (only if the signal did not end the process)
 
 
+def ensure_bpy(prog, script, argv, flag, needs="bpy"):
+    """Run ``script`` where ``needs`` (a module: bpy, or numpy) imports: in this Python if it has
+    it (what bpy prints as it starts is held back: 5.x logs "Using config from OCIO" on stdout
+    when $OCIO is set), else set up Blender as a Python module, bpy 4.2 LTS, with ``scripts/setup.sh
+    --module`` (idempotent) and run ``script`` again there with ``argv``, one line on stderr
+    saying so.  ``flag``: the environment variable that marks the second run, where a missing
+    module is a failure, not another set-up."""
+    try:
+        with captured_output():
+            importlib.import_module(needs)
+        return
+    except ImportError:
+        pass
+    cache = Path(os.environ.get("PICKBALL_CACHE")
+                 or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "pickball")
+    python = cache / "venv-4.2" / "bin" / "python"  # 4.2 LTS: a .blend it saves opens in every supported Blender
+    if os.environ.get(flag) == "1":
+        fail(f"{python} has no {needs} even after scripts/setup.sh --module", status=1)
+    what = "Blender" if needs == "bpy" else needs
+    sys.stderr.write(f"{prog}: no {what} in this Python ({sys.executable}): setting up Blender as a "
+                     f"Python module (bpy 4.2 LTS) in {python.parent.parent} with scripts/setup.sh --module, "
+                     "then running there\n")
+    sys.stderr.flush()
+    setup = subprocess.run(["bash", str(ROOT / "scripts" / "setup.sh"), "--module"], stdout=sys.stderr)
+    if setup.returncode:
+        fail(f"scripts/setup.sh --module failed (exit {setup.returncode})", status=1)
+    os.environ[flag] = "1"
+    os.environ["PICKBALL_CACHE"] = str(cache)
+    os.execv(str(python), [str(python), str(Path(script).resolve()), *argv])
+
+
 def quiet_exit():
     """What Blender prints as it shuts down ("Not freed memory blocks" from Blender as a module,
     "Blender quit") says nothing to the user of a script that has finished: send it nowhere.  Only

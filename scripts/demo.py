@@ -25,9 +25,7 @@ Blender.  Stdout carries the report only; Blender's own messages and progress go
 import argparse
 import json
 import math
-import os
 import runpy
-import subprocess
 import sys
 from pathlib import Path
 
@@ -66,34 +64,6 @@ def parser():
                    help="the report's numbers in the slides' form, Blender's, or both (default)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     return p
-
-
-def ensure_bpy(argv):
-    """Run under Blender: in this Python if it has bpy, else set up bpy 4.2 LTS and run there.
-    What bpy prints as it starts (5.x logs "Using config from OCIO" on stdout when $OCIO is set)
-    is held back, as the other scripts hold back Blender's messages while they set up: stdout is
-    the report's alone, and a bad input is one line."""
-    try:
-        with cli.captured_output():
-            import bpy  # noqa: F401 -- imported only to learn whether this Python has Blender
-        return
-    except ImportError:
-        pass
-    cache = Path(os.environ.get("PICKBALL_CACHE")
-                 or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "pickball")
-    python = cache / "venv-4.2" / "bin" / "python"  # 4.2 LTS: its demo.blend opens in every supported Blender
-    if os.environ.get("PICKBALL_DEMO_SETUP") == "1":
-        cli.fail(f"{python} has no bpy even after scripts/setup.sh --module", status=1)
-    sys.stderr.write(f"demo.py: no Blender in this Python ({sys.executable}): setting up Blender as a "
-                     f"Python module (bpy 4.2 LTS) in {python.parent.parent} with scripts/setup.sh --module, "
-                     "then running there\n")
-    sys.stderr.flush()
-    setup = subprocess.run(["bash", str(HERE / "setup.sh"), "--module"], stdout=sys.stderr)
-    if setup.returncode:
-        cli.fail(f"scripts/setup.sh --module failed (exit {setup.returncode})", status=1)
-    os.environ["PICKBALL_DEMO_SETUP"] = "1"
-    os.environ["PICKBALL_CACHE"] = str(cache)
-    os.execv(str(python), [str(python), str(Path(__file__).resolve()), *argv])
 
 
 def look_at(location, target):
@@ -351,7 +321,7 @@ def main():
         args = parse(argv)
     except cli.UsageError as exc:
         cli.fail(str(exc))
-    ensure_bpy(argv)
+    cli.ensure_bpy("demo.py", __file__, argv, "PICKBALL_DEMO_SETUP")
     try:
         code = run(args)
     except cli.UsageError as exc:

@@ -89,36 +89,6 @@ def parse(argv):
     return args
 
 
-def ensure_bpy(argv, needs_bpy=True):
-    """Run where there is Blender (``check``) or at least numpy (``new``): in this Python if it has
-    them, else set up bpy 4.2 LTS (``scripts/setup.sh --module``) and run there, as demo.py does."""
-    try:
-        with cli.captured_output():
-            if needs_bpy:
-                import bpy  # noqa: F401 -- imported only to learn whether this Python has Blender
-            else:
-                import numpy  # noqa: F401 -- the same, for numpy
-        return
-    except ImportError:
-        pass
-    cache = Path(os.environ.get("PICKBALL_CACHE")
-                 or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "pickball")
-    python = cache / "venv-4.2" / "bin" / "python"
-    if os.environ.get("PICKBALL_EXERCISE_SETUP") == "1":
-        cli.fail(f"{python} has no bpy even after scripts/setup.sh --module", status=1)
-    what = "Blender" if needs_bpy else "numpy"
-    sys.stderr.write(f"exercise.py: no {what} in this Python ({sys.executable}): setting up Blender as a "
-                     f"Python module (bpy 4.2 LTS) in {python.parent.parent} with scripts/setup.sh --module, "
-                     "then running there\n")
-    sys.stderr.flush()
-    setup = subprocess.run(["bash", str(HERE / "setup.sh"), "--module"], stdout=sys.stderr)  # (idempotent)
-    if setup.returncode:
-        cli.fail(f"scripts/setup.sh --module failed (exit {setup.returncode})", status=1)
-    os.environ["PICKBALL_EXERCISE_SETUP"] = "1"
-    os.environ["PICKBALL_CACHE"] = str(cache)
-    os.execv(str(python), [str(python), str(Path(__file__).resolve()), *argv])
-
-
 def exercise_module():
     """The pure exercise package, without Blender (``new`` needs nothing more)."""
     import importlib
@@ -307,7 +277,8 @@ def main():
         args = parse(argv)
     except cli.UsageError as exc:
         cli.fail(str(exc))
-    ensure_bpy(argv, needs_bpy=args.command == "check")
+    cli.ensure_bpy("exercise.py", __file__, argv, "PICKBALL_EXERCISE_SETUP",
+                   needs="bpy" if args.command == "check" else "numpy")
     try:
         if args.command == "new":
             new(args)
