@@ -6,6 +6,7 @@ under a blender binary."""
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -27,6 +28,27 @@ def command(script, args, blend=None):
         cmd += [str(blend)] if blend is not None else []
         return cmd + ["--python", str(path), "--", *map(str, args)]
     return [sys.executable, str(path)] + (["--blend", str(blend)] if blend is not None else []) + list(map(str, args))
+
+
+def plain_python():
+    """(a Python without bpy, its environment) for running a script as the README's command runs
+    it on a fresh machine: the script sets up bpy 4.2 itself with ``scripts/setup.sh --module``
+    (here with that venv made already by test.sh: nothing to install).  Skips on a binary build
+    (inside the Debian root there is no host venv) and where every Python has bpy."""
+    import pytest  # (only the tests that call this skip)
+
+    if BINARY:
+        pytest.skip("runs on the bpy builds: it needs the host's bpy 4.2 venv")
+    cache = Path(os.environ.get("PICKBALL_CACHE") or Path.home() / ".cache" / "pickball")
+    if not list((cache / "venv-4.2").glob(".stamp-*")):  # scripts/setup.sh, run by test.sh, makes it
+        pytest.fail(f"no bpy 4.2 venv set up in {cache}: run scripts/setup.sh --module")
+    plain = next((p for p in ("/usr/bin/python3", shutil.which("python3") or "")
+                  if p and subprocess.run([p, "-c", "import bpy"], capture_output=True).returncode != 0), None)
+    if plain is None:
+        pytest.skip("no Python without bpy here")
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRTUAL_ENV", "PYTHON"))}
+    env["PICKBALL_CACHE"] = str(cache)
+    return plain, env
 
 
 def python():

@@ -18,6 +18,8 @@ import numpy as np
 import pytest
 from mathutils import Matrix, Vector
 
+import commands
+
 REPO = Path(__file__).resolve().parent.parent
 DEMO = REPO / "scripts" / "demo.py"
 BINARY = bool(bpy.app.binary_path) and not getattr(bpy.app, "is_module", False) \
@@ -472,17 +474,7 @@ def test_arcball_figure_draws_ball_and_drag(figures, demo, pb):
 def test_demo_sets_up_blender_from_a_plain_python(tmp_path, pb):
     """The README's main command on a Python without bpy: scripts/setup.sh --module (here with
     its venv made already: nothing to install), then the demo re-runs under that venv."""
-    if BINARY:  # (the bpy builds run it: inside the Debian root there is no host venv)
-        pytest.skip("runs on the bpy builds: it needs the host's bpy 4.2 venv")
-    cache = Path(os.environ.get("PICKBALL_CACHE") or Path.home() / ".cache" / "pickball")
-    if not list((cache / "venv-4.2").glob(".stamp-*")):  # scripts/setup.sh, run by test.sh, makes it
-        pytest.fail(f"no bpy 4.2 venv set up in {cache}: run scripts/setup.sh --module")
-    plain = next((p for p in ("/usr/bin/python3", shutil.which("python3") or "")
-                  if p and subprocess.run([p, "-c", "import bpy"], capture_output=True).returncode != 0), None)
-    if plain is None:
-        pytest.skip("no Python without bpy here")
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRTUAL_ENV", "PYTHON"))}
-    env["PICKBALL_CACHE"] = str(cache)
+    plain, env = commands.plain_python()
     p = run_demo(tmp_path / "out", "--no-figures", python=plain, env=env)
     assert p.returncode == 0, p.stderr[-3000:]
     notes = [line for line in p.stderr.splitlines() if line.startswith("demo.py: no Blender")]

@@ -10,8 +10,6 @@ answers are checked against Blender's (``Scene.ray_cast``, ``intersect_ray_tri``
 
 import ast
 import json
-import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -613,17 +611,7 @@ def test_boundaries_accept_either_answer(ex):
 def test_check_sets_up_blender_from_a_plain_python(tmp_path, pb):
     """The README's command on a Python without bpy: scripts/setup.sh --module (its venv made
     already: nothing to install), then check re-runs under that venv and grades as before."""
-    if commands.BINARY:  # (the bpy builds run it: inside the Debian root there is no host venv)
-        pytest.skip("runs on the bpy builds: it needs the host's bpy 4.2 venv")
-    cache = Path(os.environ.get("PICKBALL_CACHE") or Path.home() / ".cache" / "pickball")
-    if not list((cache / "venv-4.2").glob(".stamp-*")):  # scripts/setup.sh, run by test.sh, makes it
-        pytest.fail(f"no bpy 4.2 venv set up in {cache}: run scripts/setup.sh --module")
-    plain = next((p for p in ("/usr/bin/python3", shutil.which("python3") or "")
-                  if p and subprocess.run([p, "-c", "import bpy"], capture_output=True).returncode != 0), None)
-    if plain is None:
-        pytest.skip("no Python without bpy here")
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRTUAL_ENV", "PYTHON"))}
-    env["PICKBALL_CACHE"] = str(cache)
+    plain, env = commands.plain_python()
     student = write(tmp_path, "pickball_exercise.py", SOLUTION)
     p = subprocess.run([plain, str(commands.REPO / "scripts" / PROG), "check", str(student), "--step", "ball_point"],
                        capture_output=True, text=True, env=env, timeout=600)
