@@ -3,12 +3,16 @@
 Blender as a Python module, ``blender --background [SCENE.blend] --python scripts/X.py -- ...``
 under a blender binary."""
 
+import atexit
 import json
+import locale
 import os
 import re
 import shutil
+import socket
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import bpy
@@ -57,13 +61,106 @@ def python():
     return "python3" if BINARY else sys.executable
 
 
-def run(script, args, blend=None, timeout=300, env=None, preexec_fn=None, cmd=None, cwd=None):
+#: Environment variables a Blender reads as it starts (its folders, its temporary folder, Python's,
+#: the loader's, colour management, threads): a run that sets one of them to another value than the
+#: script server started with gets a fresh process.
+START_VARIABLES = ("BLENDER_", "TMPDIR", "TEMP", "TMP", "PYTHON", "LD_", "OCIO", "HOME", "XDG_",
+                   "TBB_", "OMP_", "MALLOC_")
+
+
+def run(script, args, blend=None, timeout=300, env=None, preexec_fn=None, cmd=None, cwd=None, fresh=False):
     """Run ``scripts/<script>`` with ``args`` (``command``; or ``cmd`` as given), with ``env``'s
-    variables added to this process's, in ``cwd``; returns (returncode, stdout, stderr)."""
+    variables added to this process's, in ``cwd``; returns (returncode, stdout, stderr).
+
+    The run is a child forked from one Blender started once (tests/script_server.py: the same
+    script, arguments, environment and files, without paying for Blender's start each time),
+    unless it needs a process of its own: ``fresh`` (the test checks what Blender does as it
+    starts or ends), ``cmd`` or ``preexec_fn`` given, a variable of ``START_VARIABLES`` changed,
+    or PICKBALL_FRESH=1 set.  A .blend given to a blender binary the child opens as blender
+    opens it (``wm.open_mainfile``); one that does not open runs again in a fresh process, which
+    shows how blender itself refuses it."""
+    given = cmd is not None
     cmd = command(script, args, blend) if cmd is None else cmd
+    full_env = None if env is None else {**os.environ, **env}
+    if not (fresh or given or preexec_fn is not None or os.environ.get("PICKBALL_FRESH") == "1"):
+        server = ScriptServer.get()
+        if server.can_run(full_env or os.environ):
+            result = server.run(cmd, full_env or dict(os.environ), cwd or os.getcwd(), timeout,
+                                blend if BINARY else None)
+            if result[0] != ScriptServer.CANNOT_LOAD:
+                return result
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd,
-                       env=None if env is None else {**os.environ, **env}, preexec_fn=preexec_fn)
+                       env=full_env, preexec_fn=preexec_fn)
     return p.returncode, p.stdout, p.stderr
+
+
+class ScriptServer:
+    """tests/script_server.py, started at the first run that can use it and ended with this
+    process: ``run`` sends it a run and reads back the exit status and the two outputs."""
+
+    _one = None
+    CANNOT_LOAD = 75  # script_server.CANNOT_LOAD: the .blend did not open
+
+    @classmethod
+    def get(cls):
+        if cls._one is None or cls._one.proc.poll() is not None:
+            cls._one = cls()
+        return cls._one
+
+    def __init__(self):
+        path = REPO / "tests" / "script_server.py"
+        ours, theirs = socket.socketpair()
+        if BINARY:
+            cmd = [bpy.app.binary_path, "--background", "--factory-startup", "--python", str(path),
+                   "--", str(theirs.fileno())]
+        else:
+            cmd = [sys.executable, str(path), str(theirs.fileno())]
+        self.env = dict(os.environ)
+        self.proc = subprocess.Popen(cmd, pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        theirs.close()
+        self.sock = ours
+        self.replies = ours.makefile("r", encoding="utf-8")
+        self.folder = tempfile.mkdtemp(prefix="pickball-runs-")
+        atexit.register(self.close)
+
+    def can_run(self, env):
+        names = {k for k in (*env, *self.env) if k.startswith(START_VARIABLES)}
+        return all(env.get(k) == self.env.get(k) for k in names)
+
+    def run(self, cmd, env, cwd, timeout, blend=None):
+        out, err = (os.path.join(self.folder, name) for name in ("stdout", "stderr"))
+        for name in (out, err):
+            open(name, "w").close()
+        argv = cmd if BINARY else cmd[1:]
+        script = cmd[cmd.index("--python") + 1] if BINARY else cmd[1]
+        request = {"script": script, "argv": argv, "env": env, "cwd": str(cwd), "timeout": timeout,
+                   "stdout": out, "stderr": err, "blend": None if blend is None else str(blend)}
+        self.sock.sendall((json.dumps(request) + "\n").encode())
+        reply = self.replies.readline()
+        if not reply:
+            raise RuntimeError("tests/script_server.py ended (see PICKBALL_FRESH=1 to run without it)")
+        status = json.loads(reply)["status"]
+        stdout, stderr = (text_of(name) for name in (out, err))
+        if status is None:
+            raise subprocess.TimeoutExpired(cmd, timeout, stdout, stderr)
+        return status, stdout, stderr
+
+    def close(self):
+        self.replies.close()
+        self.sock.close()
+        try:
+            self.proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def text_of(path):
+    """A file's bytes as ``subprocess.run(text=True)`` gives a process's output: decoded in the
+    locale's encoding, every newline ``\\n``."""
+    data = Path(path).read_bytes().decode(locale.getpreferredencoding(False))
+    return data.replace("\r\n", "\n").replace("\r", "\n")
 
 
 def strict_json(line):

@@ -316,12 +316,14 @@ def ray_triangle(s, d, a, b, c):
 '''
 
 
-def test_a_step_that_never_returns_is_stopped_and_named(live, tmp_path):
+def test_a_step_that_never_returns_is_stopped_and_named(live, tmp_path, monkeypatch):
     """A step that never returns costs its click that step (Pickball's used, the panel names it)
     after ``student.STEP_SECONDS``, instead of hanging Blender; a file whose own code never ends
+    (stopped after ``LOAD_SECONDS``, here 1 s instead of 5: the limit, not its length, is tested)
     or exits does not load, and the file loaded before stays."""
     pb, screen, area, region, rv3d = live
     student, steps = pb.operators.student, pb.addon.lecture.student
+    monkeypatch.setattr(steps, "LOAD_SECONDS", 1.0)
     assert bpy.ops.pickball.student_load(filepath=write(tmp_path, SOLUTION + HANGING_TRIANGLE)) == {"FINISHED"}
     cube = bpy.data.objects["Cube"]
     x, y = region_xy(region, rv3d, cube.matrix_world.translation)
@@ -334,7 +336,11 @@ def test_a_step_that_never_returns_is_stopped_and_named(live, tmp_path):
     assert steps.STEP_SECONDS <= took < steps.STEP_SECONDS + 10, took  # stopped once, not once per triangle
     before = student.active()
     for name, body in (("hangs.py", "while True:\n    pass\n"), ("exits.py", "import sys\nsys.exit(3)\n")):
+        t0 = time.perf_counter()
         with pytest.raises(RuntimeError, match="does not load"):
             bpy.ops.pickball.student_load(filepath=write(tmp_path, SOLUTION + body, name))
+        took = time.perf_counter() - t0
         assert student.active() is before
+        if name == "hangs.py":
+            assert steps.LOAD_SECONDS <= took < steps.LOAD_SECONDS + 10, took
     assert "pickball_exercise" not in sys.modules or sys.modules["pickball_exercise"] is before.module

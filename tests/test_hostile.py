@@ -666,12 +666,13 @@ def test_property_meshes_from_1e_minus_30_to_1e30(pb, exponent, scaled, distance
 
 def test_successful_runs_are_quiet(pb, scene_blend, tmp_path):
     """Pixels far outside the image, rays along the axes, every mode, a pick map: stderr has
-    nothing of numpy's (no RuntimeWarning)."""
+    nothing of numpy's (no RuntimeWarning), nor of Blender's as it starts and ends."""
     args = ["--pixel", "-1e6", "1e6", "--pixel", "0", "0", "--ray", "0", "0", "0", "0", "0", "1",
             "--ray", "5", "5", "5", "-1", "0", "0", "--ray", "1e140", "0", "0", "-1", "1e-300", "0"]
     for mode in ("exact", "sphere", "box"):
         code, out, err = commands.run("pick.py", args + ["--mode", mode, "--pick-map", str(tmp_path / f"{mode}.npz"),
-                                                         "--resolution", "48", "27"], scene_blend)
+                                                         "--resolution", "48", "27"], scene_blend,
+                                      fresh=True)  # (Blender's start and exit in it: a process of its own)
         assert code == 0, err
         assert "Warning" not in err and "warn" not in err.lower(), err
         assert len(commands.lines(out)) == 6

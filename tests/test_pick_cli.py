@@ -179,3 +179,37 @@ def test_pick_map_and_timing(pb, blend, tmp_path):
         else:
             assert m["object"][row, col] == -1 and np.isinf(m["depth"][row, col])
     assert (m["object"] >= 0).sum() > 20
+
+
+def test_a_forked_run_answers_as_a_process_of_its_own(pb, blend, tmp_path):
+    """commands.run forks most runs from one Blender (tests/script_server.py): a forked run and a
+    process of its own give the same exit status, the same JSON lines (but the time a map took),
+    the same map to the byte and the same lines of ours on stderr, for answers, a pick map, a
+    refusal, a failure after the work, and a .blend that does not open (which the fork hands to a
+    process of its own)."""
+    bad = tmp_path / "bad.blend"
+    bad.write_bytes(b"BLENDER-v999" + bytes(64))
+    taken = tmp_path / "taken"
+    taken.mkdir()
+    cases = [(["--pixel", "80", "45", "--ray", "0", "-10", "0", "0.1", "1", "0", "--mode", "sphere"], blend),
+             (["--pick-map", "MAP", "--resolution", "16", "9"], blend),
+             (["--camera", "NotACamera", "--pixel", "1", "1"], blend),
+             (["--pick-map", str(taken), "--resolution", "16", "9"], blend),
+             (["--pixel", "1", "1"], bad)]
+    codes = []
+    for args, scene in cases:
+        results = []
+        for fresh in (False, True):
+            out = tmp_path / f"map-{fresh}.npz"
+            code, stdout, stderr = commands.run("pick.py", [str(out) if a == "MAP" else a for a in args],
+                                                scene, fresh=fresh)
+            if scene == bad:  # (a binary's own refusal, on stdout: text, not JSON)
+                answers = stdout
+            else:
+                answers = [{k: v for k, v in a.items() if k != "seconds"} | ({"pick_map": "MAP"} if "pick_map" in a else {})
+                           for a in commands.lines(stdout)]
+            written = {k: v.tobytes() for k, v in np.load(out).items()} if out.exists() else None
+            results.append((code, answers, written, commands.error_lines(stderr, "pick.py")))
+        assert results[0] == results[1], (args, results)
+        codes.append(results[0][0])
+    assert codes[:2] == [0, 0] and codes[2] == 2 and 0 not in codes[3:], codes  # the cases are what they say
