@@ -206,7 +206,7 @@ def test_a_forked_run_answers_as_a_process_of_its_own(pb, blend, tmp_path):
             if scene == bad:  # (a binary's own refusal, on stdout: text, not JSON)
                 answers = stdout
             else:
-                answers = [{k: v for k, v in a.items() if k != "seconds"} | ({"pick_map": "MAP"} if "pick_map" in a else {})
+                answers = [{k: "MAP" if k == "pick_map" else v for k, v in a.items() if k != "seconds"}
                            for a in commands.lines(stdout)]
             written = {k: v.tobytes() for k, v in np.load(out).items()} if out.exists() else None
             results.append((code, answers, written, commands.error_lines(stderr, "pick.py")))
