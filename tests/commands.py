@@ -13,6 +13,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 import bpy
@@ -67,6 +68,11 @@ def python():
 START_VARIABLES = ("BLENDER_", "TMPDIR", "TEMP", "TMP", "PYTHON", "LD_", "OCIO", "HOME", "XDG_",
                    "TBB_", "OMP_", "MALLOC_")
 
+#: Seconds a forked run may take before it is taken for a child stuck in the fork (a lock another
+#: thread of the server held as it forked) and run again in a process of its own, with the run's
+#: whole timeout; a warning names it.  The tests' script runs take a few seconds.
+FORK_DEADLINE = 60
+
 
 def run(script, args, blend=None, timeout=300, env=None, preexec_fn=None, cmd=None, cwd=None, fresh=False):
     """Run ``scripts/<script>`` with ``args`` (``command``; or ``cmd`` as given), with ``env``'s
@@ -78,16 +84,21 @@ def run(script, args, blend=None, timeout=300, env=None, preexec_fn=None, cmd=No
     starts or ends), ``cmd`` or ``preexec_fn`` given, a variable of ``START_VARIABLES`` changed,
     or PICKBALL_FRESH=1 set.  A .blend given to a blender binary the child opens as blender
     opens it (``wm.open_mainfile``); one that does not open runs again in a fresh process, which
-    shows how blender itself refuses it."""
+    shows how blender itself refuses it.  So does a forked run that has not ended after
+    ``FORK_DEADLINE`` seconds (with a warning): a fresh process then shows whether the script
+    itself hangs."""
     given = cmd is not None
     cmd = command(script, args, blend) if cmd is None else cmd
     full_env = None if env is None else {**os.environ, **env}
     if not (fresh or given or preexec_fn is not None or os.environ.get("PICKBALL_FRESH") == "1"):
         server = ScriptServer.get()
         if server.can_run(full_env or os.environ):
-            result = server.run(cmd, full_env or dict(os.environ), cwd or os.getcwd(), timeout,
-                                blend if BINARY else None)
-            if result[0] != ScriptServer.CANNOT_LOAD:
+            result = server.run(cmd, full_env or dict(os.environ), cwd or os.getcwd(),
+                                min(timeout, FORK_DEADLINE), blend if BINARY else None)
+            if result is None:
+                warnings.warn(f"a forked run of {script} had not ended after {min(timeout, FORK_DEADLINE)} s: "
+                              "run again in a process of its own", RuntimeWarning, stacklevel=2)
+            elif result[0] != ScriptServer.CANNOT_LOAD:
                 return result
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd,
                        env=full_env, preexec_fn=preexec_fn)
@@ -96,7 +107,10 @@ def run(script, args, blend=None, timeout=300, env=None, preexec_fn=None, cmd=No
 
 class ScriptServer:
     """tests/script_server.py, started at the first run that can use it and ended with this
-    process: ``run`` sends it a run and reads back the exit status and the two outputs."""
+    process: ``run`` sends it a run and reads back the exit status and the two outputs (None: the
+    child ran past the timeout and was killed).  Under Debian's blender the server runs without
+    jemalloc's background threads (``MALLOC_CONF``; blender turns them on), two threads fewer
+    that could hold a lock at a fork."""
 
     _one = None
     CANNOT_LOAD = 75  # script_server.CANNOT_LOAD: the .blend did not open
@@ -116,8 +130,9 @@ class ScriptServer:
         else:
             cmd = [sys.executable, str(path), str(theirs.fileno())]
         self.env = dict(os.environ)
+        env = {**self.env, "MALLOC_CONF": self.env.get("MALLOC_CONF", "background_thread:false")} if BINARY else None
         self.proc = subprocess.Popen(cmd, pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL,
-                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
         theirs.close()
         self.sock = ours
         self.replies = ours.makefile("r", encoding="utf-8")
@@ -141,10 +156,9 @@ class ScriptServer:
         if not reply:
             raise RuntimeError("tests/script_server.py ended (see PICKBALL_FRESH=1 to run without it)")
         status = json.loads(reply)["status"]
-        stdout, stderr = (text_of(name) for name in (out, err))
         if status is None:
-            raise subprocess.TimeoutExpired(cmd, timeout, stdout, stderr)
-        return status, stdout, stderr
+            return None
+        return status, *(text_of(name) for name in (out, err))
 
     def close(self):
         self.replies.close()

@@ -213,3 +213,19 @@ def test_a_forked_run_answers_as_a_process_of_its_own(pb, blend, tmp_path):
         assert results[0] == results[1], (args, results)
         codes.append(results[0][0])
     assert codes[:2] == [0, 0] and codes[2] == 2 and 0 not in codes[3:], codes  # the cases are what they say
+
+
+def test_a_forked_run_past_its_deadline_runs_again_fresh(tmp_path, monkeypatch):
+    """A forked run that has not ended by commands.FORK_DEADLINE (a child stuck in the fork) is
+    killed and run again in a process of its own, with a warning: the answer is the fresh run's."""
+    script = tmp_path / "slow.py"
+    script.write_text("import os, sys, time\n"
+                      "print('started', flush=True)\n"
+                      "time.sleep(3)\n"
+                      "print('done', sys.argv[-1], os.getcwd() == sys.argv[-2])\n"
+                      "sys.exit(3)\n")
+    monkeypatch.setattr(commands, "FORK_DEADLINE", 1)
+    with pytest.warns(RuntimeWarning, match="slow.py had not ended after 1 s"):
+        code, stdout, stderr = commands.run(str(script), [str(tmp_path), "answer"], cwd=tmp_path)
+    lines = stdout.splitlines()  # (the fresh run's output alone; a binary's banner before it)
+    assert code == 3 and lines.count("started") == 1 and "done answer True" in lines, (code, stdout, stderr)
