@@ -231,9 +231,12 @@ def place_label(x, y, w, h, pad, rect, placed):
     a line at a time down and up (``LABEL_MOVES``), then beside its point on the other side, that
     lies inside ``rect`` (the region's visible part) and off every box in ``placed``; moved inside
     ``rect`` if it would cross its edge.  Returns (x, y, its panel) or None where no place is free
-    (the label is not drawn: labels never cover one another)."""
+    or the label is bigger than ``rect`` (it is not drawn: labels never cover one another, nor
+    run under a sidebar; ``fit_text`` shortens a text first)."""
     line = h + 2.0 * pad + 2.0
     x0, y0, x1, y1 = rect
+    if w + 2.0 * pad > x1 - x0 or h + 2.0 * pad > y1 - y0:  # it cannot lie inside: not drawn
+        return None
     for dx in (0.0, -(w + 2.0 * pad + 24.0)):
         for move in LABEL_MOVES:
             bx = min(max(x + dx, x0 + pad), x1 - w - pad)
@@ -245,17 +248,37 @@ def place_label(x, y, w, h, pad, rect, placed):
     return None
 
 
+def fit_text(text, room, width_of):
+    """``text``, or its longest start followed by "…" whose width (``width_of``) is at most
+    ``room``, as Blender shortens a label too long for its button; "" where not even "…" fits."""
+    if width_of(text) <= room:
+        return text
+    lo, hi = 0, len(text)  # the longest start that fits: width_of(text[:n] + "…") grows with n
+    while lo < hi:
+        n = (lo + hi + 1) // 2
+        if width_of(text[:n].rstrip() + "…") <= room:
+            lo = n
+        else:
+            hi = n - 1
+    short = text[:lo].rstrip() + "…"
+    return short if width_of(short) <= room else ""
+
+
 def _label(text, xy, colour, scale, size, align, placed, rect):
     """Text at region pixel xy (its start, or its middle: ``align``) on a white panel with a
     border in its colour, as the figures write their labels, where ``place_label`` finds room
     inside ``rect`` off the boxes ``placed`` before it (dots and panels: a list it adds this
-    one's to).  Returns where it went and its panel, or None (no room: not drawn)."""
+    one's to); a text wider than ``rect`` shortened to fit (``fit_text``).  Returns where it went,
+    its panel and the text drawn, or None (no room: not drawn)."""
     import blf
 
     font = 0
     blf.size(font, LABEL_SIZE * scale)
-    w, h = blf.dimensions(font, text)
     pad = 3.0 * scale
+    text = fit_text(text, rect[2] - rect[0] - 2.0 * pad, lambda t: blf.dimensions(font, t)[0])
+    if not text:
+        return None
+    w, h = blf.dimensions(font, text)
     got = place_label(float(xy[0]) - (w / 2.0 if align == "centre" else 0.0), float(xy[1]), w, h, pad, rect, placed)
     if got is None:
         return None
@@ -267,7 +290,7 @@ def _label(text, xy, colour, scale, size, align, placed, rect):
     blf.position(font, x, y, 0.0)
     blf.color(font, *_rgba(colour))
     blf.draw(font, text)
-    return (x, y), box
+    return (x, y), box, text
 
 
 def _draw_2d():
@@ -313,7 +336,7 @@ def _draw_2d():
             if got is None:  # no room left in the region's visible part
                 record["dropped"].append((m.part, m.obj))
                 continue
-            at, box = got
+            at, box, text = got
             record["parts"].add((m.step, m.part, m.obj))
-            record["labels"][m.part, m.obj] = (m.text, (float(xy[0]), float(xy[1])), at, box)
+            record["labels"][m.part, m.obj] = (text, (float(xy[0]), float(xy[1])), at, box)
     _end()

@@ -308,6 +308,29 @@ def test_labels_that_collide_stack_and_never_cover_one_another(pb):
     assert first is not None and place(10.0, 2.0, 90.0, 14.0, 3.0, tiny, [first[2]]) is None
 
 
+def test_a_label_wider_than_its_room_is_shortened_never_run_past_it(pb):
+    """A quadrant's visible part narrower than a label (a small window, quad view, the sidebar
+    open): the label is shortened with "…" to fit it (as Blender shortens a button's text), and
+    a label that still does not fit is not drawn: none crosses the edge of its room."""
+    draw = pb.operators.lecture_draw
+    place, fit = draw.place_label, draw.fit_text
+    rect = (40.0, 0.0, 240.0, 300.0)  # 200 pixels wide
+    assert place(60.0, 100.0, 250.0, 14.0, 3.0, rect, []) is None  # wider than the room
+    assert place(60.0, 100.0, 150.0, 14.0, 3.0, (40.0, 0.0, 240.0, 15.0), []) is None  # taller than it
+    assert place(60.0, 100.0, 194.0, 14.0, 3.0, rect, []) is not None  # (exactly the room with its pad)
+
+    def width(text):  # 7 pixels a character, as a fixed-width font
+        return 7.0 * len(text)
+
+    text = "Backdrop: culled (sphere and box test failed)"
+    assert fit(text, 400.0, width) == text
+    assert fit(text, 100.0, width) == "Backdrop: cul…"  # 14 characters, 98 pixels: the longest start that fits
+    assert fit(text, 77.0, width) == "Backdrop:…"  # (a start ending in a space drops it)
+    assert fit(text, 6.0, width) == ""  # not even "…"
+    got = place(60.0, 100.0, width(fit(text, 194.0, width)), 14.0, 3.0, rect, [])
+    assert got is not None and rect[0] <= got[2][0] and got[2][2] <= rect[2]
+
+
 HANGING_TRIANGLE = '''
 
 def ray_triangle(s, d, a, b, c):
