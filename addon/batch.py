@@ -21,7 +21,9 @@ wholly behind it (the back of a closed mesh is mostly never solved).  The rays' 
 ray's test is its own.  (The single ray walks the cluster hierarchy instead: ``clusters``.)
 """
 
+import collections
 import functools
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -323,35 +325,63 @@ def _volume_tiles(view, item, mode):
     return [functools.partial(tile_hits, tile) for tile in _tiles(bx0, bx1, by0, by1)]
 
 
-def pick_map(items, view, progress=None, mode="exact"):
+def pick_map(items, view, progress=None, mode="exact", workers=1):
     """One ray through every pixel centre of ``view``: per pixel (row by row from the top) the
     index of the item hit (−1: none), its polygon (−1) and the hit's distance from the ray's start
     (inf), as the single-ray ``picking.pick`` answers them in ``mode`` (``picking.MODES``: the
-    triangles, or a bounding volume only); and the items, in index order."""
+    triangles, or a bounding volume only); and the items, in index order.  The tiles are solved
+    by ``workers`` threads (numpy lets go of the interpreter inside its calls); the answer is the
+    same for any number."""
     if mode not in MODES:
         raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
     with np.errstate(**IEEE_SPECIALS_ARE_DATA):
-        return _pick_map(PickScene.of(items), view, progress, mode)
+        return _pick_map(PickScene.of(items), view, progress, mode, max(1, int(workers)))
 
 
-def _pick_map(scene, view, progress, mode):
-    scene.load()
+#: Objects whose tiles may be under way at once, per worker: the tiles of the objects after the
+#: oldest unmerged one start while it finishes, and what they hold (an object's triangles'
+#: rectangles, their terms) stays bounded.
+AHEAD = 2
+
+
+def _in_errstate(work, *args):
+    """work(*args) with IEEE specials as data (numpy's error state is each thread's own)."""
+    with np.errstate(**IEEE_SPECIALS_ARE_DATA):
+        return work(*args)
+
+
+def _pick_map(scene, view, progress, mode, workers=1):
+    scene.load()  # (Blender's data read here, in this thread; the workers see only numpy arrays)
     w, h = int(view.width), int(view.height)
     obj = np.full(w * h, -1, dtype=np.int32)
     poly = np.full(w * h, -1, dtype=np.int32)
     dist = np.full(w * h, np.inf)
-    empty = scene.empty
+    tiles = _object_tiles if mode == "exact" else functools.partial(_volume_tiles, mode=mode)
 
-    for i, item in enumerate(scene.items):
-        if empty[i]:
-            continue
-        jobs = _object_tiles(view, item) if mode == "exact" else _volume_tiles(view, item, mode)
+    def start(item):  # (in a worker) an object's set-up, then its tiles, each a task of its own
+        return [pool.submit(_in_errstate, job) for job in tiles(view, item)]
+
+    def merge_oldest():  # in object order, as one thread merges them: the same image
+        i, started = pending.popleft()
+        jobs = started.result()
         for done, job in enumerate(jobs, 1):
-            found = job()
+            found = job.result()
             if found is not None:
                 _merge(obj, poly, dist, i, *found)
             if progress:
                 progress(i, len(scene.items), done, len(jobs))
+
+    pending = collections.deque()
+    pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="pickball-map")
+    try:
+        for i in np.flatnonzero(~np.asarray(scene.empty, dtype=bool)).tolist():
+            pending.append((i, pool.submit(_in_errstate, start, scene.items[i])))
+            if len(pending) > AHEAD * workers:
+                merge_oldest()
+        while pending:
+            merge_oldest()
+    finally:  # (an error, a signal: the tiles not yet started are not started)
+        pool.shutdown(wait=True, cancel_futures=True)
     shape = (h, w)
     return obj.reshape(shape), poly.reshape(shape), dist.reshape(shape), scene.items
 

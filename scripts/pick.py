@@ -185,7 +185,8 @@ def main():
         times.append(time.perf_counter() - started + (setup if not times else 0.0))
         out.write(cli.json_line(hit_json(hit, passed, {kind: list(q)})))
     if pick_map:
-        times.append(write_pick_map(pick_map, items, view, args.mode, out) + (setup if not times else 0.0))
+        times.append(write_pick_map(pick_map, items, view, args.mode, out, scene.render.threads)
+                     + (setup if not times else 0.0))
     if args.timing:
         rest = sorted(times[1:])
         out.write(cli.json_line({"timing": {
@@ -194,9 +195,11 @@ def main():
     out.flush()
 
 
-def write_pick_map(path, items, view, mode, out):
+def write_pick_map(path, items, view, mode, out, workers=1):
     """--pick-map: every pixel centre's pick, as arrays (row 0 is the top of the image), written
-    whole to ``path`` (checked before any work; exactly that name), and a progress bar on stderr.
+    whole to ``path`` (checked before any work; exactly that name), and a progress bar on stderr;
+    the tiles solved by ``workers`` threads (the scene's render threads, as Blender's renderers
+    use: every core, or ``blender --threads N``, or Render Properties > Performance > Threads).
     Returns the seconds it took."""
     import numpy as np
 
@@ -204,7 +207,7 @@ def write_pick_map(path, items, view, mode, out):
     started = time.perf_counter()
     bar = Progress()
     try:
-        obj, poly, depth, picked = batch.pick_map(items, view, bar, mode)
+        obj, poly, depth, picked = batch.pick_map(items, view, bar, mode, workers)
     except MemoryError:  # (checked before any work, cli.check_memory: another process took it since)
         bar.stop()
         cli.fail(f"cannot make the pick map {path}: out of memory ({view.width:g} × {view.height:g} pixels "

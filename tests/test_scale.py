@@ -74,7 +74,7 @@ def test_hierarchy_finds_what_every_triangle_finds(pb, rng):
 def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
     """Every pixel of a 96 × 54 pick map of the random scene: object, polygon and depth as
     ``picking.pick`` answers that pixel's ray, exactly, in every mode (issue #9: the volume modes
-    once answered with triangles)."""
+    once answered with triangles); and the same map, to the bit, from 1, 2 and 3 threads."""
     build_random_scene(rng)
     scene = bpy.context.scene
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
@@ -84,6 +84,10 @@ def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
     view = pb.addon.blender.views.view_from_camera(scene, cam, 96, 54)
     items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
     obj, poly, depth, picked = pb.addon.batch.pick_map(items, view, mode=mode)
+    for workers in (2, 3):
+        other = pb.addon.batch.pick_map(items, view, mode=mode, workers=workers)
+        assert all(a.tobytes() == b.tobytes() for a, b in zip((obj, poly, depth), other[:3], strict=True)), workers
+        assert [i is j for i, j in zip(picked, other[3], strict=True)] == [True] * len(picked)
     hits = 0
     for row in range(54):
         for col in range(96):
