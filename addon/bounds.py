@@ -10,6 +10,8 @@ The hit is "the point with the smallest positive t": a ray starting inside a vol
 it leaves.  Tests return t (``inf`` for a miss) so the callers can compare and cull.
 """
 
+import math
+
 import numpy as np
 
 from . import rays
@@ -182,3 +184,52 @@ def volumes_from_near(t_shift, near, d, centre, radius, lo, hi, mode="exact"):
         t_sphere = ray_sphere(near, d, centre, radius, -t_shift) + t_shift if mode != "box" else zero
         t_box = ray_aabb(near, d, lo, hi, -t_shift) + t_shift if mode != "sphere" else zero
     return t_sphere, t_box
+
+
+def ray_volumes_one(s, d, centre, radius, lo, hi, mode="exact"):
+    """``ray_volumes`` for one ray against one object's volumes, on Python floats (s, d, centre,
+    lo, hi 3-sequences): the same numbers, operation for operation (see ``rays.start_near_one``).
+    Returns (t_sphere, t_box)."""
+    t_shift, near = rays.start_near_one(s, d, centre, radius)
+    t_sphere = ray_sphere_one(near, d, centre, radius, -t_shift) + t_shift if mode != "box" else 0.0
+    t_box = ray_aabb_one(near, d, lo, hi, -t_shift) + t_shift if mode != "sphere" else 0.0
+    return t_sphere, t_box
+
+
+def ray_sphere_one(s, d, centre, radius, t_min=0.0):
+    """``ray_sphere`` for one ray, on Python floats: the quadratic and its stable pair of roots
+    as there, written out."""
+    d0, d1, d2 = d
+    o0, o1, o2 = s[0] - centre[0], s[1] - centre[1], s[2] - centre[2]
+    a = d0 * d0 + d1 * d1 + d2 * d2
+    b = 2.0 * (d0 * o0 + d1 * o1 + d2 * o2)
+    r2 = radius * radius
+    c = (o0 * o0 + o1 * o1 + o2 * o2) - r2
+    p0, p1, p2 = o1 * d2 - o2 * d1, o2 * d0 - o0 * d2, o0 * d1 - o1 * d0
+    disc = 4.0 * (a * r2 - (p0 * p0 + p1 * p1 + p2 * p2))
+    if not (disc >= 0.0 and a > 0.0):
+        return math.inf
+    q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+    t1, t2 = rays.ieee_div(q, a), rays.ieee_div(c, q)
+    t_near, t_far = rays.minimum(t1, t2), rays.maximum(t1, t2)
+    t = t_near if t_near > t_min else (t_far if t_far > t_min else math.inf)
+    return t if math.isfinite(t) else math.inf
+
+
+def ray_aabb_one(s, d, lo, hi, t_min=0.0):
+    """``ray_aabb`` for one ray, on Python floats: the slabs' intervals intersected, as there."""
+    enter, leave = [], []
+    for sk, dk, lk, hk in zip(s, d, lo, hi, strict=True):
+        if dk == 0.0:  # parallel to the slab: inside it or not
+            inside = sk >= lk and sk <= hk
+            enter.append(-math.inf if inside else math.inf)
+            leave.append(math.inf if inside else -math.inf)
+        else:
+            t0, t1 = (lk - sk) / dk, (hk - sk) / dk
+            enter.append(rays.minimum(t0, t1))
+            leave.append(rays.maximum(t0, t1))
+    t_in = rays.maximum(rays.maximum(enter[0], enter[1]), enter[2])
+    t_out = rays.minimum(rays.minimum(leave[0], leave[1]), leave[2])
+    if t_in <= t_out and t_out > t_min:
+        return t_in if t_in > t_min else t_out
+    return math.inf

@@ -186,8 +186,10 @@ def nearest(s, d, geometry):
     the hierarchy: (sorted index, t, u, v, the hit point) or None.  Solved from ``rays.start_near``
     the geometry's bounding-sphere centre, for t' = t − t_shift (t is returned; the point is
     ``triangles.point_on_ray`` from there)."""
-    t_shift, s = rays.start_near(s, d, geometry.sphere_centre, geometry.sphere_radius)
-    t_shift = float(t_shift)
+    d = np.asarray(d, dtype=float)
+    t_shift, s = rays.start_near_one(np.asarray(s, dtype=float).tolist(), d.tolist(),
+                                     geometry.sphere_centre.tolist(), float(geometry.sphere_radius))
+    s = np.array(s)
     nodes, entry = leaf_candidates(s, d, geometry.clusters, -t_shift)
     best = None
     n = len(geometry.tri_a)

@@ -7,13 +7,15 @@ nothing of Blender: the scene adapter (``addon/blender/pickables``) hands it the
 
 Per item, as the lecture orders it: the ray into the object's space (step 3), the bounding
 volumes (step 4), the triangles (step 5); then the nearest hit across objects by world distance.
-Steps 3 and 4 run at once for the items whose world boxes the ray reaches (``instances``: a
-hierarchy over the objects, as ``clusters`` is over an object's triangles); step 5 only for the
+Steps 3 and 4 run for the items whose world boxes the ray reaches (``instances``: a hierarchy
+over the objects, as ``clusters`` is over an object's triangles), a few of them one at a time on
+Python floats, more at once in numpy (the same numbers either way); step 5 only for the
 items whose volumes the ray passes, front to back, through each geometry's cluster hierarchy.
 """
 
 import dataclasses
 import functools
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -103,8 +105,9 @@ class Hit:
 STAND_IN_SPHERE = 2.2
 #: rows up to which a scene keeps every row's M_world⁻¹ once one is asked for (128 bytes a row)
 KEEP_INVERSES = 4096
-#: rows up to which a ray's step 4 tests every row's volumes, without the world boxes first
-FLAT_VOLUMES = 192
+#: candidate rows up to which a ray's steps 3 and 4 run row by row on Python floats, not numpy
+#: (``PickScene.passing``: numpy's microsecond a call is more than a few rows' arithmetic)
+FEW_ROWS = 8
 #: rows whose world boxes a geometry's first reading tightens at once (``PickScene._tighten``)
 TIGHTEN_ROWS = 4096
 
@@ -255,30 +258,47 @@ class PickScene:
     def passing(self, origin_w, direction_w, mode):
         """The rows whose bounding volumes the ray passes (steps 3 and 4, stand-ins read and
         tested again), nearest world-box entry first: (ks, entry t, s, d) for those rows.  Only
-        the rows whose world box the ray reaches are tested (``instances.InstanceTree``); in a
-        scene of up to ``FLAT_VOLUMES`` rows every row is, as the lecture's step 4 has it, which
-        is quicker there than finding them first (a row's world box holds its volumes: the same
-        rows pass either way), and the world-box entries are found for the rows that pass."""
-        if len(self.rows) <= FLAT_VOLUMES:
-            ks, entry = np.arange(len(self.rows)), None
-            s, d = self.object_rays(origin_w, direction_w)
-            t_sphere, t_box = self.bounds_t(s, d, mode)
-        else:
-            ks, entry = self.tree.candidates(origin_w, direction_w)
-            s, d = self.object_rays(origin_w, direction_w, ks)
-            t_sphere, t_box = self.bounds_t(s, d, mode, ks)
+        the rows whose world box the ray reaches are tested (``instances.InstanceTree``: a row's
+        world box holds its volumes, so no row that passes is left out); up to ``FEW_ROWS`` of
+        them row by row on Python floats (``rays.object_ray_one``, ``bounds.ray_volumes_one``:
+        the same numbers as numpy's, without its cost a call), more at once."""
+        ks, entry = self.tree.candidates(origin_w, direction_w)
+        if len(ks) <= FEW_ROWS:
+            return self._passing_few(ks, entry, origin_w, direction_w, mode)
+        s, d = self.object_rays(origin_w, direction_w, ks)
+        t_sphere, t_box = self.bounds_t(s, d, mode, ks)
         passed = np.isfinite(t_sphere) & np.isfinite(t_box)
         stand_ins = np.flatnonzero(passed & ~self.slot_loaded[self.slot_of[ks]])
         if len(stand_ins):  # read what the ray may hit, and test its own volumes
             self.load(ks[stand_ins])
             ts, tb = self.bounds_t(s[stand_ins], d[stand_ins], mode, ks[stand_ins])
             passed[stand_ins] = np.isfinite(ts) & np.isfinite(tb)
-        if entry is None:  # nearest world-box entry first, as the candidates come
-            ks, s, d = ks[passed], s[passed], d[passed]
-            entry = self.tree.entry(origin_w, direction_w, ks) if len(ks) > 1 else np.zeros(len(ks))
-            order = np.lexsort((ks, entry))
-            return ks[order], entry[order], s[order], d[order]
         return ks[passed], entry[passed], s[passed], d[passed]
+
+    def _passing_few(self, ks, entry, origin_w, direction_w, mode):
+        """``passing`` for a few candidate rows, one at a time, in the same order of work: every
+        row tested, then the stand-ins that passed read and tested again."""
+        o, v = origin_w.tolist(), direction_w.tolist()
+        rows = [rays.object_ray_one(o, v, inv) for inv in self.inverse_of(ks).tolist()]
+        slots = self.slot_of[ks].tolist()
+        passed = [self._volumes_one(j, s, d, mode) for j, (s, d) in zip(slots, rows, strict=True)]
+        stand_ins = [i for i, j in enumerate(slots) if passed[i] and not self.slot_loaded[j]]
+        if stand_ins:  # read what the ray may hit, and test its own volumes
+            self.load(ks[stand_ins])
+            for i in stand_ins:
+                passed[i] = self._volumes_one(slots[i], *rows[i], mode)
+        keep = [i for i, ok in enumerate(passed) if ok]
+        s = np.array([rows[i][0] for i in keep], dtype=float).reshape(-1, 3)
+        d = np.array([rows[i][1] for i in keep], dtype=float).reshape(-1, 3)
+        return ks[keep], entry[keep], s, d
+
+    def _volumes_one(self, j, s, d, mode):
+        """Whether one object ray (Python floats) passes geometry slot j's volumes (step 4)."""
+        if self.slot_empty[j]:
+            return False
+        t_sphere, t_box = bounds.ray_volumes_one(s, d, self.slot_centre[j].tolist(), float(self.slot_radius[j]),
+                                                 self.slot_lo[j].tolist(), self.slot_hi[j].tolist(), mode)
+        return math.isfinite(t_sphere) and math.isfinite(t_box)
 
     def move_rows(self, rows, matrices):
         """Table rows ``rows`` (sorted) have new world matrices (n, 4, 4): put them in, their

@@ -6,6 +6,7 @@ projection matrices in OpenGL form (NDC z in [−1, 1]).  Functions take one poi
 last axis holds the coordinates, everything before it is broadcast.
 """
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -239,6 +240,64 @@ def start_near(s, d, centre, radius):
     p, p_err = two_product(t_shift[..., None], d)
     q, q_err = two_sum(s, p)
     return t_shift, q + (q_err + p_err)
+
+
+def start_near_one(s, d, centre, radius):
+    """``start_near`` for one ray, on Python floats: s, d and centre 3-sequences, radius a number.
+    The same numbers, operation for operation (numpy's elementwise arithmetic and Python's are
+    both IEEE float64, rounded alike), without numpy's microsecond a call, which is most of a
+    pick that tests a few rows.  Returns (t_shift, [x, y, z])."""
+    s0, s1, s2 = s
+    d0, d1, d2 = d
+    r0, r1, r2 = s0 - centre[0], s1 - centre[1], s2 - centre[2]
+    t_shift = maximum(ieee_div(-(r0 * d0 + r1 * d1 + r2 * d2), d0 * d0 + d1 * d1 + d2 * d2), 0.0)
+    near = NEAR_RADII * radius
+    if r0 * r0 + r1 * r1 + r2 * r2 <= near * near:
+        t_shift = 0.0
+    out = []
+    for sk, dk in ((s0, d0), (s1, d1), (s2, d2)):
+        p, p_err = two_product(t_shift, dk)
+        q, q_err = two_sum(sk, p)
+        out.append(q + (q_err + p_err))
+    return t_shift, out
+
+
+def ieee_div(x, y):
+    """x / y on Python floats as IEEE (and numpy) divide: ±inf or NaN for a zero y, not an
+    exception."""
+    try:
+        return x / y
+    except ZeroDivisionError:
+        if x != x or x == 0.0:
+            return math.nan
+        return math.copysign(math.inf, x) * math.copysign(1.0, y)
+
+
+def maximum(x, y):
+    """``np.maximum`` of two Python floats: a NaN in either is the answer."""
+    if x != x or y != y:
+        return math.nan
+    return x if x >= y else y
+
+
+def minimum(x, y):
+    """``np.minimum`` of two Python floats: a NaN in either is the answer."""
+    if x != x or y != y:
+        return math.nan
+    return x if x <= y else y
+
+
+def object_ray_one(origin_w, direction_w, inv_world):
+    """Step 3 for one ray, on Python floats (``inv_world`` as nested lists, 4 × 4): the numbers
+    ``PickScene.object_rays`` gives, operation for operation.  Returns (s, d), two lists."""
+    o0, o1, o2 = origin_w
+    v0, v1, v2 = direction_w
+    s, d = [], []
+    for row in inv_world[:3]:
+        m0, m1, m2, tr = row
+        s.append(o0 * m0 + o1 * m1 + o2 * m2 + tr)
+        d.append(v0 * m0 + v1 * m1 + v2 * m2)
+    return s, d
 
 
 def transform_vectors(m, v):

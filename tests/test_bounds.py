@@ -117,3 +117,54 @@ def test_property_culling_never_loses_a_hit(pb, seed):
     assert (brute is None) == (hit is None)
     if brute is not None:
         assert passed == ["x"] and hit.t == pytest.approx(brute[1])
+
+
+def awkward_numbers(rng, shape):
+    """Numbers of every size and kind a step may meet: ordinary, huge, tiny, subnormal, zero of
+    both signs, infinite, NaN, and whole numbers (rays starting on a plane, parallel to one)."""
+    kinds = [rng.normal(size=shape), rng.normal(size=shape) * 1e300, rng.normal(size=shape) * 1e-300,
+             rng.normal(size=shape) * 5e-324, np.zeros(shape), -np.zeros(shape), np.full(shape, np.inf),
+             np.full(shape, -np.inf), np.full(shape, np.nan), rng.integers(-2, 3, shape).astype(float),
+             rng.normal(size=shape) * 1e150]
+    pick = rng.choice(len(kinds), size=shape, p=[0.4] + [0.06] * 10)
+    return np.choose(pick, kinds)
+
+
+def test_one_ray_forms_answer_as_numpys_bit_for_bit(pb, rng):
+    """Steps 3 and 4 for one ray on Python floats (``rays.object_ray_one``, ``start_near_one``,
+    ``bounds.ray_volumes_one``: a pick's few rows) give numpy's numbers, to the bit (NaN for
+    NaN), on 20,000 rays of ordinary and awkward numbers (huge, tiny, zero, infinite, NaN; starts
+    on a box's planes, directions along its axes) against volumes as awkward, in every mode."""
+    rays, bounds = pb.addon.rays, pb.addon.bounds
+    with np.errstate(all="ignore"):  # (the awkward numbers are made in numpy too)
+        n = 20_000
+        s, d, centre = (awkward_numbers(rng, (n, 3)) for _ in range(3))
+        radius = np.abs(awkward_numbers(rng, n))
+        lo = np.minimum(centre, s.round()) - np.abs(awkward_numbers(rng, (n, 3)))
+        hi = np.maximum(centre, s.round()) + np.abs(awkward_numbers(rng, (n, 3)))
+        plain = rng.random(n) < 0.3  # (and plain rays toward plain volumes, which they reach)
+        m = int(plain.sum())
+        centre[plain] = rng.normal(size=(m, 3)) * 3
+        radius[plain] = rng.uniform(0.5, 3.0, m)
+        s[plain] = centre[plain] + rng.normal(size=(m, 3)) * rng.choice([1.0, 10.0, 1e6], (m, 1))
+        d[plain] = centre[plain] + rng.normal(size=(m, 3)) - s[plain]
+        lo[plain] = centre[plain] - radius[plain, None] * rng.uniform(0.3, 1.2, (m, 3))
+        hi[plain] = centre[plain] + radius[plain, None] * rng.uniform(0.3, 1.2, (m, 3))
+        inv = np.tile(np.eye(4), (n, 1, 1))
+        inv[:, :3, :] = awkward_numbers(rng, (n, 3, 4))
+        t_shift, near = rays.start_near(s, d, centre, radius)
+        s_obj = np.array([rays.transform_points(m, p) for m, p in zip(inv[:2000], s[:2000], strict=True)])
+        d_obj = np.array([rays.transform_vectors(m, p) for m, p in zip(inv[:2000], d[:2000], strict=True)])
+        volumes = {mode: bounds.ray_volumes(s, d, centre, radius, lo, hi, mode) for mode in ("exact", "sphere", "box")}
+    one = [rays.start_near_one(*(x.tolist() for x in (s[k], d[k], centre[k])), float(radius[k])) for k in range(n)]
+    np.testing.assert_array_equal(np.array([t for t, _ in one]), t_shift)
+    np.testing.assert_array_equal(np.array([p for _, p in one]), near)
+    objects = [rays.object_ray_one(s[k].tolist(), d[k].tolist(), inv[k].tolist()) for k in range(2000)]
+    np.testing.assert_array_equal(np.array([o for o, _ in objects]), s_obj)
+    np.testing.assert_array_equal(np.array([v for _, v in objects]), d_obj)
+    for mode, (t_sphere, t_box) in volumes.items():
+        ones = np.array([bounds.ray_volumes_one(*(x[k].tolist() for x in (s, d, centre)), float(radius[k]),
+                                                lo[k].tolist(), hi[k].tolist(), mode) for k in range(n)])
+        np.testing.assert_array_equal(ones[:, 0], t_sphere, err_msg=mode)
+        np.testing.assert_array_equal(ones[:, 1], t_box, err_msg=mode)
+        assert np.isfinite(ones).all(axis=1).sum() > 1000, mode  # the rays do reach volumes

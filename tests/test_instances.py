@@ -104,10 +104,12 @@ def test_few_rows_stay_flat(pb, rng):
 
 
 @pytest.mark.parametrize("mode", ["exact", "sphere", "box"])
-def test_flat_step_4_picks_as_the_world_boxes_do(pb, rng, monkeypatch, mode):
-    """A scene of up to FLAT_VOLUMES rows tests every row's volumes without the world boxes first:
-    the same hit, bit for bit, and the same objects passed as through the world boxes, on 150
-    overlapping objects (shared geometries, any invertible transform) and rays through them, and
+def test_the_world_boxes_leave_out_no_row_and_few_rows_answer_as_many(pb, rng, monkeypatch, mode):
+    """Steps 3 and 4 run only for the rows whose world boxes the ray reaches, row by row on Python
+    floats up to FEW_ROWS of them: on 150 overlapping objects (shared geometries, any invertible
+    transform) and rays through them, the rows passed are every row whose volumes pass when every
+    row is tested (numpy's step 3 and 4 of all rows, the lecture's "for each object"), and the
+    hit is the same, bit for bit, with every candidate row taken one by one or all at once, and
     the nearest of hits_along, which solves every passed object."""
     picking, geometry = pb.addon.picking, pb.addon.geometry
     shapes = []
@@ -118,20 +120,22 @@ def test_flat_step_4_picks_as_the_world_boxes_do(pb, rng, monkeypatch, mode):
     for k, m in enumerate(random_matrices(rng, 150)):
         m[:3, 3] = rng.uniform(-8, 8, 3)
         items.append(picking.Pickable(f"o{k}", f"o{k}", None, None, m, shapes[k % 3]))
-    assert len(items) <= picking.FLAT_VOLUMES
-    flat = picking.PickScene(items)
-    monkeypatch.setattr(picking, "FLAT_VOLUMES", 0)
-    boxed = picking.PickScene(items)
+    one_by_one, at_once = picking.PickScene(items), picking.PickScene(items)
     hits = 0
     for _ in range(120):
         o = rng.normal(size=3) * 15
         d = rng.uniform(-8, 8, 3) - o
-        monkeypatch.setattr(picking, "FLAT_VOLUMES", len(items))
-        a, passed_a = picking.pick(flat, o, d, mode)
-        found, _ = picking.hits_along(flat, o, d, mode)
-        monkeypatch.setattr(picking, "FLAT_VOLUMES", 0)
-        b, passed_b = picking.pick(boxed, o, d, mode)
+        with np.errstate(**picking.IEEE_SPECIALS_ARE_DATA):
+            s_all, d_all = at_once.object_rays(o, d)
+            t_sphere, t_box = at_once.bounds_t(s_all, d_all, mode)
+        every = sorted(at_once.label(k) for k in np.flatnonzero(np.isfinite(t_sphere) & np.isfinite(t_box)))
+        monkeypatch.setattr(picking, "FEW_ROWS", len(items))
+        a, passed_a = picking.pick(one_by_one, o, d, mode)
+        found, _ = picking.hits_along(one_by_one, o, d, mode)
+        monkeypatch.setattr(picking, "FEW_ROWS", -1)
+        b, passed_b = picking.pick(at_once, o, d, mode)
         assert passed_a == passed_b
+        assert sorted(passed_a) == every
         assert (a is None) == (b is None) == (not found)
         if a is not None:
             hits += 1

@@ -65,9 +65,9 @@ def time_limit(seconds):
 
 
 MAX_TRIANGLES = 2048
-#: rows up to which every row's volumes are tested (as ``picking.FLAT_VOLUMES``); past it only the
-#: rows whose world boxes the student's ray reaches
-ALL_ROWS_UP_TO = picking.FLAT_VOLUMES
+#: rows up to which the student's step 4 is asked of every row (the lecture's "for each object");
+#: past it only of the rows whose world boxes the student's ray reaches
+ALL_ROWS_UP_TO = 192
 #: how far apart the student's answer and Pickball's may be and still be the same (relative, as the
 #: grader compares: ``exercise.RTOL``)
 RTOL = exercise.RTOL
