@@ -24,7 +24,7 @@ import numpy as np
 from . import bounds, clusters, instances, rays
 from .geometry import Geometry
 from .instances import InstanceTable
-from .vec3 import cross3, dot3
+from .vec3 import cross3, dot3, max3
 
 #: ``exact``: bounding sphere and box cull, then triangles.  ``sphere`` / ``box``: bounds only.
 MODES = ("exact", "sphere", "box")
@@ -161,15 +161,22 @@ class PickScene:
         self.slot_centre, self.slot_radius = np.zeros((g, 3)), np.zeros(g)
         self.slot_lo, self.slot_hi = np.zeros((g, 3)), np.zeros((g, 3))
         self.slot_loaded, self.slot_empty = np.zeros(g, dtype=bool), np.zeros(g, dtype=bool)
+        waiting = []
         for j, slot in enumerate(self.table.slots):
             if slot.loaded:
                 self._fill_slot(j)
             else:
-                lo, hi = (np.asarray(x, dtype=float) for x in slot.box)
-                pad = 1e-6 * max(float(np.abs(hi - lo).max()), float(np.abs(lo).max()), float(np.abs(hi).max()), 1e-30)
-                self.slot_lo[j], self.slot_hi[j] = lo - pad, hi + pad
-                self.slot_centre[j] = (lo + hi) / 2.0
-                self.slot_radius[j] = STAND_IN_SPHERE * np.linalg.norm(hi - lo) / 2.0 + pad
+                waiting.append(j)
+        if waiting:  # the stand-ins, all at once (a first pick in 100 objects meets 100 of them)
+            slots = self.table.slots
+            lo = np.array([slots[j].box[0] for j in waiting], dtype=float).reshape(-1, 3)
+            hi = np.array([slots[j].box[1] for j in waiting], dtype=float).reshape(-1, 3)
+            size = hi - lo
+            pad = 1e-6 * np.maximum(np.maximum(max3(np.abs(size)), max3(np.abs(lo))),
+                                    np.maximum(max3(np.abs(hi)), 1e-30))
+            self.slot_lo[waiting], self.slot_hi[waiting] = lo - pad[:, None], hi + pad[:, None]
+            self.slot_centre[waiting] = (lo + hi) / 2.0
+            self.slot_radius[waiting] = STAND_IN_SPHERE * np.sqrt(dot3(size, size)) / 2.0 + pad
 
     def _fill_slot(self, j):
         geo = self.table.slots[j].get()
