@@ -196,6 +196,33 @@ def ray_volumes_one(s, d, centre, radius, lo, hi, mode="exact"):
     return t_sphere, t_box
 
 
+#: ``passes_volumes_one`` takes a ray for missing a sphere when its line passes farther than this
+#: share of the start's distance from the centre (and of the radius) outside it: float64 finds
+#: that distance from the far start to a few 1e-16 of the start's distance, so the full test
+#: would find the ray outside too.
+CLEAR_MISS = 1e-9
+
+
+def passes_volumes_one(s, d, centre, radius, lo, hi, mode="exact"):
+    """Whether one ray passes an object's volumes in ``mode`` (both of them in "exact"): whether
+    ``ray_volumes_one`` gives two finite t, found sooner for a ray that clearly misses the sphere
+    (most of the rows a pick's world boxes reach): its line's distance from the centre, computed
+    from its own start, more than ``CLEAR_MISS`` outside.  Only where every number is well inside
+    float64's range, so that the distance is that accurate; else, and near the rim, the full test."""
+    if mode != "box":
+        r0, r1, r2 = s[0] - centre[0], s[1] - centre[1], s[2] - centre[2]
+        d0, d1, d2 = d
+        far = abs(r0) + abs(r1) + abs(r2)
+        dd = d0 * d0 + d1 * d1 + d2 * d2
+        if 1e-75 < radius < 1e75 and far < 1e75 and 1e-150 < dd < 1e150:
+            c0, c1, c2 = r1 * d2 - r2 * d1, r2 * d0 - r0 * d2, r0 * d1 - r1 * d0
+            limit = radius + CLEAR_MISS * (far + radius)
+            if c0 * c0 + c1 * c1 + c2 * c2 > limit * limit * dd:
+                return False
+    t_sphere, t_box = ray_volumes_one(s, d, centre, radius, lo, hi, mode)
+    return math.isfinite(t_sphere) and math.isfinite(t_box)
+
+
 def ray_sphere_one(s, d, centre, radius, t_min=0.0):
     """``ray_sphere`` for one ray, on Python floats: the quadratic and its stable pair of roots
     as there, written out."""

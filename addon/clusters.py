@@ -35,14 +35,16 @@ PAD_REL = 1e-6  # boxes and spheres padded by this much of the object's size: ne
 class Clusters:
     """The levels of boxes, top first; the last is the leaves, which also have spheres."""
 
-    lows: tuple      # per level (N, 3) float32, rounded outward
-    highs: tuple
+    levels: tuple        # per level (2, N, 3) float32: the boxes' low and high corners, rounded outward
     centres: np.ndarray  # leaves (C, 3) float64 (a leaf's size squared can underflow float32)
     radii: np.ndarray    # leaves (C,) float64
 
+    lows = property(lambda self: tuple(level[0] for level in self.levels))
+    highs = property(lambda self: tuple(level[1] for level in self.levels))
+
     @property
     def nbytes(self):
-        return sum(a.nbytes for a in (*self.lows, *self.highs, self.centres, self.radii))
+        return sum(a.nbytes for a in (*self.levels, self.centres, self.radii))
 
 
 def morton_order(centroids):
@@ -101,18 +103,20 @@ def build(a, b, c, size):
             d = vt[:, full * LEAF:] - centre[:, full:full + 1]
             far[full] = max(far[full], float((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).max()))
     radii = np.sqrt(far) * (1 + 1e-6) + pad
-    lows, highs = box_levels(outward(lo.T - pad, -np.inf), outward(hi.T + pad, np.inf), FANOUT)
-    return Clusters(lows, highs, np.ascontiguousarray(centre.T), radii)
+    levels = box_levels(outward(lo.T - pad, -np.inf), outward(hi.T + pad, np.inf), FANOUT)
+    return Clusters(levels, np.ascontiguousarray(centre.T), radii)
 
 
 def box_levels(lo, hi, fanout):
     """Leaf boxes (C, 3) and the levels above them, ``fanout`` boxes to a box, until a level has
-    at most ``fanout``: (lows, highs), each a tuple of (N, 3) arrays, top first."""
-    lows, highs = [lo], [hi]
-    while len(lows[0]) > fanout:
-        lows.insert(0, chunk_reduce(np.ascontiguousarray(lows[0].T), fanout, np.min).T.copy())
-        highs.insert(0, chunk_reduce(np.ascontiguousarray(highs[0].T), fanout, np.max).T.copy())
-    return tuple(lows), tuple(highs)
+    at most ``fanout``: a tuple of (2, N, 3) arrays (each level's low corners and high corners,
+    stacked: a walk gathers both in one call), top first."""
+    levels = [np.stack([lo, hi])]
+    while len(levels[0][0]) > fanout:
+        top = levels[0]
+        levels.insert(0, np.stack([chunk_reduce(np.ascontiguousarray(top[0].T), fanout, np.min).T,
+                                   chunk_reduce(np.ascontiguousarray(top[1].T), fanout, np.max).T]))
+    return tuple(levels)
 
 
 def outward(values, direction):
@@ -138,6 +142,20 @@ def slab(s, inv_d, lo, hi, pad=0.0):
     return max3(np.minimum(t0, t1)), min3(np.maximum(t0, t1))
 
 
+#: what a slab's NaN becomes (``slab``), for the low corners' t and the high corners'
+_NAN_AS = np.array([-np.inf, np.inf])[:, None, None]
+
+
+def slab_pair(s, inv_d, boxes, pad=0.0):
+    """``slab`` of boxes given stacked, (2, N, 3) (low corners, high corners, as ``box_levels``
+    keeps them): the same numbers, in half the numpy calls."""
+    start = np.asarray(s, dtype=float) + np.array([pad, -pad])[:, None]  # s + pad, s − pad
+    with np.errstate(invalid="ignore"):
+        t = (boxes - start[:, None, :]) * inv_d
+    t = np.where(np.isnan(t), _NAN_AS, t)
+    return max3(np.minimum(t[0], t[1])), min3(np.maximum(t[0], t[1]))
+
+
 def rounding_pad(s):
     """How far a box plane may seem to move in a slab test from the start s: lo − s rounds by up
     to half a unit in the last place of |s| (a box 1e-17 across seen from 1 away is all
@@ -145,19 +163,20 @@ def rounding_pad(s):
     return 8.0 * np.finfo(float).eps * float(np.abs(s).max())
 
 
-def walk(s, inv_d, lows, highs, fanout, t_min=0.0):
+def walk(s, inv_d, levels, fanout, t_min=0.0):
     """A ray's walk down levels of boxes (``box_levels``), keeping the boxes whose slab test it
     passes beyond ``t_min``: the leaf boxes it reaches and its entry t of each (unsorted)."""
-    nodes = np.arange(len(lows[0]))
-    last = len(lows) - 1
+    nodes = np.arange(levels[0].shape[1])
+    last = len(levels) - 1
     pad = rounding_pad(s)
+    children = np.arange(fanout)
     for level in range(last + 1):
-        t_in, t_out = slab(s, inv_d, lows[level][nodes], highs[level][nodes], pad)
+        t_in, t_out = slab_pair(s, inv_d, levels[level] if level == 0 else levels[level][:, nodes], pad)
         keep = (t_in <= t_out) & (t_out > t_min)
         nodes, t_in = nodes[keep], t_in[keep]
         if level < last:
-            size = len(lows[level + 1])
-            nodes = (nodes[:, None] * fanout + np.arange(fanout)).ravel()
+            size = levels[level + 1].shape[1]
+            nodes = (nodes[:, None] * fanout + children).ravel()
             nodes = nodes[nodes < size]
     return nodes, t_in
 
@@ -166,7 +185,7 @@ def leaf_candidates(s, d, clusters, t_min=0.0):
     """The leaf clusters the ray may hit beyond ``t_min``, nearest entry first: (indices, entry t)."""
     with np.errstate(divide="ignore"):
         inv_d = 1.0 / d
-    nodes, t_in = walk(s, inv_d, clusters.lows, clusters.highs, FANOUT, t_min)
+    nodes, t_in = walk(s, inv_d, clusters.levels, FANOUT, t_min)
     # the leaves' spheres: the quadratic's discriminant and its far root must allow a hit
     a, b, _, disc = bounds.ray_sphere_quadratic(s, d, clusters.centres[nodes], clusters.radii[nodes])
     keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 2.0 * a * t_min)  # the far root > t_min

@@ -175,8 +175,9 @@ class InstanceTree:
     they cross near 2,000; 10,000 boxes 447 µs against 82)."""
 
     def __init__(self, box_lo, box_hi):
-        self.box_lo, self.box_hi = box_lo, box_hi  # (N, 3) float32, per row (not in Morton order)
-        self.order = self.lows = self.highs = None
+        self.boxes = np.stack([box_lo, box_hi])  # (2, N, 3) float32, per row (not in Morton order)
+        self.box_lo, self.box_hi = self.boxes  # (views of it)
+        self.order = self.levels = None
         self.asked = 0
         self._last = None  # (the last ray, its candidates): a click's report asks again for its ray
 
@@ -193,7 +194,7 @@ class InstanceTree:
     def _levels(self):
         lo_sorted = np.ascontiguousarray(self.box_lo[self.order].T)
         hi_sorted = np.ascontiguousarray(self.box_hi[self.order].T)
-        self.lows, self.highs = clusters.box_levels(clusters.chunk_reduce(lo_sorted, LEAF, np.min).T.copy(),
+        self.levels = clusters.box_levels(clusters.chunk_reduce(lo_sorted, LEAF, np.min).T.copy(),
                                                     clusters.chunk_reduce(hi_sorted, LEAF, np.max).T.copy(), FANOUT)
 
     def entry(self, origin, direction, rows):
@@ -201,7 +202,7 @@ class InstanceTree:
         computes it."""
         with np.errstate(divide="ignore"):
             inv_d = 1.0 / direction
-        t_in, _ = clusters.slab(origin, inv_d, self.box_lo[rows], self.box_hi[rows], clusters.rounding_pad(origin))
+        t_in, _ = clusters.slab_pair(origin, inv_d, self.boxes[:, rows], clusters.rounding_pad(origin))
         return np.maximum(t_in, 0.0)
 
     def refit(self, rows, lo, hi):
@@ -214,9 +215,9 @@ class InstanceTree:
 
     @property
     def nbytes(self):
-        levels = (*self.lows, *self.highs) if self.lows is not None else ()
+        levels = self.levels if self.levels is not None else ()
         order = self.order.nbytes if self.order is not None else 0
-        return order + self.box_lo.nbytes + self.box_hi.nbytes + sum(a.nbytes for a in levels)
+        return order + self.boxes.nbytes + sum(a.nbytes for a in levels)
 
     def candidates(self, origin, direction):
         """The rows whose world box the world ray passes (beyond its start), nearest box entry
@@ -234,13 +235,13 @@ class InstanceTree:
             inv_d = 1.0 / direction
         if self.order is None:
             rows = np.arange(n)
-            lo, hi = self.box_lo, self.box_hi
+            boxes = self.boxes
         else:
-            leaves, _ = clusters.walk(origin, inv_d, self.lows, self.highs, FANOUT)
+            leaves, _ = clusters.walk(origin, inv_d, self.levels, FANOUT)
             rows = (leaves[:, None] * LEAF + np.arange(LEAF)).ravel()
             rows = self.order[rows[rows < n]]
-            lo, hi = self.box_lo[rows], self.box_hi[rows]
-        t_in, t_out = clusters.slab(origin, inv_d, lo, hi, clusters.rounding_pad(origin))
+            boxes = self.boxes[:, rows]
+        t_in, t_out = clusters.slab_pair(origin, inv_d, boxes, clusters.rounding_pad(origin))
         keep = (t_in <= t_out) & (t_out > 0.0)
         rows, entry = rows[keep], np.maximum(t_in[keep], 0.0)
         by_entry = np.lexsort((rows, entry))

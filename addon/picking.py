@@ -133,15 +133,11 @@ class PickScene:
         self.rows = np.flatnonzero(invertible & ~(self.slot_loaded & self.slot_empty)[table.slot])
         self.slot_of = table.slot[self.rows]
         self.items = _Items(self)
-        # the world boxes hold both volumes (the sphere mode tests the sphere alone, which may
-        # reach past the box)
-        r = self.slot_radius[:, None]
-        lo = np.minimum(self.slot_lo, self.slot_centre - r)
-        hi = np.maximum(self.slot_hi, self.slot_centre + r)
         every = len(self.rows) == len(table)  # (then no copy of 100,000 matrices)
-        box_lo, box_hi = instances.world_boxes(table.entries if every else table.entries[:, self.rows], lo, hi,
-                                               self.slot_of)
+        box_lo, box_hi = instances.world_boxes(table.entries if every else table.entries[:, self.rows],
+                                               *self._held(np.arange(len(table.slots))), self.slot_of)
         self.tree = instances.InstanceTree.build(box_lo, box_hi)
+        self._spheres_held = False
         self._inverse = None
 
     @classmethod
@@ -158,6 +154,7 @@ class PickScene:
 
     def _slot_volumes(self):
         g = len(self.table.slots)
+        self._slot_floats = {}  # slot -> its volumes as Python floats (``_volumes_one``)
         self.slot_centre, self.slot_radius = np.zeros((g, 3)), np.zeros(g)
         self.slot_lo, self.slot_hi = np.zeros((g, 3)), np.zeros((g, 3))
         self.slot_loaded, self.slot_empty = np.zeros(g, dtype=bool), np.zeros(g, dtype=bool)
@@ -180,6 +177,7 @@ class PickScene:
 
     def _fill_slot(self, j):
         geo = self.table.slots[j].get()
+        self._slot_floats.pop(j, None)
         self.slot_centre[j], self.slot_radius[j] = geo.sphere_centre, geo.sphere_radius
         self.slot_lo[j], self.slot_hi[j] = geo.box_min, geo.box_max
         self.slot_loaded[j] = True
@@ -197,6 +195,30 @@ class PickScene:
             self._tighten(todo)
         return len(todo)
 
+    def _held(self, slots):
+        """What the world boxes of rows showing these slots hold, in object space: (lo, hi), per
+        slot.  A read geometry's box and sphere (every mode's volumes: the sphere mode tests the
+        sphere alone, which may reach past the box); a stand-in's box alone, which holds every
+        point the geometry can be hit at (the exact and box modes test the box; a pick in the
+        sphere mode reads every geometry first: ``reached``).  A stand-in's sphere, 2.2
+        half-diagonals wide, would make its world box some 50 times the box's volume."""
+        lo, hi = self.slot_lo[slots], self.slot_hi[slots]
+        read = self.slot_loaded[slots][:, None]
+        r = self.slot_radius[slots][:, None]
+        return (np.where(read, np.minimum(lo, self.slot_centre[slots] - r), lo),
+                np.where(read, np.maximum(hi, self.slot_centre[slots] + r), hi))
+
+    def reached(self, origin_w, direction_w, mode="exact"):
+        """The rows whose world boxes the world ray passes, nearest entry first: (ks, entry t)
+        (``instances.InstanceTree.candidates``).  In the sphere mode every geometry is read first
+        and every world box made to hold its sphere (``_held``), once."""
+        if mode == "sphere" and not self._spheres_held:
+            self.load()
+            ks = np.arange(len(self.rows))
+            self.tree.refit(ks, *instances.world_boxes(self.table.entries[:, self.rows], *self._held(self.slot_of)))
+            self._spheres_held = True
+        return self.tree.candidates(origin_w, direction_w)
+
     def _tighten(self, slots):
         """The world boxes of the rows showing these just-read geometries made from their own
         volumes, not the stand-in's (2.2 half-diagonals wide: later rays reach fewer rows).  Not
@@ -207,11 +229,7 @@ class PickScene:
         ks = np.flatnonzero(read[self.slot_of])
         if not len(ks) or len(ks) > TIGHTEN_ROWS:
             return
-        slot = self.slot_of[ks]
-        r = self.slot_radius[slot][:, None]
-        lo = np.minimum(self.slot_lo[slot], self.slot_centre[slot] - r)
-        hi = np.maximum(self.slot_hi[slot], self.slot_centre[slot] + r)
-        self.tree.refit(ks, *instances.world_boxes(self.table.entries[:, self.rows[ks]], lo, hi))
+        self.tree.refit(ks, *instances.world_boxes(self.table.entries[:, self.rows[ks]], *self._held(self.slot_of[ks])))
 
     # per-row views of the slots' volumes
     centres = property(lambda self: self.slot_centre[self.slot_of])
@@ -269,7 +287,7 @@ class PickScene:
         world box holds its volumes, so no row that passes is left out); up to ``FEW_ROWS`` of
         them row by row on Python floats (``rays.object_ray_one``, ``bounds.ray_volumes_one``:
         the same numbers as numpy's, without its cost a call), more at once."""
-        ks, entry = self.tree.candidates(origin_w, direction_w)
+        ks, entry = self.reached(origin_w, direction_w, mode)
         if len(ks) <= FEW_ROWS:
             return self._passing_few(ks, entry, origin_w, direction_w, mode)
         s, d = self.object_rays(origin_w, direction_w, ks)
@@ -301,11 +319,11 @@ class PickScene:
 
     def _volumes_one(self, j, s, d, mode):
         """Whether one object ray (Python floats) passes geometry slot j's volumes (step 4)."""
-        if self.slot_empty[j]:
-            return False
-        t_sphere, t_box = bounds.ray_volumes_one(s, d, self.slot_centre[j].tolist(), float(self.slot_radius[j]),
-                                                 self.slot_lo[j].tolist(), self.slot_hi[j].tolist(), mode)
-        return math.isfinite(t_sphere) and math.isfinite(t_box)
+        volumes = self._slot_floats.get(j)
+        if volumes is None:  # (as Python floats, once per slot and reading)
+            volumes = self._slot_floats[j] = (self.slot_centre[j].tolist(), float(self.slot_radius[j]),
+                                              self.slot_lo[j].tolist(), self.slot_hi[j].tolist())
+        return not self.slot_empty[j] and bounds.passes_volumes_one(s, d, *volumes, mode)
 
     def move_rows(self, rows, matrices):
         """Table rows ``rows`` (sorted) have new world matrices (n, 4, 4): put them in, their
@@ -322,11 +340,7 @@ class PickScene:
         ks, e = ks[kept], e[:, kept]
         if self._inverse is not None:
             self._inverse[ks] = rays.inverse_world_many(matrices[kept])[0]
-        slots = self.slot_of[ks]
-        r = self.slot_radius[slots][:, None]
-        lo = np.minimum(self.slot_lo[slots], self.slot_centre[slots] - r)
-        hi = np.maximum(self.slot_hi[slots], self.slot_centre[slots] + r)
-        self.tree.refit(ks, *instances.world_boxes(e, lo, hi))
+        self.tree.refit(ks, *instances.world_boxes(e, *self._held(self.slot_of[ks])))
         return True
 
     # --- what is not picked --------------------------------------------------------------------
@@ -344,15 +358,16 @@ class PickScene:
     def label(self, k):
         return self.table.label(self.rows[k])
 
-    def snapshot(self, origin_w, direction_w, whole_up_to=0):
-        """The items a world ray reaches (the rows whose world box it passes; all rows if there
-        are no more than ``whole_up_to``), as ``Pickable`` items with their world matrices copied:
-        what a report of that ray needs, as it is now, whatever happens to the scene after."""
+    def snapshot(self, origin_w, direction_w, whole_up_to=0, mode="exact"):
+        """The items a world ray reaches in ``mode`` (the rows whose world box it passes:
+        ``reached``; all rows if there are no more than ``whole_up_to``), as ``Pickable`` items
+        with their world matrices copied: what a report of that ray needs, as it is now, whatever
+        happens to the scene after."""
         if len(self) <= whole_up_to:
             ks = np.arange(len(self))
         else:
             with np.errstate(**IEEE_SPECIALS_ARE_DATA):
-                ks = np.sort(self.tree.candidates(*check_ray(origin_w, direction_w))[0])
+                ks = np.sort(self.reached(*check_ray(origin_w, direction_w), mode)[0])
         table = self.table  # (the table's items, not ``items``: those compute an inverse the copy drops)
         return [dataclasses.replace(table[int(r)], matrix_world=table.entries[:, r].reshape(4, 4).copy())
                 for r in self.rows[ks]]
@@ -461,9 +476,10 @@ def check_ray(origin_w, direction_w):
     along the scaled direction; the ray is the same)."""
     origin_w = np.asarray(origin_w, dtype=float).reshape(3)
     direction_w = np.asarray(direction_w, dtype=float).reshape(3)
-    if not (np.isfinite(origin_w).all() and np.isfinite(direction_w).all()) or not direction_w.any():
+    o, v = origin_w.tolist(), direction_w.tolist()  # (Python floats: a few numpy calls less a pick)
+    if not all(map(math.isfinite, o + v)) or not any(v):
         raise ValueError("a ray needs a finite origin and a finite, non-zero direction")
-    big = float(np.abs(direction_w).max())
+    big = max(map(abs, v))
     if not DIRECTION_RANGE[0] <= big <= DIRECTION_RANGE[1]:
         direction_w = np.ldexp(direction_w, -np.frexp(big)[1])  # largest component into [0.5, 1)
     return origin_w, direction_w

@@ -88,7 +88,7 @@ def record_pick(view, scene, x_s, y_s, mode="exact"):
     (``PickScene.snapshot``: a click costs no second pick, and a drag after it changes nothing
     in it).  A scene of up to READ_ALL_UP_TO objects is kept whole: the report lists each."""
     origin, direction = rays.screen_ray(x_s, y_s, view)
-    items = scene.snapshot(origin, direction, whole_up_to=READ_ALL_UP_TO)
+    items = scene.snapshot(origin, direction, whole_up_to=READ_ALL_UP_TO, mode=mode)
     remember_pick(lambda: lecture_report.pick_report(
         view, items, x_s, y_s, mode, read_all=len(items) <= READ_ALL_UP_TO, max_objects=MAX_OBJECTS))
 

@@ -143,3 +143,41 @@ def test_the_world_boxes_leave_out_no_row_and_few_rows_answer_as_many(pb, rng, m
             np.testing.assert_array_equal(a.location, b.location)
             assert a.distance == min(h.distance for h in found)
     assert hits > 20
+
+
+@pytest.mark.parametrize("rows", [40, 5000])
+def test_world_boxes_of_geometry_not_read_hold_what_each_mode_tests(pb, rng, rows):
+    """A geometry not read yet gives its rows world boxes of its box alone (what the exact and
+    box modes test); a pick in the sphere mode reads every geometry and makes the world boxes
+    hold the spheres first, past TIGHTEN_ROWS rows of one geometry too.  A cube's sphere reaches
+    past its box: rays through the sphere beside the box are found in the sphere mode, and in
+    every mode the rows passed are those whose volumes pass when every row is tested."""
+    picking, geometry = pb.addon.picking, pb.addon.geometry
+    v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    faces = [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+             [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]]
+    cube = geometry.Geometry.from_arrays(v, faces)
+    side = int(np.ceil(rows ** 0.5))
+    matrices = np.tile(np.eye(4), (rows, 1, 1))
+    matrices[:, 0, 3] = np.arange(rows) % side * 5.0
+    matrices[:, 1, 3] = np.arange(rows) // side * 5.0
+
+    def scene():
+        slot = picking.GeometrySlot(loader=lambda: cube, box=(v.min(axis=0), v.max(axis=0)))
+        return picking.PickScene([picking.Pickable(f"o{k}", f"o{k}", None, None, m, slot)
+                                  for k, m in enumerate(matrices)])
+    beside = 0
+    for mode in ("exact", "box", "sphere"):
+        fresh, read = scene(), scene()
+        read.load()
+        for _ in range(60):
+            k = int(rng.integers(rows))
+            target = matrices[k, :3, 3] + rng.uniform(-1.7, 1.7, 3)
+            o = target + rng.normal(size=3) * 30
+            with np.errstate(**picking.IEEE_SPECIALS_ARE_DATA):
+                t_sphere, t_box = read.bounds_t(*read.object_rays(o, target - o), mode)
+            every = sorted(read.label(j) for j in np.flatnonzero(np.isfinite(t_sphere) & np.isfinite(t_box)))
+            hit, passed = picking.pick(fresh, o, target - o, mode)
+            assert sorted(passed) == every, mode
+            beside += mode == "sphere" and hit is not None and np.abs(hit.location - matrices[int(hit.name[1:]), :3, 3]).max() > 1.0 + 1e-6
+    assert beside >= 5  # (sphere hits outside the cube: what a box-only world box would lose)

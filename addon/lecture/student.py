@@ -295,7 +295,7 @@ class Student:
             ks = np.arange(len(scene))
         else:
             with np.errstate(**picking.IEEE_SPECIALS_ARE_DATA):
-                ks = np.sort(scene.tree.candidates(origin_w, direction_w)[0])
+                ks = np.sort(scene.reached(origin_w, direction_w, mode)[0])
         if len(ks):
             scene.load(ks)
         found = []
