@@ -197,9 +197,11 @@ def ray_volumes_one(s, d, centre, radius, lo, hi, mode="exact"):
 
 
 #: ``passes_volumes_one`` takes a ray for missing a sphere when its line passes farther than this
-#: share of the start's distance from the centre (and of the radius) outside it: float64 finds
-#: that distance from the far start to a few 1e-16 of the start's distance, so the full test
-#: would find the ray outside too.
+#: share of the numbers' size (the start's distance from the centre, the radius, the start's and
+#: the centre's coordinates) outside it: float64 finds that distance from the far start to a few
+#: 1e-16 of the first, and the full test, from its start beside the sphere, to a few 1e-16 of
+#: the last (a start 1e3 from the origin is 1e-13 off: much, beside a sphere 1e-9 across), so the
+#: full test would find the ray outside too.
 CLEAR_MISS = 1e-9
 
 
@@ -210,13 +212,15 @@ def passes_volumes_one(s, d, centre, radius, lo, hi, mode="exact"):
     from its own start, more than ``CLEAR_MISS`` outside.  Only where every number is well inside
     float64's range, so that the distance is that accurate; else, and near the rim, the full test."""
     if mode != "box":
-        r0, r1, r2 = s[0] - centre[0], s[1] - centre[1], s[2] - centre[2]
+        s0, s1, s2 = s
+        m0, m1, m2 = centre
+        r0, r1, r2 = s0 - m0, s1 - m1, s2 - m2
         d0, d1, d2 = d
-        far = abs(r0) + abs(r1) + abs(r2)
+        size = abs(r0) + abs(r1) + abs(r2) + abs(s0) + abs(s1) + abs(s2) + abs(m0) + abs(m1) + abs(m2) + radius
         dd = d0 * d0 + d1 * d1 + d2 * d2
-        if 1e-75 < radius < 1e75 and far < 1e75 and 1e-150 < dd < 1e150:
+        if 1e-75 < radius and size < 1e75 and 1e-150 < dd < 1e150:
             c0, c1, c2 = r1 * d2 - r2 * d1, r2 * d0 - r0 * d2, r0 * d1 - r1 * d0
-            limit = radius + CLEAR_MISS * (far + radius)
+            limit = radius + CLEAR_MISS * size
             if c0 * c0 + c1 * c1 + c2 * c2 > limit * limit * dd:
                 return False
     t_sphere, t_box = ray_volumes_one(s, d, centre, radius, lo, hi, mode)

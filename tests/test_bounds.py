@@ -168,3 +168,38 @@ def test_one_ray_forms_answer_as_numpys_bit_for_bit(pb, rng):
         np.testing.assert_array_equal(ones[:, 0], t_sphere, err_msg=mode)
         np.testing.assert_array_equal(ones[:, 1], t_box, err_msg=mode)
         assert np.isfinite(ones).all(axis=1).sum() > 1000, mode  # the rays do reach volumes
+
+
+def test_a_clear_miss_is_only_a_miss(pb, rng):
+    """``passes_volumes_one`` answers as the full test does (both t finite) on rays grazing a
+    sphere from far off, their lines 1e-3 to 1e-16 of the radius inside and outside its rim, from
+    starts 1 to 1e12 radii away, spheres 1e-9 to 1e9 across up to 1e3 from the origin (where the
+    full test's own start is 1e-13 off), and on the awkward rays of the test above."""
+    bounds = pb.addon.bounds
+    n = 20_000
+    centre = rng.normal(size=(n, 3)) * rng.choice([1.0, 1e3, 1e-6], (n, 1))
+    radius = rng.uniform(0.1, 2.0, n) * rng.choice([1.0, 1e-9, 1e9], n)
+    side = rng.normal(size=(n, 3))
+    along = rng.normal(size=(n, 3))
+    along /= np.linalg.norm(along, axis=1)[:, None]
+    side -= (side * along).sum(1)[:, None] * along
+    side /= np.linalg.norm(side, axis=1)[:, None]
+    rim = 1.0 + rng.choice([-1, 1], n) * 10.0 ** -rng.uniform(3, 16, n)
+    point = centre + side * (radius * rim)[:, None]  # on the line, that far from the centre
+    s = point - along * (radius * 10.0 ** rng.uniform(0, 12, n))[:, None]
+    d = along * rng.choice([1.0, 1e-5, 1e5], (n, 1))
+    lo, hi = centre - radius[:, None], centre + radius[:, None]
+    with np.errstate(all="ignore"):
+        awkward = [awkward_numbers(rng, (n, 3)) for _ in range(3)]
+        s, d, centre = (np.concatenate([x, y]) for x, y in zip((s, d, centre), awkward, strict=True))
+        radius = np.concatenate([radius, np.abs(awkward_numbers(rng, n))])
+        lo = np.concatenate([lo, np.minimum(awkward[2], awkward[0].round()) - np.abs(awkward_numbers(rng, (n, 3)))])
+        hi = np.concatenate([hi, np.maximum(awkward[2], awkward[0].round()) + np.abs(awkward_numbers(rng, (n, 3)))])
+    for mode in ("exact", "sphere"):
+        with np.errstate(all="ignore"):
+            t_sphere, t_box = bounds.ray_volumes(s, d, centre, radius, lo, hi, mode)
+        full = np.isfinite(t_sphere) & np.isfinite(t_box)
+        quick = np.array([bounds.passes_volumes_one(*(x[k].tolist() for x in (s, d, centre)), float(radius[k]),
+                                                    lo[k].tolist(), hi[k].tolist(), mode) for k in range(2 * n)])
+        np.testing.assert_array_equal(quick, full, err_msg=mode)
+        assert 3000 < full[:n].sum() < n - 3000, mode  # (grazing: both sides of the rim)

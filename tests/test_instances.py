@@ -179,5 +179,6 @@ def test_world_boxes_of_geometry_not_read_hold_what_each_mode_tests(pb, rng, row
             every = sorted(read.label(j) for j in np.flatnonzero(np.isfinite(t_sphere) & np.isfinite(t_box)))
             hit, passed = picking.pick(fresh, o, target - o, mode)
             assert sorted(passed) == every, mode
-            beside += mode == "sphere" and hit is not None and np.abs(hit.location - matrices[int(hit.name[1:]), :3, 3]).max() > 1.0 + 1e-6
+            if mode == "sphere" and hit is not None:  # (a hit on the sphere outside the cube)
+                beside += np.abs(hit.location - matrices[int(hit.name[1:]), :3, 3]).max() > 1.0 + 1e-6
     assert beside >= 5  # (sphere hits outside the cube: what a box-only world box would lose)
