@@ -312,6 +312,10 @@ def bench_scene(name, build, args, rng_seed, report):
         *([("first pick passing one small sphere alone", median_ms(small[0]),
             "first Scene.ray_cast on that ray, median", median_ms(small[1]))] if small else []),
         ("warm pick, median", median_ms(ours_warm), "warm Scene.ray_cast, median", median_ms(blender_warm)),
+        *[(f"warm pick, the {len(some)} rays {which}, median", median_ms([ours_warm[k] for k in some]),
+           "warm Scene.ray_cast, those rays, median", median_ms([blender_warm[k] for k in some]))
+          for which, some in (("that hit", [k for k, a in enumerate(answers) if a is not None]),
+                              ("that miss", [k for k, a in enumerate(answers) if a is None])) if some],
         ("warm pick with the items gathered again", median_ms(per_click),
          "warm Scene.ray_cast, median", median_ms(blender_warm)),
         (f"warm pick on {big_name} alone", median_ms(ours_big), "BVHTree.ray_cast, median", median_ms(bvh_warm)),
