@@ -163,15 +163,25 @@ def rounding_pad(s):
     return 8.0 * np.finfo(float).eps * float(np.abs(s).max())
 
 
+#: A walk starts at the deepest level of at most this many boxes, all tested at once: a box
+#: holds its children's boxes (their exact float32 minimum and maximum), and a slab test passes
+#: a box whenever it passes one inside it (its arithmetic rounds monotonically), so the levels
+#: above would keep every box this one keeps.  Testing 310 boxes takes less than walking 3 levels.
+WALK_FROM = 512
+
+
 def walk(s, inv_d, levels, fanout, t_min=0.0):
     """A ray's walk down levels of boxes (``box_levels``), keeping the boxes whose slab test it
-    passes beyond ``t_min``: the leaf boxes it reaches and its entry t of each (unsorted)."""
-    nodes = np.arange(levels[0].shape[1])
+    passes beyond ``t_min``: the leaf boxes it reaches (ascending) and its entry t of each."""
     last = len(levels) - 1
+    first = 0
+    while first < last and levels[first + 1].shape[1] <= WALK_FROM:
+        first += 1
+    nodes = np.arange(levels[first].shape[1])
     pad = rounding_pad(s)
     children = np.arange(fanout)
-    for level in range(last + 1):
-        t_in, t_out = slab_pair(s, inv_d, levels[level] if level == 0 else levels[level][:, nodes], pad)
+    for level in range(first, last + 1):
+        t_in, t_out = slab_pair(s, inv_d, levels[level] if level == first else levels[level][:, nodes], pad)
         keep = (t_in <= t_out) & (t_out > t_min)
         nodes, t_in = nodes[keep], t_in[keep]
         if level < last:

@@ -110,7 +110,31 @@ def ray_triangles(s, d, a, b, c, t_min=0.0):
 def ray_triangle_terms(s, d, terms, t_min=0.0):
     """``ray_triangles`` against triangles given by their ``TriangleTerms`` (s and d may also be
     tuples of their three columns)."""
-    det, det_t, det_u, det_v, norms = _cramer(s, d, terms)
+    return _solve(*_cramer(s, d, terms), t_min)
+
+
+def ray_triangles_one(s, d, a, b, c, t_min=0.0):
+    """``ray_triangles`` for one ray (s, d (3,)) against triangles given coordinate by coordinate,
+    a, b, c (3, k) float64: the same numbers (every product and sum as ``triangle_terms`` and
+    ``_cramer`` take them, in their order), in fewer numpy calls (whole (3, k) arrays where the
+    three coordinates are treated alike, the ray's numbers as Python floats): a pick solves a few
+    batches of 128 triangles."""
+    dx, dy, dz = np.asarray(d, dtype=float).tolist()
+    A, B = c - a, c - b                                     # A = c − a, B = c − b
+    S = c - np.asarray(s, dtype=float)[:, None]             # S = c − s
+    (Ax, Ay, Az), (Bx, By, Bz), (Sx, Sy, Sz) = A, B, S
+    nx, ny, nz = Ay * Bz - Az * By, Az * Bx - Ax * Bz, Ax * By - Ay * Bx      # A × B
+    AA, BB = A * A, B * B
+    ab2 = (AA[0] + AA[1] + AA[2]) * (BB[0] + BB[1] + BB[2])
+    det = nx * dx + ny * dy + nz * dz                                          # |d A B| = d · (A × B)
+    det_t = Sx * nx + Sy * ny + Sz * nz                                        # |S A B| = S · (A × B)
+    det_u = (Sy * Bz - Sz * By) * dx + (Sz * Bx - Sx * Bz) * dy + (Sx * By - Sy * Bx) * dz  # d · (S × B)
+    det_v = (Ay * Sz - Az * Sy) * dx + (Az * Sx - Ax * Sz) * dy + (Ax * Sy - Ay * Sx) * dz  # d · (A × S)
+    return _solve(det, det_t, det_u, det_v, ab2 * (dx * dx + dy * dy + dz * dz), t_min)
+
+
+def _solve(det, det_t, det_u, det_v, norms, t_min):
+    """Cramer's fractions and the inside test, from the determinants: (t, u, v), t = inf for a miss."""
     with np.errstate(divide="ignore", invalid="ignore"):
         solvable = np.abs(det) > PARALLEL_EPS * np.sqrt(norms)
         inv = np.where(solvable, 1.0 / np.where(solvable, det, 1.0), 0.0)
@@ -138,6 +162,10 @@ def depth_along(d, a, b, c, u, v):
     return dot3(barycentric_point(a, b, c, u, v), np.asarray(d, dtype=float))
 
 
+#: hits of a batch up to which ``nearest_hit`` orders them on Python floats
+FEW_HITS = 8
+
+
 def nearest_hit(s, d, a, b, c, index=None, t_min=0.0):
     """The triangle hit first: (depth, index, t, u, v), or None when the ray hits none: of the
     triangles hit, the smallest ``depth_along`` (the smallest t), and of those at the same depth
@@ -145,11 +173,24 @@ def nearest_hit(s, d, a, b, c, index=None, t_min=0.0):
     depend on the order the triangles come in."""
     if len(a) == 0:
         return None
-    t, u, v = ray_triangles(s, d, a, b, c, t_min)
+    at, bt, ct = (np.asarray(x).T.astype(np.float64, order="C") for x in (a, b, c))  # (3, k), exactly
+    t, u, v = ray_triangles_one(s, d, at, bt, ct, t_min)
     hit = np.flatnonzero(np.isfinite(t))
     if not len(hit):
         return None
-    depth = depth_along(d, a[hit], b[hit], c[hit], u[hit], v[hit])
+    d0, d1, d2 = np.asarray(d, dtype=float).tolist()
+    if len(hit) <= FEW_HITS:  # (most batches: depth_along's numbers on Python floats)
+        found = []
+        for i, ui, vi, a_i, b_i, c_i in zip(hit.tolist(), u[hit].tolist(), v[hit].tolist(), at[:, hit].T.tolist(),
+                                            bt[:, hit].T.tolist(), ct[:, hit].T.tolist(), strict=True):
+            w = 1.0 - ui - vi
+            p0, p1, p2 = (ui * x + vi * y + w * z for x, y, z in zip(a_i, b_i, c_i, strict=True))
+            found.append((p0 * d0 + p1 * d1 + p2 * d2, i if index is None else int(index[i]), i, ui, vi))
+        depth, number, i, ui, vi = min(found, key=lambda f: f[:2])
+        return depth, number, float(t[i]), ui, vi
+    uh, vh = u[hit], v[hit]  # (depth_along's numbers: p = u a + v b + w c, then p · d)
+    p = uh * at[:, hit] + vh * bt[:, hit] + (1.0 - uh - vh) * ct[:, hit]
+    depth = p[0] * d0 + p[1] * d1 + p[2] * d2
     number = (np.arange(len(t)) if index is None else np.asarray(index))[hit]
     ties = np.flatnonzero(depth == depth.min())
     k = ties[np.argmin(number[ties])]

@@ -205,3 +205,14 @@ def snapshot(obj):
     return (obj.rotation_mode, tuple(obj.rotation_euler), tuple(obj.rotation_quaternion),
             tuple(obj.rotation_axis_angle), tuple(tuple(r) for r in obj.matrix_world),
             tuple(obj.location), tuple(obj.scale))
+
+
+def awkward_numbers(rng, shape):
+    """Numbers of every size and kind a step may meet: ordinary, huge, tiny, subnormal, zero of
+    both signs, infinite, NaN, and whole numbers (rays starting on a plane, parallel to one)."""
+    kinds = [rng.normal(size=shape), rng.normal(size=shape) * 1e300, rng.normal(size=shape) * 1e-300,
+             rng.normal(size=shape) * 5e-324, np.zeros(shape), -np.zeros(shape), np.full(shape, np.inf),
+             np.full(shape, -np.inf), np.full(shape, np.nan), rng.integers(-2, 3, shape).astype(float),
+             rng.normal(size=shape) * 1e150]
+    pick = rng.choice(len(kinds), size=shape, p=[0.4] + [0.06] * 10)
+    return np.choose(pick, kinds)

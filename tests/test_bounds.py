@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from scenes import build_random_scene, random_rays
+from scenes import awkward_numbers, build_random_scene, random_rays
 
 
 def test_every_exact_hit_lies_inside_both_volumes(pb, rng):
@@ -117,17 +117,6 @@ def test_property_culling_never_loses_a_hit(pb, seed):
     assert (brute is None) == (hit is None)
     if brute is not None:
         assert passed == ["x"] and hit.t == pytest.approx(brute[1])
-
-
-def awkward_numbers(rng, shape):
-    """Numbers of every size and kind a step may meet: ordinary, huge, tiny, subnormal, zero of
-    both signs, infinite, NaN, and whole numbers (rays starting on a plane, parallel to one)."""
-    kinds = [rng.normal(size=shape), rng.normal(size=shape) * 1e300, rng.normal(size=shape) * 1e-300,
-             rng.normal(size=shape) * 5e-324, np.zeros(shape), -np.zeros(shape), np.full(shape, np.inf),
-             np.full(shape, -np.inf), np.full(shape, np.nan), rng.integers(-2, 3, shape).astype(float),
-             rng.normal(size=shape) * 1e150]
-    pick = rng.choice(len(kinds), size=shape, p=[0.4] + [0.06] * 10)
-    return np.choose(pick, kinds)
 
 
 def test_one_ray_forms_answer_as_numpys_bit_for_bit(pb, rng):

@@ -10,6 +10,8 @@ from mathutils import Vector
 from mathutils.bvhtree import BVHTree
 from mathutils.geometry import intersect_ray_tri
 
+from scenes import awkward_numbers
+
 
 def ours(pb, s, d, a, b, c):
     t, u, v = pb.addon.triangles.ray_triangles(np.asarray(s, float), np.asarray(d, float),
@@ -179,3 +181,35 @@ def test_property_agrees_with_mathutils(pb, a, b, c, s, d):
     assert (theirs is not None) == np.isfinite(t)
     if theirs is not None:
         np.testing.assert_allclose(s + t * d, theirs, atol=1e-4 * (1 + np.abs(theirs).max()))
+
+
+def test_one_ray_triangles_answer_as_the_columns_do_bit_for_bit(pb, rng):
+    """``ray_triangles_one`` (one ray against triangles given as (3, k) rows: a pick's batches)
+    gives ``ray_triangles``' numbers to the bit, and ``nearest_hit`` the hit ``depth_along``
+    orders: on 400 rays of ordinary and awkward numbers (huge, tiny, zero, infinite, NaN) against
+    128 triangles each, as awkward, and 400 plain rays through plain triangles."""
+    triangles = pb.addon.triangles
+    hits = 0
+    for k in range(800):
+        with np.errstate(all="ignore"):
+            if k % 2:
+                a, b, c = (awkward_numbers(rng, (128, 3)) for _ in range(3))
+                s, d = awkward_numbers(rng, 3), awkward_numbers(rng, 3)
+            else:
+                a, b, c = (rng.normal(size=(128, 3)).astype(np.float32) for _ in range(3))
+                s = rng.normal(size=3) * 5
+                d = rng.normal(size=3) * 0.3 - s
+            t, u, v = triangles.ray_triangles(s, d, a, b, c, -0.5)
+            rows = [np.ascontiguousarray(x.T, dtype=np.float64) for x in (a, b, c)]
+            t1, u1, v1 = triangles.ray_triangles_one(s, d, *rows, -0.5)
+            found = triangles.nearest_hit(s, d, a, b, c, None, -0.5)
+        for x, y in ((t1, t), (u1, u), (v1, v)):
+            np.testing.assert_array_equal(x, y)
+        hit = np.flatnonzero(np.isfinite(t))
+        assert (found is None) == (not len(hit))
+        if len(hit):
+            hits += 1
+            with np.errstate(all="ignore"):
+                depth = triangles.depth_along(d, a[hit], b[hit], c[hit], u[hit], v[hit])
+            assert found[0] == depth.min() and found[1] == hit[np.flatnonzero(depth == depth.min())[0]]
+    assert hits > 200
