@@ -155,3 +155,19 @@ def test_differences_by_design(pb, clean_scene):
         assert (ours is not None and ours.object == obj) == expect_pickball.get(case, False), case
         # with selectable_only=False Pickball sees exactly what Blender's ray cast sees
         assert (ours_all is not None and ours_all.object == obj) == expect_blender[case], case
+
+
+def test_a_stand_ins_box_is_blenders_whole_box(pb, random_scene):
+    """``pickables.stand_in_box`` reads Blender's box from two of its eight corners: on every
+    evaluated object of the random scene (modifiers, parents, curves, a text, a surface), the
+    smallest and largest of all eight, per coordinate, to the bit."""
+    _, depsgraph = random_scene
+    checked = 0
+    for obj in bpy.context.view_layer.objects:
+        ob_eval = obj.evaluated_get(depsgraph)
+        corners = np.array([c[:] for c in ob_eval.bound_box], dtype=float)
+        lo, hi = pb.addon.blender.pickables.stand_in_box(ob_eval)
+        np.testing.assert_array_equal(lo, corners.min(axis=0))
+        np.testing.assert_array_equal(hi, corners.max(axis=0))
+        checked += np.ptp(corners, axis=0).min() > 0
+    assert checked >= 20

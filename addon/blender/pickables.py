@@ -21,6 +21,7 @@ Rows showing one geometry share one slot: 10,000 linked duplicates of a mesh rea
 import contextlib
 import gc
 import itertools
+import math
 
 import bpy
 import numpy as np
@@ -162,15 +163,12 @@ class _Gather:
         if geo is not None:
             slot = GeometrySlot(geo)
         else:
-            ob_eval = original.evaluated_get(depsgraph)
-            corners = np.array([c[:] for c in ob_eval.bound_box], dtype=float)
-
             def load():
                 return cache.put(keys, read_geometry(original.evaluated_get(depsgraph)))
             # (a curve's, a text's, a surface's box may leave out what its evaluation adds, a
             # bevel or an extrusion: those are read at once, as is a mesh without a finite box)
-            slot = (GeometrySlot(loader=load, box=(corners.min(axis=0), corners.max(axis=0)))
-                    if original.type == "MESH" and np.isfinite(corners).all() else GeometrySlot(load()))
+            box = stand_in_box(original.evaluated_get(depsgraph)) if original.type == "MESH" else None
+            slot = GeometrySlot(loader=load, box=box) if box is not None else GeometrySlot(load())
         return self._new_slot(shows, slot, keys)
 
     def read_slot(self, shows, key, read):
@@ -205,6 +203,19 @@ class _Gather:
             [np.concatenate([p[i] for p in self.parts]) for i in range(1, 5)]
         return InstanceTable(cat[0], *cat[1:4], cat[4], [s for s, _ in self.slots], self.objects,
                              _Names(self.objects))
+
+
+def stand_in_box(ob_eval):
+    """An evaluated object's own bounding box, (lo, hi) float64, or None if it is not finite.
+    Blender makes the 8 corners of ``Object.bound_box`` from the box's two corners (corner 0 the
+    low one, 6 the high one: ``bounds::corners``); taken from those two, per coordinate the
+    smaller and the larger (the one read a corner costs, not 8)."""
+    bb = ob_eval.bound_box
+    c0, c6 = bb[0][:], bb[6][:]
+    if not all(map(math.isfinite, c0 + c6)):
+        return None
+    return (np.array([min(x, y) for x, y in zip(c0, c6, strict=True)]),
+            np.array([max(x, y) for x, y in zip(c0, c6, strict=True)]))
 
 
 def _stored_entries(flat, n):
