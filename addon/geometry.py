@@ -6,7 +6,7 @@ Built once per evaluated geometry from flat arrays (as ``foreach_get`` reads the
 every instance of it; moving the object or the view changes only the ray.  The triangles are kept
 as float32 vertex triples in Morton order (Blender's own precision; the tests are solved in
 float64), with the mesh polygon and the loop-triangle index of each: 44 bytes a triangle, plus
-about two for the clusters.
+about two for the clusters, made when a ray first walks them (a pick map never does).
 """
 
 from dataclasses import dataclass
@@ -28,7 +28,7 @@ class Geometry:
     sphere_radius: float
     box_min: np.ndarray
     box_max: np.ndarray
-    clusters: cluster_tree.Clusters | None
+    _clusters: cluster_tree.Clusters | None = None  # (``clusters``: made when a ray first walks them)
 
     @property
     def empty(self):
@@ -40,10 +40,20 @@ class Geometry:
     c = property(lambda self: self.tri_c.astype(np.float64))
 
     @property
+    def clusters(self):
+        """The hierarchy of cluster volumes over the triangles (``clusters.build``), made the first
+        time a ray walks it: a pick map, which tests its tiles' triangles, never does.  None for
+        an empty geometry."""
+        if self._clusters is None and not self.empty:
+            size = float(np.abs(self.box_max - self.box_min).max())
+            object.__setattr__(self, "_clusters", cluster_tree.build(self.tri_a, self.tri_b, self.tri_c, size))
+        return self._clusters
+
+    @property
     def nbytes(self):
-        """The memory the geometry holds (its arrays)."""
+        """The memory the geometry holds (its arrays, and its clusters once made)."""
         own = sum(x.nbytes for x in (self.tri_a, self.tri_b, self.tri_c, self.polygon, self.triangle))
-        return own + (self.clusters.nbytes if self.clusters else 0)
+        return own + (self._clusters.nbytes if self._clusters is not None else 0)
 
     def vertices_of(self, k):
         """The three vertices (float64) of the triangle stored at index k."""
@@ -72,7 +82,7 @@ class Geometry:
         if not len(tri):
             empty = np.zeros((0, 3), np.float32)
             return cls(empty, empty, empty, poly[:0], index[:0], np.zeros(3), -1.0,
-                       np.full(3, np.inf), np.full(3, -np.inf), None)
+                       np.full(3, np.inf), np.full(3, -np.inf))
         used = np.zeros(len(v), dtype=bool)
         used[tri.ravel()] = True
         pts = v[used].astype(np.float64)
@@ -81,8 +91,7 @@ class Geometry:
         a, b, c = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
         order = cluster_tree.morton_order((a + b + c) / 3.0)
         a, b, c, poly, index = a[order], b[order], c[order], poly[order], index[order]
-        tree = cluster_tree.build(a, b, c, float(np.abs(hi - lo).max()))
-        return cls(a, b, c, poly, index, centre, float(radius), lo, hi, tree)
+        return cls(a, b, c, poly, index, centre, float(radius), lo, hi)
 
     def points(self):
         """The distinct vertices the triangles use (for the tightness report and the tests)."""

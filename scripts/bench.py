@@ -283,6 +283,8 @@ def bench_scene(name, build, args, rng_seed, report):
         picking.pick(pickables.pickables(depsgraph, cache=cache), o, d)
         per_click.append(time.perf_counter() - t0)
     pscene.load()
+    for geo in {id(g): g for g in cache.entries.values()}.values():
+        _ = geo.clusters  # (the memory of every geometry ready for a click: its clusters made)
     tris = cache.triangles
     per_tri = cache.nbytes / max(tris, 1)
 
