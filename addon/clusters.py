@@ -18,6 +18,7 @@ sphere's quadratic culls too, the surviving clusters are visited by entry distan
 stops as soon as no cluster left can hold a closer hit than the best one found.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -197,11 +198,34 @@ def leaf_candidates(s, d, clusters, t_min=0.0):
         inv_d = 1.0 / d
     nodes, t_in = walk(s, inv_d, clusters.levels, FANOUT, t_min)
     # the leaves' spheres: the quadratic's discriminant and its far root must allow a hit
-    a, b, _, disc = bounds.ray_sphere_quadratic(s, d, clusters.centres[nodes], clusters.radii[nodes])
-    keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 2.0 * a * t_min)  # the far root > t_min
+    if len(nodes) <= FEW_LEAVES:  # (on Python floats: the same numbers, without numpy's cost a call)
+        sl, dl = np.asarray(s, dtype=float).tolist(), np.asarray(d, dtype=float).tolist()
+        keep = [_far_root_beyond(sl, dl, c, r, t_min)
+                for c, r in zip(clusters.centres[nodes].tolist(), clusters.radii[nodes].tolist(), strict=True)]
+    else:
+        a, b, _, disc = bounds.ray_sphere_quadratic(s, d, clusters.centres[nodes], clusters.radii[nodes])
+        keep = (disc >= 0.0) & ((-b + np.sqrt(np.maximum(disc, 0.0))) > 2.0 * a * t_min)  # the far root > t_min
     nodes, t_in = nodes[keep], np.maximum(t_in[keep], t_min)
     order = np.argsort(t_in, kind="stable")
     return nodes[order], t_in[order]
+
+
+#: leaves up to which ``leaf_candidates`` tests their spheres one by one on Python floats
+FEW_LEAVES = 16
+
+
+def _far_root_beyond(s, d, centre, radius, t_min):
+    """Whether the ray meets a leaf's sphere and leaves it beyond ``t_min``: the quadratic of
+    ``bounds.ray_sphere_quadratic`` for one sphere, its discriminant at least 0 and its far root
+    past t_min (the same numbers, on Python floats; s and d 3-sequences)."""
+    s0, s1, s2 = s
+    d0, d1, d2 = d
+    o0, o1, o2 = s0 - centre[0], s1 - centre[1], s2 - centre[2]
+    a = d0 * d0 + d1 * d1 + d2 * d2
+    b = 2.0 * (d0 * o0 + d1 * o1 + d2 * o2)
+    p0, p1, p2 = o1 * d2 - o2 * d1, o2 * d0 - o0 * d2, o0 * d1 - o1 * d0
+    disc = 4.0 * (a * (radius * radius) - (p0 * p0 + p1 * p1 + p2 * p2))
+    return disc >= 0.0 and -b + math.sqrt(disc) > 2.0 * a * t_min
 
 
 #: The walk stops at a cluster entered farther than the best hit's t by more than this share of

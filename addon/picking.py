@@ -24,7 +24,7 @@ import numpy as np
 from . import bounds, clusters, instances, rays
 from .geometry import Geometry
 from .instances import InstanceTable
-from .vec3 import cross3, dot3, max3
+from .vec3 import dot3, max3
 
 #: ``exact``: bounding sphere and box cull, then triangles.  ``sphere`` / ``box``: bounds only.
 MODES = ("exact", "sphere", "box")
@@ -404,10 +404,13 @@ class _Items:
 
 def world_normal(normal_object, inverse_world):
     """An object-space normal into world space: by the inverse transpose of M_world, renormalised
-    (so non-uniform and negative scale keep it perpendicular to the surface)."""
-    n = inverse_world[:3, :3].T @ normal_object
-    length = np.linalg.norm(n)
-    return n / length if length > 0 else n
+    (so non-uniform and negative scale keep it perpendicular to the surface).  On Python floats:
+    one 3-vector, where numpy's cost a call is the whole cost."""
+    n0, n1, n2 = np.asarray(normal_object, dtype=float).tolist()
+    rows = np.asarray(inverse_world, dtype=float)[:3, :3].tolist()
+    n = [rows[0][j] * n0 + rows[1][j] * n1 + rows[2][j] * n2 for j in range(3)]  # (M_world⁻¹)ᵀ n
+    length = math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+    return np.array([x / length for x in n] if length > 0 else n)
 
 
 def item_hit(item, s, d, mode, origin_w, index=None):
@@ -420,8 +423,10 @@ def item_hit(item, s, d, mode, origin_w, index=None):
             return None
         k, t, u, v, p = found
         w = 1.0 - u - v
-        a, b, c = geo.vertices_of(k)
-        n_obj = cross3(b - a, c - a)
+        a, b, c = (x[k].tolist() for x in (geo.tri_a, geo.tri_b, geo.tri_c))  # (float32, exactly)
+        e0, e1, e2 = (y - x for x, y in zip(a, b, strict=True))
+        f0, f1, f2 = (z - x for x, z in zip(a, c, strict=True))
+        n_obj = np.array([e1 * f2 - e2 * f1, e2 * f0 - e0 * f2, e0 * f1 - e1 * f0])  # (b − a) × (c − a)
         polygon, tri, bary = int(geo.polygon[k]), int(geo.triangle[k]), (u, v, w)
     else:
         t, p = volume_point(s, d, geo, mode)
@@ -434,9 +439,11 @@ def item_hit(item, s, d, mode, origin_w, index=None):
             n_obj = np.zeros(3)
             n_obj[axis] = -1.0 if side == 0 else 1.0
         polygon = tri = bary = None
-    location = rays.transform_points(item.matrix_world, p)
-    return Hit(item.object, item.name, item.instance, item.instance_name, polygon, tri, location,
-               world_normal(n_obj, item.inverse_world), float(distance(location, origin_w)),
+    location = rays.transform_point_one(item.matrix_world, p)
+    o0, o1, o2 = np.asarray(origin_w, dtype=float).tolist()
+    r0, r1, r2 = location[0] - o0, location[1] - o1, location[2] - o2
+    return Hit(item.object, item.name, item.instance, item.instance_name, polygon, tri, np.array(location),
+               world_normal(n_obj, item.inverse_world), math.sqrt(r0 * r0 + r1 * r1 + r2 * r2),  # (``distance``)
                bary, float(t), item=item, index=index)
 
 

@@ -300,6 +300,12 @@ def object_ray_one(origin_w, direction_w, inv_world):
     return s, d
 
 
+def transform_point_one(m, p):
+    """``transform_points`` for one point, on Python floats: the same numbers, as a list."""
+    p0, p1, p2 = np.asarray(p, dtype=float).tolist()
+    return [p0 * r0 + p1 * r1 + p2 * r2 + r3 for r0, r1, r2, r3 in np.asarray(m, dtype=float)[:3].tolist()]
+
+
 def transform_vectors(m, v):
     """M's 3 × 3 part times vectors v (..., 3), written out element by element: the same rounding
     for one ray and for a whole image of them (a matrix product may not round alike)."""

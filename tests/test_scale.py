@@ -70,6 +70,34 @@ def test_hierarchy_finds_what_every_triangle_finds(pb, rng):
     assert hits > 100
 
 
+def test_leaf_spheres_one_by_one_as_at_once(pb, rng, monkeypatch):
+    """A walk's leaf spheres tested one by one on Python floats (up to FEW_LEAVES leaves) keep
+    the leaves, and the entries, that numpy's test of all at once keeps: on 600 rays from near
+    and far (1 to 1e6 away, some from inside the cloud), grazing and through, each written from
+    its start near the geometry as the walk has it, with t_min cutting through the leaves."""
+    clusters = pb.addon.clusters
+    v = rng.normal(size=(3000, 3)) * [3.0, 1.0, 2.0]
+    g = pb.addon.geometry.Geometry.from_arrays(v, rng.integers(0, 3000, (6000, 3)))
+    kept = 0
+    for k in range(600):
+        s = rng.normal(size=3) * 8 * 10.0 ** (k % 7) * (k % 5 != 0)
+        d = rng.normal(size=3) * [3.0, 1.0, 2.0] - s
+        d = d if k % 3 else np.cross(d, rng.normal(size=3))  # (and rays passing by)
+        t_shift, s = pb.addon.rays.start_near_one(s.tolist(), d.tolist(), g.sphere_centre.tolist(), g.sphere_radius)
+        s = np.array(s)  # (from the start near the geometry, as clusters.nearest walks; t_min cuts through it)
+        t_min = -t_shift + float(rng.uniform(-1, 1)) * g.sphere_radius / np.linalg.norm(d) * (k % 4 != 0)
+        with np.errstate(divide="ignore"):
+            nodes, _ = clusters.walk(s, 1.0 / d, g.clusters.levels, clusters.FANOUT, t_min)
+        monkeypatch.setattr(clusters, "FEW_LEAVES", len(nodes))
+        one = clusters.leaf_candidates(s, d, g.clusters, t_min)
+        monkeypatch.setattr(clusters, "FEW_LEAVES", -1)
+        many = clusters.leaf_candidates(s, d, g.clusters, t_min)
+        for x, y in zip(one, many, strict=True):
+            np.testing.assert_array_equal(x, y)
+        kept += len(one[0])
+    assert kept > 1000
+
+
 @pytest.mark.parametrize("mode", ["exact", "sphere", "box"])
 def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
     """Every pixel of a 96 × 54 pick map of the random scene: object, polygon and depth as
