@@ -643,6 +643,11 @@ def run_against(args, parts, commit):
         archive = subprocess.run(["git", "-C", str(HERE.parent), "archive", commit], capture_output=True, check=True)
         subprocess.run(["tar", "-x", "-C", str(theirs_dir)], input=archive.stdout, check=True)
     codes = {"REV": theirs_dir, "this": HERE.parent}
+    for code in codes.values():  # both byte-compiled first: else REV's tree (never imported before,
+        # and the children write no bytecode) compiles its modules in every process it runs,
+        # which the whole-process rows (the pick map) would count against it
+        subprocess.run([sys.executable, "-m", "compileall", "-q", "-j", "0", *(str(Path(code) / part) for part in
+                        ("__init__.py", "addon", "operators", "scripts"))], check=True, capture_output=True)
     runs = {name: [] for name in codes}
     passthrough = ["--rays", args.rays, "--repeat", args.repeat, "--first", args.first, "--clicks", args.clicks,
                    "--only", ",".join(parts), "--out", out]

@@ -23,6 +23,7 @@ import argparse
 import contextlib
 import errno
 import importlib.util
+import io
 import json
 import math
 import os
@@ -428,6 +429,77 @@ def write_atomic(path, write, backup=False):
     finally:
         _writing.difference_update(temporary)
     return target
+
+
+#: The pieces ``write_npz`` deflates on its threads, bytes: each starts a deflate stream afresh
+#: (its dictionary empty), which costs well under 1 % in size at this length
+NPZ_PIECE = 1 << 22
+
+
+def write_npz(path, arrays, workers=1, level=1, date_time=None):
+    """``arrays`` (name -> array) to ``path`` as ``np.savez_compressed`` writes them: a zip of
+    .npy members (``np.load`` reads it; zip64 headers, as numpy forces), deflated at ``level``.
+    Each member is deflated in pieces of ``NPZ_PIECE`` bytes on ``workers`` threads (zlib lets
+    go of the interpreter): every piece a raw deflate stream of its own, ended by a sync flush but
+    the last, so that one after another they are one stream (as pigz writes it), which the
+    member stores.  The file is the same, byte for byte, for any number of workers.
+    ``date_time``: the members' time (a ``time.struct_time``; default now, as numpy's)."""
+    import struct
+    import time
+    import zlib
+    from concurrent.futures import ThreadPoolExecutor
+
+    import numpy as np
+
+    def deflate(piece, last):
+        c = zlib.compressobj(level, zlib.DEFLATED, -15)
+        return c.compress(piece) + c.flush(zlib.Z_FINISH if last else zlib.Z_SYNC_FLUSH)
+
+    def npy_pieces(array):
+        """The member's bytes, in pieces: the .npy header, then the data (no copy of it)."""
+        array = np.asanyarray(array)
+        if not (array.flags.c_contiguous and array.dtype.kind in "biuf"):  # (small ones: numpy's own writer)
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, array, allow_pickle=False)
+            return [buf.getvalue()]
+        header = io.BytesIO()
+        np.lib.format.write_array_header_1_0(header, np.lib.format.header_data_from_array_1_0(array))
+        data = memoryview(array.reshape(-1)).cast("B") if array.size else memoryview(b"")
+        return [header.getvalue()] + [data[k:k + NPZ_PIECE] for k in range(0, len(data), NPZ_PIECE)]
+
+    now = time.localtime() if date_time is None else date_time
+    dos_time = now.tm_hour << 11 | now.tm_min << 5 | now.tm_sec // 2
+    dos_date = (max(now.tm_year, 1980) - 1980) << 9 | now.tm_mon << 5 | now.tm_mday
+    with ThreadPoolExecutor(max_workers=max(1, int(workers)), thread_name_prefix="pickball-npz") as pool, \
+            open(path, "wb") as out:
+        central = []
+        for name, array in arrays.items():
+            pieces = npy_pieces(array)
+            done = [pool.submit(deflate, piece, k == len(pieces) - 1) for k, piece in enumerate(pieces)]
+            crc = 0
+            for piece in pieces:  # (meanwhile, on this thread)
+                crc = zlib.crc32(piece, crc)
+            packed = [d.result() for d in done]
+            size, packed_size = sum(len(p) for p in pieces), sum(len(p) for p in packed)
+            filename = (name + ".npy").encode("ascii")
+            offset = out.tell()
+            out.write(struct.pack("<4s5H3L2H", b"PK\x03\x04", 45, 0, 8, dos_time, dos_date, crc,
+                                  0xFFFFFFFF, 0xFFFFFFFF, len(filename), 20))
+            out.write(filename + struct.pack("<2H2Q", 1, 16, size, packed_size))
+            for p in packed:
+                out.write(p)
+            central.append(struct.pack("<4s4B4H3L5H2L", b"PK\x01\x02", 45, 3, 45, 0, 0, 8, dos_time, dos_date,
+                                       crc, 0xFFFFFFFF, 0xFFFFFFFF, len(filename), 28, 0, 0, 0, 0o600 << 16,
+                                       0xFFFFFFFF) + filename + struct.pack("<2H3Q", 1, 24, size, packed_size, offset))
+        start = out.tell()
+        for entry in central:
+            out.write(entry)
+        end = out.tell()
+        n = len(central)
+        out.write(struct.pack("<4sQ2H2L4Q", b"PK\x06\x06", 44, 45, 45, 0, 0, n, n, end - start, start))
+        out.write(struct.pack("<4sLQL", b"PK\x06\x07", 0, end, 1))
+        out.write(struct.pack("<4s4H2LH", b"PK\x05\x06", 0, 0, min(n, 0xFFFF), min(n, 0xFFFF),
+                              min(end - start, 0xFFFFFFFF), min(start, 0xFFFFFFFF), 0))
 
 
 def write_text(path, text):

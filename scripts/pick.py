@@ -17,7 +17,6 @@ import runpy
 import statistics
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 cli = runpy.run_path(str(Path(__file__).with_name("cli.py")))["load"]("pick.py")
@@ -220,12 +219,9 @@ def write_pick_map(path, items, view, mode, out, workers=1):
 
     def write(tmp):
         # what np.savez_compressed writes (a zip of .npy members, np.load reads it), deflated at
-        # level 1 instead of 6: half the time (0.22 s against 0.41 s for 1920 x 1080 here), 4 %
-        # larger
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as zf:
-            for name, array in arrays.items():
-                with zf.open(name + ".npy", "w", force_zip64=True) as member:
-                    np.lib.format.write_array(member, np.asanyarray(array), allow_pickle=False)
+        # level 1 instead of 6 (half the time, 4 % larger), on the render threads as the tiles
+        # are (as a renderer's EXR codecs use them): 0.62 s against 0.32 s at 3840 x 2160 here
+        cli.write_npz(tmp, arrays, workers)
     try:
         cli.write_atomic(path, write)
     except OSError as exc:

@@ -229,3 +229,37 @@ def test_a_forked_run_past_its_deadline_runs_again_fresh(tmp_path, monkeypatch):
         code, stdout, stderr = commands.run(str(script), [str(tmp_path), "answer"], cwd=tmp_path)
     lines = stdout.splitlines()  # (the fresh run's output alone; a binary's banner before it)
     assert code == 3 and lines.count("started") == 1 and "done answer True" in lines, (code, stdout, stderr)
+
+
+def test_the_pick_maps_npz_is_numpys_on_any_number_of_threads(tmp_path, rng):
+    """``cli.write_npz`` (the pick map's writer: each member deflated in pieces on threads) writes
+    what ``np.load`` and ``zipfile`` read back whole, CRCs checked: members of several pieces,
+    a Fortran-ordered, an empty, a text and a 0-d array; the same file, byte for byte, on 1, 2
+    and 3 threads; and within a few percent of ``np.savez_compressed``'s size."""
+    import runpy
+    import time
+    import zipfile
+
+    cli = runpy.run_path(str(commands.REPO / "scripts" / "cli.py"))
+    piece = cli["NPZ_PIECE"]
+    arrays = {"object": rng.integers(-1, 50, (700, 1600)).astype(np.int32),  # (4.5 MB: two pieces)
+              "depth": np.where(rng.random((640, 1700)) < 0.4, np.inf, rng.random((640, 1700))),
+              "exact": np.zeros(piece // 8),  # (one piece to the byte)
+              "fortran": np.asfortranarray(rng.random((30, 40))), "empty": np.zeros((0, 3), np.int32),
+              "objects": np.array(["Icosphere", "Sphere.001", "Ünïcode"]), "scalar": np.array(3.5)}
+    when = time.localtime(1_700_000_000)
+    files = []
+    for workers in (1, 2, 3):
+        files.append(tmp_path / f"w{workers}.npz")
+        cli["write_npz"](files[-1], arrays, workers, date_time=when)
+    assert files[0].read_bytes() == files[1].read_bytes() == files[2].read_bytes()
+    with zipfile.ZipFile(files[1]) as z:
+        assert z.testzip() is None  # (every member read, its CRC checked)
+        assert [i.filename for i in z.infolist()] == [f"{k}.npy" for k in arrays]
+        assert z.infolist()[0].date_time == when[:5] + (when.tm_sec // 2 * 2,)
+    with np.load(files[1]) as got:
+        for name, a in arrays.items():
+            assert got[name].dtype == a.dtype and got[name].shape == a.shape, name
+            np.testing.assert_array_equal(got[name], a)
+    np.savez_compressed(tmp_path / "numpy.npz", **arrays)
+    assert files[1].stat().st_size < 1.2 * (tmp_path / "numpy.npz").stat().st_size
