@@ -227,9 +227,9 @@ def passes_volumes_one(s, d, centre, radius, lo, hi, mode="exact"):
     return math.isfinite(t_sphere) and math.isfinite(t_box)
 
 
-def ray_sphere_one(s, d, centre, radius, t_min=0.0):
-    """``ray_sphere`` for one ray, on Python floats: the quadratic and its stable pair of roots
-    as there, written out."""
+def ray_sphere_quadratic_one(s, d, centre, radius):
+    """``ray_sphere_quadratic`` for one ray and one sphere, on Python floats (s, d, centre
+    3-sequences): (a, b, c, discriminant), the same numbers."""
     d0, d1, d2 = d
     o0, o1, o2 = s[0] - centre[0], s[1] - centre[1], s[2] - centre[2]
     a = d0 * d0 + d1 * d1 + d2 * d2
@@ -237,7 +237,13 @@ def ray_sphere_one(s, d, centre, radius, t_min=0.0):
     r2 = radius * radius
     c = (o0 * o0 + o1 * o1 + o2 * o2) - r2
     p0, p1, p2 = o1 * d2 - o2 * d1, o2 * d0 - o0 * d2, o0 * d1 - o1 * d0
-    disc = 4.0 * (a * r2 - (p0 * p0 + p1 * p1 + p2 * p2))
+    return a, b, c, 4.0 * (a * r2 - (p0 * p0 + p1 * p1 + p2 * p2))
+
+
+def ray_sphere_one(s, d, centre, radius, t_min=0.0):
+    """``ray_sphere`` for one ray, on Python floats: the quadratic and its stable pair of roots
+    as there, written out."""
+    a, b, c, disc = ray_sphere_quadratic_one(s, d, centre, radius)
     if not (disc >= 0.0 and a > 0.0):
         return math.inf
     q = -0.5 * (b + math.copysign(math.sqrt(disc), b))

@@ -215,16 +215,10 @@ FEW_LEAVES = 16
 
 
 def _far_root_beyond(s, d, centre, radius, t_min):
-    """Whether the ray meets a leaf's sphere and leaves it beyond ``t_min``: the quadratic of
-    ``bounds.ray_sphere_quadratic`` for one sphere, its discriminant at least 0 and its far root
-    past t_min (the same numbers, on Python floats; s and d 3-sequences)."""
-    s0, s1, s2 = s
-    d0, d1, d2 = d
-    o0, o1, o2 = s0 - centre[0], s1 - centre[1], s2 - centre[2]
-    a = d0 * d0 + d1 * d1 + d2 * d2
-    b = 2.0 * (d0 * o0 + d1 * o1 + d2 * o2)
-    p0, p1, p2 = o1 * d2 - o2 * d1, o2 * d0 - o0 * d2, o0 * d1 - o1 * d0
-    disc = 4.0 * (a * (radius * radius) - (p0 * p0 + p1 * p1 + p2 * p2))
+    """Whether the ray meets a leaf's sphere and leaves it beyond ``t_min``: the quadratic's
+    discriminant at least 0 and its far root past t_min, as ``leaf_candidates`` tests all at
+    once (``bounds.ray_sphere_quadratic_one``: the same numbers, on Python floats)."""
+    a, b, _, disc = bounds.ray_sphere_quadratic_one(s, d, centre, radius)
     return disc >= 0.0 and -b + math.sqrt(disc) > 2.0 * a * t_min
 
 
