@@ -88,9 +88,11 @@ class Geometry:
         pts = v[used].astype(np.float64)
         centre, radius = bounds.bounding_sphere(pts)
         lo, hi = bounds.aabb(pts)
-        a, b, c = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
+        # (np.take along the rows: the same copies as indexing, several times quicker for (T, 3))
+        a, b, c = (np.take(v, tri[:, k], axis=0) for k in range(3))
         order = cluster_tree.morton_order((a + b + c) / 3.0)
-        a, b, c, poly, index = a[order], b[order], c[order], poly[order], index[order]
+        a, b, c = (np.take(x, order, axis=0) for x in (a, b, c))
+        poly, index = poly[order], index[order]
         return cls(a, b, c, poly, index, centre, float(radius), lo, hi)
 
     def points(self):
