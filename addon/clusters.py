@@ -127,29 +127,18 @@ def outward(values, direction):
     return np.nextafter(values.astype(np.float32), np.float32(direction))
 
 
-def slab(s, inv_d, lo, hi, pad=0.0):
-    """The slab test of one ray against boxes: (t_enter, t_exit) per box (inv_d = 1/d, with ±inf
-    for a zero component; a start on a slab plane of a parallel axis is inside).  ``pad`` widens
-    every box by that much on every side (``rounding_pad``), moving the start instead of the
-    boxes (three additions, not 3 N; s ± pad rounds by half a unit of s, far below the pad).  The
-    planes are taken to float64 by their difference with that float64 vector: float32 boxes minus
-    a float64 scalar stay float32 under numpy 1.x (Blender 4.2's), where a pad would vanish."""
-    s = np.asarray(s, dtype=float)
-    with np.errstate(invalid="ignore"):
-        t0 = (lo - (s + pad)) * inv_d
-        t1 = (hi - (s - pad)) * inv_d
-    t0 = np.where(np.isnan(t0), -np.inf, t0)
-    t1 = np.where(np.isnan(t1), np.inf, t1)
-    return max3(np.minimum(t0, t1)), min3(np.maximum(t0, t1))
-
-
 #: what a slab's NaN becomes (``slab``), for the low corners' t and the high corners'
 _NAN_AS = np.array([-np.inf, np.inf])[:, None, None]
 
 
-def slab_pair(s, inv_d, boxes, pad=0.0):
-    """``slab`` of boxes given stacked, (2, N, 3) (low corners, high corners, as ``box_levels``
-    keeps them): the same numbers, in half the numpy calls."""
+def slab(s, inv_d, boxes, pad=0.0):
+    """The slab test of one ray against boxes given stacked, (2, N, 3) (the low corners, then the
+    high ones, as ``box_levels`` keeps them): (t_enter, t_exit) per box (inv_d = 1/d, with ±inf
+    for a zero component; a start on a slab plane of a parallel axis is inside).  ``pad`` widens
+    every box by that much on every side (``rounding_pad``), moving the start instead of the
+    boxes (three additions, not 3 N; s ± pad rounds by half a unit of s, far below the pad).  The
+    planes are taken to float64 by their difference with that float64 start: float32 boxes minus
+    a float64 scalar stay float32 under numpy 1.x (Blender 4.2's), where a pad would vanish."""
     start = np.asarray(s, dtype=float) + np.array([pad, -pad])[:, None]  # s + pad, s − pad
     with np.errstate(invalid="ignore"):
         t = (boxes - start[:, None, :]) * inv_d
@@ -182,7 +171,7 @@ def walk(s, inv_d, levels, fanout, t_min=0.0):
     pad = rounding_pad(s)
     children = np.arange(fanout)
     for level in range(first, last + 1):
-        t_in, t_out = slab_pair(s, inv_d, levels[level] if level == first else levels[level][:, nodes], pad)
+        t_in, t_out = slab(s, inv_d, levels[level] if level == first else levels[level][:, nodes], pad)
         keep = (t_in <= t_out) & (t_out > t_min)
         nodes, t_in = nodes[keep], t_in[keep]
         if level < last:

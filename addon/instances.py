@@ -202,7 +202,7 @@ class InstanceTree:
         computes it."""
         with np.errstate(divide="ignore"):
             inv_d = 1.0 / direction
-        t_in, _ = clusters.slab_pair(origin, inv_d, self.boxes[:, rows], clusters.rounding_pad(origin))
+        t_in, _ = clusters.slab(origin, inv_d, self.boxes[:, rows], clusters.rounding_pad(origin))
         return np.maximum(t_in, 0.0)
 
     def refit(self, rows, lo, hi):
@@ -241,7 +241,7 @@ class InstanceTree:
             rows = (leaves[:, None] * LEAF + np.arange(LEAF)).ravel()
             rows = self.order[rows[rows < n]]
             boxes = self.boxes[:, rows]
-        t_in, t_out = clusters.slab_pair(origin, inv_d, boxes, clusters.rounding_pad(origin))
+        t_in, t_out = clusters.slab(origin, inv_d, boxes, clusters.rounding_pad(origin))
         keep = (t_in <= t_out) & (t_out > 0.0)
         rows, entry = rows[keep], np.maximum(t_in[keep], 0.0)
         by_entry = np.lexsort((rows, entry))

@@ -178,8 +178,8 @@ def nearest_hit(s, d, a, b, c, index=None, t_min=0.0):
     hit = np.flatnonzero(np.isfinite(t))
     if not len(hit):
         return None
-    d0, d1, d2 = np.asarray(d, dtype=float).tolist()
     if len(hit) <= FEW_HITS:  # (most batches: depth_along's numbers on Python floats)
+        d0, d1, d2 = np.asarray(d, dtype=float).tolist()
         found = []
         for i, ui, vi, a_i, b_i, c_i in zip(hit.tolist(), u[hit].tolist(), v[hit].tolist(), at[:, hit].T.tolist(),
                                             bt[:, hit].T.tolist(), ct[:, hit].T.tolist(), strict=True):
@@ -188,9 +188,7 @@ def nearest_hit(s, d, a, b, c, index=None, t_min=0.0):
             found.append((p0 * d0 + p1 * d1 + p2 * d2, i if index is None else int(index[i]), i, ui, vi))
         depth, number, i, ui, vi = min(found, key=lambda f: f[:2])
         return depth, number, float(t[i]), ui, vi
-    uh, vh = u[hit], v[hit]  # (depth_along's numbers: p = u a + v b + w c, then p · d)
-    p = uh * at[:, hit] + vh * bt[:, hit] + (1.0 - uh - vh) * ct[:, hit]
-    depth = p[0] * d0 + p[1] * d1 + p[2] * d2
+    depth = depth_along(d, *(np.asarray(x)[hit] for x in (a, b, c)), u[hit], v[hit])
     number = (np.arange(len(t)) if index is None else np.asarray(index))[hit]
     ties = np.flatnonzero(depth == depth.min())
     k = ties[np.argmin(number[ties])]

@@ -34,7 +34,7 @@ def every_box_passed(clusters, o, d, lo, hi):
     """The brute force: the rows whose box (in float64, padded as the walks pad) the ray passes
     beyond its start, and every box's entry t."""
     with np.errstate(divide="ignore"):
-        t_in, t_out = clusters.slab(o, 1.0 / d, lo.astype(np.float64), hi.astype(np.float64),
+        t_in, t_out = clusters.slab(o, 1.0 / d, np.stack([lo, hi]).astype(np.float64),
                                     clusters.rounding_pad(o))
     return np.flatnonzero((t_in <= t_out) & (t_out > 0.0)), t_in
 
