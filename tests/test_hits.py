@@ -157,17 +157,69 @@ def test_differences_by_design(pb, clean_scene):
         assert (ours_all is not None and ours_all.object == obj) == expect_blender[case], case
 
 
+def _whole_box(ob_eval):
+    corners = np.array([c[:] for c in ob_eval.bound_box], dtype=float)
+    return corners.min(axis=0), corners.max(axis=0)
+
+
 def test_a_stand_ins_box_is_blenders_whole_box(pb, random_scene):
-    """``pickables.stand_in_box`` reads Blender's box from two of its eight corners: on every
-    evaluated object of the random scene (modifiers, parents, curves, a text, a surface), the
-    smallest and largest of all eight, per coordinate, to the bit."""
+    """``pickables.stand_in_box`` reads Blender's box from two of its eight corners, and
+    ``stand_in_boxes`` every object's in one read off the originals: on every evaluated object of
+    the random scene (modifiers, parents, curves, a text, a surface), the smallest and largest of
+    all eight, per coordinate, to the bit (``stand_in_boxes`` for the meshes shown as they are,
+    whose boxes it stands in for)."""
     _, depsgraph = random_scene
-    checked = 0
-    for obj in bpy.context.view_layer.objects:
+    objects = bpy.context.view_layer.objects
+    bulk_lo, bulk_hi = pb.addon.blender.pickables.stand_in_boxes(objects)
+    checked = meshes = 0
+    for k, obj in enumerate(objects):
         ob_eval = obj.evaluated_get(depsgraph)
-        corners = np.array([c[:] for c in ob_eval.bound_box], dtype=float)
+        whole_lo, whole_hi = _whole_box(ob_eval)
         lo, hi = pb.addon.blender.pickables.stand_in_box(ob_eval)
-        np.testing.assert_array_equal(lo, corners.min(axis=0))
-        np.testing.assert_array_equal(hi, corners.max(axis=0))
-        checked += np.ptp(corners, axis=0).min() > 0
-    assert checked >= 20
+        np.testing.assert_array_equal(lo, whole_lo)
+        np.testing.assert_array_equal(hi, whole_hi)
+        if obj.type == "MESH" and not len(obj.modifiers):  # (the meshes shown as they are)
+            np.testing.assert_array_equal(bulk_lo[k], whole_lo, err_msg=obj.name)
+            np.testing.assert_array_equal(bulk_hi[k], whole_hi, err_msg=obj.name)
+            meshes += 1
+        checked += bool((whole_hi > whole_lo).all())
+    assert checked >= 20 and meshes >= 10
+
+
+def test_a_stand_in_in_edit_mode_is_the_edit_meshs_box(pb, clean_scene):
+    """A mesh in Edit Mode whose vertices moved 6 along x (bmesh, as a user's edit does): its
+    stand-in is the evaluated box of the edit mesh (on Blender 4.2 the original's box is still the
+    one before), and a ray through where the cube went hits where Blender's does.  The other
+    meshes' boxes, one shown as it is (read off the originals) and one with an Array modifier
+    (read off the evaluated object), are Blender's too."""
+    import bmesh
+
+    bpy.ops.mesh.primitive_cube_add(location=(0, 0, 0))
+    edited = bpy.context.object
+    bpy.ops.mesh.primitive_uv_sphere_add(location=(0, 6, 0))
+    plain = bpy.context.object
+    bpy.ops.mesh.primitive_uv_sphere_add(location=(0, -6, 0))
+    arrayed = bpy.context.object
+    arrayed.modifiers.new("Array", "ARRAY").count = 2
+    bpy.context.view_layer.objects.active = edited
+    bpy.ops.object.select_all(action="DESELECT")
+    edited.select_set(True)
+    bpy.ops.object.mode_set(mode="EDIT")
+    bm = bmesh.from_edit_mesh(edited.data)
+    for v in bm.verts:
+        v.co.x += 6.0
+    bmesh.update_edit_mesh(edited.data)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    table = pb.addon.blender.pickables.gather(depsgraph, cache=pb.addon.blender.cache.GeometryCache())
+    boxes = {table.objects[o].name: table.slots[s].box for o, s in zip(table.owner, table.slot, strict=True)}
+    for obj in (edited, plain, arrayed):
+        lo, hi = _whole_box(obj.evaluated_get(depsgraph))
+        np.testing.assert_array_equal(boxes[obj.name][0], lo, err_msg=obj.name)
+        np.testing.assert_array_equal(boxes[obj.name][1], hi, err_msg=obj.name)
+    assert boxes[edited.name][0][0] == 5.0
+    origin, d = np.array([6.5, 0.3, 10.0]), np.array([0.0, 0.0, -1.0])  # where the cube went
+    ok, location, *_ = bpy.context.scene.ray_cast(depsgraph, Vector(origin), Vector(d))
+    hit, _ = pb.addon.picking.pick(table, origin, d)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert ok and hit is not None and hit.object == edited
+    np.testing.assert_allclose(hit.location, np.array(location), atol=1e-5)

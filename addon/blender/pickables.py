@@ -20,7 +20,6 @@ Rows showing one geometry share one slot: 10,000 linked duplicates of a mesh rea
 
 import contextlib
 import gc
-import itertools
 import math
 
 import bpy
@@ -36,10 +35,15 @@ from .meshes import mesh_arrays, read_geometry
 #: ray casts hit): meshes with their modifiers, curves, text and surfaces, metaballs.
 GEOMETRY_TYPES = {"MESH", "CURVE", "FONT", "SURFACE", "META"}
 
-#: The numbers Blender stores those types as (what ``foreach_get("type")`` reads).
+#: The numbers Blender stores those types as (what ``foreach_get("type")`` reads), and whether
+#: each number is one of them (a lookup by the number: ``np.isin`` costs 0.2 ms a gather).
 _TYPE_VALUES = {item.identifier: item.value for item in bpy.types.Object.bl_rna.properties["type"].enum_items}
-GEOMETRY_VALUES = np.array(sorted(_TYPE_VALUES[t] for t in GEOMETRY_TYPES))
+IS_GEOMETRY_VALUE = np.zeros(max(_TYPE_VALUES.values()) + 1, dtype=bool)
+IS_GEOMETRY_VALUE[[_TYPE_VALUES[t] for t in GEOMETRY_TYPES]] = True
 MESH_VALUE = _TYPE_VALUES["MESH"]
+
+#: ``_Gather._object_slot``'s box when it is to be read off the evaluated object.
+ASK = object()
 
 #: Whether this Blender reads geometry-nodes instances in bulk (5.0 and newer).
 BULK_INSTANCES = hasattr(bpy.types.Object, "evaluated_geometry")
@@ -126,12 +130,14 @@ class _Gather:
         if j is not None:
             self.slots[j][1].append(key)
             return j
-        return self._object_slot(original, shows, [key])
+        return self._object_slot(original, shows, [key])  # (its box read off its evaluated object)
 
-    def object_slots(self, originals, shows, uids):
+    def object_slots(self, originals, shows, uids, boxes):
         """``object_slot`` for many objects at once (the view layer's), grouped by ``shows``
         (a mesh's pointer for an object showing its mesh as it is, else a negative number of its
-        own): the objects showing one mesh as it is share its slot.  ``uids``: their session ids."""
+        own): the objects showing one mesh as it is share its slot.  ``uids``: their session ids;
+        ``boxes``: their ``stand_in_boxes`` (lo, hi), which stand in for the meshes shown as they
+        are, out of Edit Mode."""
         groups = {}
         for k, key in enumerate(shows):
             members = groups.get(key)
@@ -139,25 +145,37 @@ class _Gather:
                 groups[key] = [k]
             else:
                 members.append(k)
-        out = np.empty(len(originals), dtype=np.int32)
+        out = [0] * len(originals)
+        lows, highs = boxes[0].tolist(), boxes[1].tolist()  # (Python floats: a few reads a slot)
         for key, members in groups.items():
             first = originals[members[0]]
-            if key >= 0 and first.data.shape_keys is not None:  # shape keys: each its own
-                for k in members:
-                    out[k] = self.object_slot(originals[k])
-                continue
-            keys = list(zip([uids[k] for k in members], itertools.repeat(0)))
+            box = ASK
+            if key >= 0:  # a mesh as it is
+                mesh = first.data
+                if mesh.shape_keys is not None:  # shape keys: each its own
+                    for k in members:
+                        out[k] = self.object_slot(originals[k])
+                    continue
+                if not mesh.is_editmode:  # (its original's box is its evaluated one's)
+                    lo = lows[members[0]]
+                    box = None if math.isnan(lo[0]) else (lo, highs[members[0]])
+            keys = [(uids[k], 0) for k in members]
             self.keys.update(keys)
             shown = ("mesh", key) if key >= 0 else ("object", first.as_pointer())
             j = self.slot_index.get(shown)
             if j is None:
-                j = self._object_slot(first, shown, keys)
+                j = self._object_slot(first, shown, keys, box, is_mesh=key >= 0 or None)
             else:
                 self.slots[j][1].extend(keys)
-            out[members] = j
-        return out
+            for k in members:
+                out[k] = j
+        return np.array(out, dtype=np.int32)
 
-    def _object_slot(self, original, shows, keys):
+    def _object_slot(self, original, shows, keys, box=ASK, is_mesh=None):
+        """A new slot for ``original``'s geometry: from the cache, or read when a ray first
+        reaches it, its box standing in until then.  ``box``: its ``stand_in_box`` if known (read
+        off the original; None: not finite), ``ASK`` to read it off the evaluated object, as for
+        a mesh in Edit Mode.  ``is_mesh``: whether it is a mesh, if known."""
         cache, depsgraph = self.cache, self.depsgraph
         geo = next((g for g in map(cache.entries.get, keys) if g is not None), None)
         if geo is not None:
@@ -167,7 +185,9 @@ class _Gather:
                 return cache.put(keys, read_geometry(original.evaluated_get(depsgraph)))
             # (a curve's, a text's, a surface's box may leave out what its evaluation adds, a
             # bevel or an extrusion: those are read at once, as is a mesh without a finite box)
-            box = stand_in_box(original.evaluated_get(depsgraph)) if original.type == "MESH" else None
+            if box is ASK:
+                is_mesh = original.type == "MESH" if is_mesh is None else is_mesh
+                box = stand_in_box(original.evaluated_get(depsgraph)) if is_mesh else None
             slot = GeometrySlot(loader=load, box=box) if box is not None else GeometrySlot(load())
         return self._new_slot(shows, slot, keys)
 
@@ -218,6 +238,25 @@ def stand_in_box(ob_eval):
             np.array([max(x, y) for x, y in zip(c0, c6, strict=True)]))
 
 
+def stand_in_boxes(objects):
+    """``stand_in_box`` of every object of a collection (the view layer's) in one
+    ``foreach_get``: (lo (n, 3), hi (n, 3)) float64, a row of NaN where a box is not finite.
+
+    Read off the original objects: Blender copies each evaluated object's box back to its
+    original after the active depsgraph evaluates it (``BKE_object_sync_to_original``), so it is
+    the evaluated box.  Not always: a mesh in Edit Mode on Blender 4.2 (the original's box leaves
+    out its modifiers), a geometry-nodes instancer (the original's box is its mesh's, the
+    evaluated one's is empty).  So ``_Gather.object_slots`` takes it for the meshes shown as they
+    are, out of Edit Mode, and reads the others' one by one."""
+    flat = np.empty(len(objects) * 24, dtype=np.float32)
+    objects.foreach_get("bound_box", flat)
+    corners = flat.reshape(-1, 8, 3)[:, [0, 6]].astype(np.float64)
+    lo, hi = corners.min(axis=1), corners.max(axis=1)
+    bad = ~(np.isfinite(lo).all(axis=1) & np.isfinite(hi).all(axis=1))
+    lo[bad], hi[bad] = np.nan, np.nan
+    return lo, hi
+
+
 def _stored_entries(flat, n):
     """Matrices as Blender stores them (float32, column after column: ``foreach_get`` of a
     matrix property or a float4x4 attribute) -> their entries (16, n) float64, contiguous."""
@@ -266,7 +305,7 @@ def _objects(g):
     layer_objects.foreach_get("session_uid", uids)
     kinds = np.empty(n, dtype=np.int32)
     layer_objects.foreach_get("type", kinds)
-    geometric = np.isin(kinds, GEOMETRY_VALUES)
+    geometric = IS_GEOMETRY_VALUE[kinds]
     candidates = np.flatnonzero(geometric | instancer).tolist()  # (cameras, lights, empties: no further)
     geometric, instancer, meshes = geometric.tolist(), instancer.tolist(), (kinds == MESH_VALUE).tolist()
     pickable = g.visible if g.visible is not None else visible_objects(g.view_layer, g.selectable_only)
@@ -289,7 +328,8 @@ def _objects(g):
             makes_instances.append(ob)
     if rows:
         originals = [objs[k] for k in rows]
-        slots = g.object_slots(originals, shows, uids[rows].tolist())
+        lo, hi = stand_in_boxes(layer_objects)
+        slots = g.object_slots(originals, shows, uids[rows].tolist(), (lo[rows], hi[rows]))
         g.add(_stored_entries(world, n)[:, rows], slots, np.arange(len(g.objects), len(g.objects) + len(rows)),
               -1, False)
         g.add_new_objects(originals)
