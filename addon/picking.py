@@ -245,8 +245,13 @@ class PickScene:
     def inverse(self):
         """M_world⁻¹ of every row that can be hit (N, 4, 4), made when first asked for."""
         if self._inverse is None:
-            self._inverse = rays.inverse_world_many(self.table.matrices[self.rows])[0]
+            self._inverse = self._inverses(self.table.matrices[self.rows])
         return self._inverse
+
+    @staticmethod
+    def _inverses(matrices):
+        """M_world⁻¹ of rows that can be hit (so known to be invertible: not tested again)."""
+        return rays.inverse_world_many(matrices, np.ones(len(matrices), dtype=bool))[0]
 
     def inverse_of(self, ks):
         """M_world⁻¹ of the rows ``ks`` (the same numbers as ``inverse[ks]``): from every row's,
@@ -256,7 +261,7 @@ class PickScene:
             _ = self.inverse  # (made and kept by the property)
         if self._inverse is not None:
             return self._inverse[ks]
-        return rays.inverse_world_many(self.table.matrices[self.rows[ks]])[0]
+        return self._inverses(self.table.matrices[self.rows[ks]])
 
     def object_rays(self, origin_w, direction_w, ks=None):
         """Step 3 for every row (or the rows ``ks``): (s, d), each (N, 3), by the inverse world
@@ -339,7 +344,7 @@ class PickScene:
         table.forget(rows)
         ks, e = ks[kept], e[:, kept]
         if self._inverse is not None:
-            self._inverse[ks] = rays.inverse_world_many(matrices[kept])[0]
+            self._inverse[ks] = self._inverses(matrices[kept])
         self.tree.refit(ks, *instances.world_boxes(e, *self._held(self.slot_of[ks])))
         return True
 

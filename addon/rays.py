@@ -192,11 +192,13 @@ def inverse_world(matrix_world):
     return inv
 
 
-def inverse_world_many(matrices):
-    """``inverse_world`` for a stack of world matrices (N, 4, 4) at once: (inverses, invertible)."""
+def inverse_world_many(matrices, invertible=None):
+    """``inverse_world`` for a stack of world matrices (N, 4, 4) at once: (inverses, invertible).
+    ``invertible``: ``invertible_many`` of them, if the caller knows it already (a PickScene's
+    rows, which are the invertible ones)."""
     m = np.asarray(matrices, dtype=float).reshape(-1, 4, 4)
     lin = m[:, :3, :3]
-    ok = invertible_many(m)
+    ok = invertible_many(m) if invertible is None else invertible
     inv = np.zeros_like(m)
     if ok.any():
         inv_lin = np.linalg.inv(lin[ok])
