@@ -57,18 +57,26 @@ def mesh_arrays(mesh):
 
 
 def _quads(co, corners, faces, first_tri):
-    """Quads (F, 4) of vertex indices -> their two triangles each, in Blender's order and split."""
-    p = co[corners]  # (F, 4, 3)
+    """Quads (F, 4) of vertex indices -> their two triangles each, in Blender's order and split.
+
+    Written out on coordinate rows (3, F) gathered with ``np.take``, the cross products as
+    ``np.cross`` computes them and the dot product summed in its order (x + y) + z, all in float32:
+    the same split to the bit, about four times quicker on a small mesh than ``np.cross`` over
+    (F, 3) arrays gathered by indexing."""
+    xyz = np.ascontiguousarray(co.T)
+    c0, c1, c2, c3 = (np.ascontiguousarray(corners[:, i]) for i in range(4))
+    p0, p1, p2, p3 = (np.take(xyz, c, axis=1) for c in (c0, c1, c2, c3))
     # a quad with a coordinate that is not finite, or whose float32 products overflow, compares
     # False (split 0–2) without a word: its numbers are data, as in the pipeline
     with np.errstate(over="ignore", invalid="ignore"):
-        d12, d13, d14 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
-        flip = (np.cross(d12, d13) * np.cross(d14, d13)).sum(-1) > 0  # 0–2 folds the quad
-    t0 = np.where(flip[:, None], corners[:, [0, 1, 3]], corners[:, [0, 1, 2]])
-    t1 = np.where(flip[:, None], corners[:, [1, 2, 3]], corners[:, [0, 2, 3]])
+        (ax, ay, az), (bx, by, bz), (cx, cy, cz) = p1 - p0, p2 - p0, p3 - p0
+        ux, uy, uz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx  # (1 − 0) × (2 − 0)
+        vx, vy, vz = cy * bz - cz * by, cz * bx - cx * bz, cx * by - cy * bx  # (3 − 0) × (2 − 0)
+        flip = (ux * vx + uy * vy) + uz * vz > 0  # 0–2 folds the quad: split 1–3
     tri = np.empty((2 * len(corners), 3), dtype=np.int32)
+    tri[0::2, 0], tri[0::2, 1], tri[0::2, 2] = c0, c1, np.where(flip, c3, c2)  # 0 1 2, or 0 1 3
+    tri[1::2, 0], tri[1::2, 1], tri[1::2, 2] = np.where(flip, c1, c0), c2, c3  # 0 2 3, or 1 2 3
     poly = np.empty(2 * len(corners), dtype=np.int32)
-    tri[0::2], tri[1::2] = t0, t1
     poly[0::2] = poly[1::2] = faces
     return tri, poly
 
