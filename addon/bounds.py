@@ -39,6 +39,49 @@ def aabb(points):
     return lo - pad, hi + pad
 
 
+#: points whose 13 projections ``extreme_points`` computes at a time (13 rows of 8,192 float64
+#: are 852 KiB, made once a call: all of a 163,842-vertex mesh's at once, 17 MiB of fresh memory
+#: the kernel must map, took 14 ms against 2 for the same work in one reused block)
+EXTREME_CHUNK = 8192
+
+
+def extreme_points(x, y, z):
+    """Where the points (finite coordinates x, y, z, each (N,)) reach farthest both ways along the
+    13 directions (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1), (1, 1, −1), (1, −1, 1), (−1, 1, 1),
+    (1, 1, 0), (1, −1, 0), (1, 0, 1), (1, 0, −1), (0, 1, 1), (0, 1, −1): their indices, sorted,
+    each once (of equal projections, the first point).  The projections p·u are written out
+    with the components ±1 and 0 as they are (x + y, then + z): the same numbers as
+    dx·x + dy·y + dz·z, a row each of one (13, n) block, so two reductions find them all, block
+    after block of ``EXTREME_CHUNK`` points."""
+    n = len(x)
+    size = min(n, EXTREME_CHUNK)
+    proj = np.empty((13, size))
+    rows = np.arange(13)
+    best = None
+    for first in range(0, max(n, 1), size):
+        cx, cy, cz = x[first:first + size], y[first:first + size], z[first:first + size]
+        p = proj[:, :len(cx)]
+        p[0], p[1], p[2] = cx, cy, cz
+        xy, x_y = np.add(cx, cy, out=p[7]), np.subtract(cx, cy, out=p[8])
+        np.add(xy, cz, out=p[3])
+        np.subtract(xy, cz, out=p[4])
+        np.add(x_y, cz, out=p[5])
+        np.subtract(cz, x_y, out=p[6])  # (−x + y + z: z − (x − y), the same to the bit)
+        np.add(cx, cz, out=p[9])
+        np.subtract(cx, cz, out=p[10])
+        np.add(cy, cz, out=p[11])
+        np.subtract(cy, cz, out=p[12])
+        lo, hi = p.argmin(axis=1), p.argmax(axis=1)
+        found = (lo + first, p[rows, lo], hi + first, p[rows, hi])
+        if best is None:
+            best = found
+            continue
+        lower, higher = found[1] < best[1], found[3] > best[3]  # (strictly: ties keep the first)
+        best = (np.where(lower, found[0], best[0]), np.where(lower, found[1], best[1]),
+                np.where(higher, found[2], best[2]), np.where(higher, found[3], best[3]))
+    return sorted(set(best[0].tolist() + best[2].tolist()))
+
+
 def bounding_sphere(points):
     """A tight bounding sphere of (N, 3) points: (centre C, radius r).
 
@@ -50,15 +93,7 @@ def bounding_sphere(points):
     circumsphere for rounded shapes.  ``sphere_tightness`` tells how tight.
     """
     pts = np.asarray(points, dtype=float)
-    dirs = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [1, 1, -1], [1, -1, 1], [-1, 1, 1],
-                     [1, 1, 0], [1, -1, 0], [1, 0, 1], [1, 0, -1], [0, 1, 1], [0, 1, -1]], float)
-    x, y, z = (np.ascontiguousarray(pts[:, k]) for k in range(3))
-    ext = set()
-    for dx, dy, dz in dirs:  # written out: a BLAS product of (N, 3) by (3, 13) is slow here
-        proj = dx * x + dy * y + dz * z
-        ext.update((int(proj.argmin()), int(proj.argmax())))
-    ext = np.array(sorted(ext))
-    cand = pts[ext]
+    cand = pts[extreme_points(*(np.ascontiguousarray(pts[:, k]) for k in range(3)))]
     d2 = ((cand[:, None, :] - cand[None, :, :]) ** 2).sum(-1)
     i, j = np.unravel_index(np.argmax(d2), d2.shape)
     centre = (cand[i] + cand[j]) / 2.0

@@ -192,3 +192,24 @@ def test_a_clear_miss_is_only_a_miss(pb, rng):
                                                     lo[k].tolist(), hi[k].tolist(), mode) for k in range(2 * n)])
         np.testing.assert_array_equal(quick, full, err_msg=mode)
         assert 3000 < full[:n].sum() < n - 3000, mode  # (grazing: both sides of the rim)
+
+
+def test_the_extreme_points_are_those_of_the_13_directions_products(pb, rng):
+    """``bounds.extreme_points`` (13 projections written out as sums, two reductions) finds the
+    same points as the projections' definition, dx·x + dy·y + dz·z one direction at a time, with
+    numpy's argmin and argmax: on points of every size from 1e-30 to 1e30, with ties (points on
+    a grid) and flat sets (a coordinate all zero)."""
+    directions = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1), (1, 1, -1), (1, -1, 1), (-1, 1, 1),
+                  (1, 1, 0), (1, -1, 0), (1, 0, 1), (1, 0, -1), (0, 1, 1), (0, 1, -1)]
+    for trial in range(300):
+        pts = rng.normal(size=(int(rng.integers(1, 3000)), 3)) * 10.0 ** int(rng.integers(-30, 31))
+        if trial % 3 == 1:
+            pts = np.round(pts / np.abs(pts).max() * 4.0)
+        elif trial % 3 == 2:
+            pts[:, trial % 3] = 0.0
+        x, y, z = (np.ascontiguousarray(pts[:, k]) for k in range(3))
+        expect = set()
+        for dx, dy, dz in directions:
+            proj = float(dx) * x + float(dy) * y + float(dz) * z
+            expect.update((int(proj.argmin()), int(proj.argmax())))
+        assert pb.addon.bounds.extreme_points(x, y, z) == sorted(expect), trial
