@@ -39,10 +39,12 @@ PAIRS_PER_CHUNK = 200_000  # (pixel, triangle) pairs solved at once
 BYTES_PER_PIXEL = 32
 
 
-def pixel_rays(view, xs, ys):
-    """World rays through pixel centres (xs + 0.5, ys + 0.5) (columns, rows from the top), by
-    the single ray's own functions (``rays.screen_ray``): (origins, directions), each (n, 3)."""
-    return rays.screen_ray(xs + 0.5, ys + 0.5, view)
+def pixel_rays(view, tile):
+    """World rays through the pixel centres of a tile (x + 0.5, y + 0.5; columns, rows from the
+    top), in ``_tile_pixels``' order, the single ray's numbers (``rays.screen_ray_grid``):
+    (origins, directions), each (n, 3)."""
+    tx0, tx1, ty0, ty1 = tile
+    return rays.screen_ray_grid(np.arange(tx0, tx1) + 0.5, np.arange(ty0, ty1) + 0.5, view)
 
 
 def _tiles(x0, x1, y0, y1):
@@ -54,11 +56,9 @@ def _tiles(x0, x1, y0, y1):
 
 
 def _tile_pixels(tile, width):
-    """The pixels of a tile: (flat image indices, columns, rows)."""
+    """The flat image indices of a tile's pixels, row after row."""
     tx0, tx1, ty0, ty1 = tile
-    ys, xs = np.mgrid[ty0:ty1, tx0:tx1]
-    xs, ys = xs.ravel(), ys.ravel()
-    return ys * width + xs, xs, ys
+    return (np.arange(ty0, ty1)[:, None] * width + np.arange(tx0, tx1)).ravel()
 
 
 def _rectangles(view, item, lo, hi):
@@ -130,8 +130,8 @@ def _object_tiles(view, item):
     terms = triangles.triangle_terms(geo.tri_a, geo.tri_b, geo.tri_c)  # (what no ray changes, once)
 
     def tile_hits(tile, in_tile):
-        pixels, xs, ys = _tile_pixels(tile, width)
-        origins, directions = pixel_rays(view, xs, ys)
+        pixels = _tile_pixels(tile, width)
+        origins, directions = pixel_rays(view, tile)
         s = rays.transform_points(item.inverse_world, origins)   # step 3, for the tile's rays
         d = rays.transform_vectors(item.inverse_world, directions)
         # step 5 from a start near the geometry, as clusters.nearest solves it for the single ray
@@ -312,8 +312,8 @@ def _volume_tiles(view, item, mode):
         return []
 
     def tile_hits(tile):
-        pixels, xs, ys = _tile_pixels(tile, int(view.width))
-        origins, directions = pixel_rays(view, xs, ys)
+        pixels = _tile_pixels(tile, int(view.width))
+        origins, directions = pixel_rays(view, tile)
         s = rays.transform_points(item.inverse_world, origins)   # step 3, for the tile's rays
         d = rays.transform_vectors(item.inverse_world, directions)
         t, p = volume_point(s, d, geo, mode)

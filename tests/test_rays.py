@@ -228,3 +228,24 @@ def test_live_viewport_rays_match_view3d_utils(pb):
             clip = pers @ np.append(origin + 2.0 * direction, 1.0)
             assert ((clip[:2] / clip[3] + 1) / 2 * [w, h]) == pytest.approx([x, y], abs=1e-2), (rec["name"], x, y)
     assert {("PERSP", True), ("ORTHO", False), ("CAMERA", True), ("CAMERA", False)} <= kinds
+
+
+@pytest.mark.parametrize("spec", CAMERAS, ids=lambda s: f"{s['type']}-{s['sensor_fit']}-{s['res'][0]}x{s['res'][1]}")
+def test_a_grid_of_rays_is_screen_rays_bit_for_bit(pb, clean_scene, rng, spec):
+    """``rays.screen_ray_grid`` (a pick map's tile of rays, products made once per row and
+    column) gives every point of the grid the numbers ``screen_ray`` gives it alone, to the bit:
+    Blender's cameras (lens shift, sensor fit, pixel aspect, orthographic), tiles anywhere on the
+    image and some wholly off it, pixel centres and arbitrary points."""
+    cam = make_camera(clean_scene, spec, rng)
+    view = pb.addon.blender.views.view_from_camera(clean_scene, cam)
+    w, h = spec["res"]
+    for _ in range(12):
+        x0, y0 = rng.uniform(-0.5 * w, 1.2 * w), rng.uniform(-0.5 * h, 1.2 * h)
+        xs = np.floor(x0) + np.arange(int(rng.integers(1, 129))) + 0.5
+        ys = np.sort(y0 + rng.uniform(0, 128, int(rng.integers(1, 129))))
+        origins, directions = pb.addon.rays.screen_ray_grid(xs, ys, view)
+        gy, gx = np.meshgrid(ys, xs, indexing="ij")
+        o, d = pb.addon.rays.screen_ray(gx.ravel(), gy.ravel(), view)
+        assert origins.shape == directions.shape == (len(ys) * len(xs), 3)
+        np.testing.assert_array_equal(origins, o)
+        np.testing.assert_array_equal(directions, d)
