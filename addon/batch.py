@@ -119,7 +119,11 @@ def _object_tiles(view, item):
     x0, x1, y0, y1, nearest = _triangle_rectangles(view, item)
     x0, x1, y0, y1 = np.clip(x0, bx0, bx1), np.clip(x1, bx0, bx1), np.clip(y0, by0, by1), np.clip(y1, by0, by1)
     tris = np.flatnonzero((x1 > x0) & (y1 > y0))
-    tris = tris[np.argsort(nearest[tris], kind="stable")]  # nearest first (and so in every tile)
+    # nearest first (and so in every tile).  Only the work depends on this order, not the answer
+    # (a pixel's hit is the least (depth, index) of the triangles not culled, and a culled one lies
+    # wholly behind a hit): so numpy's quicker sort, which may put equal depths in any order
+    # (always the same for the same input), not the stable one (32 ms against 5 for 327,680)
+    tris = tris[np.argsort(nearest[tris])]
     # a pixel's view depth along its ray, z(t) = z_start + t z_rate, to compare hits with
     # triangles' nearest depths; and what rounding may move either by (far more than it does)
     forward = -np.asarray(view.view_matrix, dtype=float)[2]
@@ -183,8 +187,10 @@ def _bin_by_tile(tris, x0, x1, y0, y1, width, height):
     k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
     nxr = np.repeat(nx, count)
     tile = (np.repeat(ty0, count) + k // nxr) * across + np.repeat(tx0, count) + k % nxr
-    order = np.argsort(tile, kind="stable")
     tiles_total = across * ((height - 1) // TILE + 1)
+    if tiles_total <= np.iinfo(np.uint16).max:  # (numpy sorts 16-bit keys stably by radix: 3× quicker)
+        tile = tile.astype(np.uint16)
+    order = np.argsort(tile, kind="stable")  # (stable: nearest first in every tile too)
     starts = np.searchsorted(tile[order], np.arange(tiles_total + 1))
     return tri[order], starts
 
