@@ -48,11 +48,14 @@ def pixel_rays(view, tile):
 
 
 def _tiles(x0, x1, y0, y1):
-    """The tiles of the rectangle [x0, x1) × [y0, y1): (tx0, tx1, ty0, ty1) in pixels, each
-    clipped to the rectangle, row by row."""
-    for ty in range(y0 // TILE, (y1 - 1) // TILE + 1):
-        for tx in range(x0 // TILE, (x1 - 1) // TILE + 1):
-            yield (max(x0, tx * TILE), min(x1, (tx + 1) * TILE), max(y0, ty * TILE), min(y1, (ty + 1) * TILE))
+    """The tiles of the rectangle [x0, x1) × [y0, y1): (tx0, tx1, ty0, ty1) in pixels, TILE × TILE
+    from the rectangle's corner (x0, y0) on (the last of a row or column narrower), row by row.
+    Tiled from its own corner, not on a grid of the image's: an object smaller than a tile is
+    one tile, not up to four (a tile's work is some hundred numpy calls whatever its size).  A
+    pixel's answer does not depend on the tile it is solved in."""
+    for ty in range(y0, y1, TILE):
+        for tx in range(x0, x1, TILE):
+            yield (tx, min(x1, tx + TILE), ty, min(y1, ty + TILE))
 
 
 def _tile_pixels(tile, width):
@@ -130,7 +133,7 @@ def _object_tiles(view, item):
     slack = 1e-9 * (np.abs(rays.transform_points(item.matrix_world, geo.sphere_centre)).max()
                     + abs(forward[3]) + abs(float(view.near))
                     + float(np.abs(item.matrix_world[:3, :3]).max()) * geo.sphere_radius)
-    bins, starts = _bin_by_tile(tris, x0, x1, y0, y1, width, int(view.height))
+    bins, starts = _bin_by_tile(tris, x0, x1, y0, y1, (bx0, bx1, by0, by1))
     terms = triangles.triangle_terms(geo.tri_a, geo.tri_b, geo.tri_c)  # (what no ray changes, once)
 
     def tile_hits(tile, in_tile):
@@ -158,8 +161,9 @@ def _object_tiles(view, item):
         return pixels[local], geo.polygon[k], _distances(item, p, origins[local])
 
     jobs = []
+    across = _tiles_across(bx1 - bx0)
     for tile in _tiles(bx0, bx1, by0, by1):
-        tid = (tile[2] // TILE) * _tiles_across(width) + tile[0] // TILE
+        tid = (tile[2] - by0) // TILE * across + (tile[0] - bx0) // TILE
         in_tile = bins[starts[tid]:starts[tid + 1]]
         if len(in_tile):
             jobs.append(functools.partial(tile_hits, tile, in_tile))
@@ -172,22 +176,27 @@ def _distances(item, p, origins):
 
 
 def _tiles_across(width):
+    """How many tiles ``_tiles`` cuts a width of pixels into."""
     return (width - 1) // TILE + 1
 
 
-def _bin_by_tile(tris, x0, x1, y0, y1, width, height):
-    """The triangles by the tiles their rectangles reach: (triangle indices grouped by tile,
-    where each tile's group starts), tiles numbered row by row."""
-    across = _tiles_across(width)
-    tx0, tx1 = x0[tris] // TILE, (x1[tris] - 1) // TILE
-    ty0, ty1 = y0[tris] // TILE, (y1[tris] - 1) // TILE
+def _bin_by_tile(tris, x0, x1, y0, y1, rect):
+    """The triangles by the tiles their rectangles reach (the tiles ``_tiles`` cuts ``rect`` into,
+    which holds the rectangles): (triangle indices grouped by tile, where each tile's group
+    starts), tiles numbered row by row."""
+    bx0, bx1, by0, by1 = rect
+    across, rows = _tiles_across(bx1 - bx0), _tiles_across(by1 - by0)
+    if across * rows == 1:  # (an object within one tile: every triangle in it, in order)
+        return tris, np.array([0, len(tris)])
+    tx0, tx1 = (x0[tris] - bx0) // TILE, (x1[tris] - 1 - bx0) // TILE
+    ty0, ty1 = (y0[tris] - by0) // TILE, (y1[tris] - 1 - by0) // TILE
     nx, ny = tx1 - tx0 + 1, ty1 - ty0 + 1
     count = nx * ny
     tri = np.repeat(tris, count)
     k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
     nxr = np.repeat(nx, count)
     tile = (np.repeat(ty0, count) + k // nxr) * across + np.repeat(tx0, count) + k % nxr
-    tiles_total = across * ((height - 1) // TILE + 1)
+    tiles_total = across * rows
     if tiles_total <= np.iinfo(np.uint16).max:  # (numpy sorts 16-bit keys stably by radix: 3× quicker)
         tile = tile.astype(np.uint16)
     order = np.argsort(tile, kind="stable")  # (stable: nearest first in every tile too)
