@@ -197,12 +197,14 @@ def test_a_clear_miss_is_only_a_miss(pb, rng):
 def test_the_extreme_points_are_those_of_the_13_directions_products(pb, rng):
     """``bounds.extreme_points`` (13 projections written out as sums, two reductions) finds the
     same points as the projections' definition, dx·x + dy·y + dz·z one direction at a time, with
-    numpy's argmin and argmax: on points of every size from 1e-30 to 1e30, with ties (points on
-    a grid) and flat sets (a coordinate all zero)."""
+    numpy's argmin and argmax (of equal projections, the first point): on points of every size
+    from 1e-30 to 1e30, with ties (points on a grid) and flat sets (a coordinate all zero), and
+    sets of several ``EXTREME_CHUNK`` blocks, ties across blocks included."""
     directions = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1), (1, 1, -1), (1, -1, 1), (-1, 1, 1),
                   (1, 1, 0), (1, -1, 0), (1, 0, 1), (1, 0, -1), (0, 1, 1), (0, 1, -1)]
     for trial in range(300):
-        pts = rng.normal(size=(int(rng.integers(1, 3000)), 3)) * 10.0 ** int(rng.integers(-30, 31))
+        n = int(rng.integers(1, 3000)) if trial % 5 else int(rng.integers(1, 4 * pb.addon.bounds.EXTREME_CHUNK))
+        pts = rng.normal(size=(n, 3)) * 10.0 ** int(rng.integers(-30, 31))
         if trial % 3 == 1:
             pts = np.round(pts / np.abs(pts).max() * 4.0)
         elif trial % 3 == 2:
