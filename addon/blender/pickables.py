@@ -44,6 +44,9 @@ MESH_VALUE = _TYPE_VALUES["MESH"]
 
 #: ``_Gather._object_slot``'s box when it is to be read off the evaluated object.
 ASK = object()
+#: The view layer's boxes are read in one call (about 0.15 µs an object) when there is a slot to
+#: make for at least one object in this many; else one by one (about 4 µs a slot, cold).
+BULK_BOXES_PER_SLOT = 16
 
 #: Whether this Blender reads geometry-nodes instances in bulk (5.0 and newer).
 BULK_INSTANCES = hasattr(bpy.types.Object, "evaluated_geometry")
@@ -132,12 +135,13 @@ class _Gather:
             return j
         return self._object_slot(original, shows, [key])  # (its box read off its evaluated object)
 
-    def object_slots(self, originals, shows, uids, boxes):
+    def object_slots(self, originals, shows, uids, read_boxes):
         """``object_slot`` for many objects at once (the view layer's), grouped by ``shows``
         (a mesh's pointer for an object showing its mesh as it is, else a negative number of its
         own): the objects showing one mesh as it is share its slot.  ``uids``: their session ids;
-        ``boxes``: their ``stand_in_boxes`` (lo, hi), which stand in for the meshes shown as they
-        are, out of Edit Mode."""
+        ``read_boxes()``: their ``stand_in_boxes`` (lo, hi), which stand in for the meshes shown as
+        they are, out of Edit Mode, read when there are enough slots to make (10,000 objects
+        showing one mesh read one box, not 10,000)."""
         groups = {}
         for k, key in enumerate(shows):
             members = groups.get(key)
@@ -145,8 +149,14 @@ class _Gather:
                 groups[key] = [k]
             else:
                 members.append(k)
-        out = [0] * len(originals)
-        lows, highs = boxes[0].tolist(), boxes[1].tolist()  # (Python floats: a few reads a slot)
+        boxes = {}  # first member -> (lo, hi) as Python lists, or None if not finite
+        if len(groups) * BULK_BOXES_PER_SLOT >= len(originals):
+            firsts = [members[0] for members in groups.values()]
+            lows, highs = (x[firsts].tolist() for x in read_boxes())
+            boxes = {k: None if math.isnan(lo[0]) else (lo, hi)
+                     for k, lo, hi in zip(firsts, lows, highs, strict=True)}
+        out = np.empty(len(originals), dtype=np.int32)
+        alone, alone_slot = [], []  # (the groups of one object, assigned at once)
         for key, members in groups.items():
             first = originals[members[0]]
             box = ASK
@@ -156,9 +166,8 @@ class _Gather:
                     for k in members:
                         out[k] = self.object_slot(originals[k])
                     continue
-                if not mesh.is_editmode:  # (its original's box is its evaluated one's)
-                    lo = lows[members[0]]
-                    box = None if math.isnan(lo[0]) else (lo, highs[members[0]])
+                if boxes and not mesh.is_editmode:  # (its original's box: its evaluated one's)
+                    box = boxes[members[0]]
             keys = [(uids[k], 0) for k in members]
             self.keys.update(keys)
             shown = ("mesh", key) if key >= 0 else ("object", first.as_pointer())
@@ -167,9 +176,13 @@ class _Gather:
                 j = self._object_slot(first, shown, keys, box, is_mesh=key >= 0 or None)
             else:
                 self.slots[j][1].extend(keys)
-            for k in members:
-                out[k] = j
-        return np.array(out, dtype=np.int32)
+            if len(members) == 1:
+                alone.append(members[0])
+                alone_slot.append(j)
+            else:
+                out[members] = j
+        out[alone] = alone_slot
+        return out
 
     def _object_slot(self, original, shows, keys, box=ASK, is_mesh=None):
         """A new slot for ``original``'s geometry: from the cache, or read when a ray first
@@ -328,8 +341,8 @@ def _objects(g):
             makes_instances.append(ob)
     if rows:
         originals = [objs[k] for k in rows]
-        lo, hi = stand_in_boxes(layer_objects)
-        slots = g.object_slots(originals, shows, uids[rows].tolist(), (lo[rows], hi[rows]))
+        slots = g.object_slots(originals, shows, uids[rows].tolist(),
+                               lambda: tuple(x[rows] for x in stand_in_boxes(layer_objects)))
         g.add(_stored_entries(world, n)[:, rows], slots, np.arange(len(g.objects), len(g.objects) + len(rows)),
               -1, False)
         g.add_new_objects(originals)
