@@ -140,29 +140,23 @@ def screen_ray_grid(x_s, y_s, view):
     row after row (the point of row i and column j at i W + j): (origins, directions), each
     (H W, 3), the same numbers to the bit.
 
-    The steps are the same products and sums in the same order; what depends on the column alone
-    or the row alone (the NDC coordinates, the camera-space x and y, their products with
-    M_view⁻¹'s columns) is computed once per column or row, and only the sums are made per point:
-    a pick map's tile of 128 × 128 rays takes a third of the work."""
+    Step 1 (``camera_ray``) gives a camera-space x that depends on the column alone and a y that
+    depends on the row alone, so it runs once per column and once per row; step 2's products
+    with M_view⁻¹'s columns too, and only its sums, in ``transform_points``' order, are made per
+    point: a pick map's tile of 128 × 128 rays takes a third of the work."""
     x_s, y_s = np.asarray(x_s, dtype=float).reshape(-1), np.asarray(y_s, dtype=float).reshape(-1)
-    x_ndc, _ = normalized_device_xy(x_s, 0.0, view.width, view.height)
-    _, y_ndc = normalized_device_xy(0.0, y_s, view.width, view.height)
-    n = view.near
-    sx, sy = view.shift
+    column_start, column_direction = camera_ray(x_s, 0.0, view)  # (W, 3): x of each column
+    row_start, row_direction = camera_ray(0.0, y_s, view)        # (H, 3): y of each row
     inv = inverse_view(view.view_matrix)
     lin, tr = inv[:3, :3], inv[:3, 3]
-    if view.is_perspective:  # direction (dx, dy, −1), start = direction n: as camera_ray
-        dx, dy = (x_ndc + sx) / view.m11, (y_ndc + sy) / view.m22
-        start = ((dx * n)[None, :, None], (dy * n)[:, None, None], -1.0 * n)
-        direction = (dx[None, :, None], dy[:, None, None], -1.0)
-    else:  # start (xc, yc, −n), direction (0, 0, −1)
-        xc, yc = (x_ndc - sx) / view.m11, (y_ndc - sy) / view.m22
-        start = (xc[None, :, None], yc[:, None, None], -n)
-        direction = (np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), -1.0)
+
+    def world(column, row):  # c0 m[:, 0] + c1 m[:, 1] + c2 m[:, 2], c2 the same for every point
+        return (column[None, :, 0:1] * lin[:, 0] + row[:, None, 1:2] * lin[:, 1]
+                + row[:1, None, 2:3] * lin[:, 2])
+
     shape = (len(y_s), len(x_s), 3)
-    # as transform_points and transform_vectors write them: c0 m[:, 0] + c1 m[:, 1] + c2 m[:, 2]
-    origins = start[0] * lin[:, 0] + start[1] * lin[:, 1] + start[2] * lin[:, 2] + tr
-    directions = direction[0] * lin[:, 0] + direction[1] * lin[:, 1] + direction[2] * lin[:, 2]
+    origins = world(column_start, row_start) + tr
+    directions = world(column_direction, row_direction)
     return (np.broadcast_to(origins, shape).reshape(-1, 3),
             np.ascontiguousarray(np.broadcast_to(directions, shape)).reshape(-1, 3))
 
