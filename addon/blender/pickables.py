@@ -44,8 +44,8 @@ MESH_VALUE = _TYPE_VALUES["MESH"]
 
 #: ``_Gather._object_slot``'s box when it is to be read off the evaluated object.
 ASK = object()
-#: The view layer's boxes are read in one call (about 0.15 µs an object) when there is a slot to
-#: make for at least one object in this many; else one by one (about 4 µs a slot, cold).
+#: The view layer's boxes are read in one call (about 0.15 µs an object) when there is a mesh
+#: shown as it is for at least one object in this many; else one by one (about 4 µs a slot, cold).
 BULK_BOXES_PER_SLOT = 16
 
 #: Whether this Blender reads geometry-nodes instances in bulk (5.0 and newer).
@@ -140,7 +140,7 @@ class _Gather:
         (a mesh's pointer for an object showing its mesh as it is, else a negative number of its
         own): the objects showing one mesh as it is share its slot.  ``uids``: their session ids;
         ``read_boxes()``: their ``stand_in_boxes`` (lo, hi), which stand in for the meshes shown as
-        they are, out of Edit Mode, read when there are enough slots to make (10,000 objects
+        they are, out of Edit Mode, read when there are enough such meshes (10,000 objects
         showing one mesh read one box, not 10,000)."""
         groups = {}
         for k, key in enumerate(shows):
@@ -149,14 +149,13 @@ class _Gather:
                 groups[key] = [k]
             else:
                 members.append(k)
-        boxes = {}  # first member -> (lo, hi) as Python lists, or None if not finite
-        if len(groups) * BULK_BOXES_PER_SLOT >= len(originals):
-            firsts = [members[0] for members in groups.values()]
+        boxes = {}  # a mesh's first object -> (lo, hi) as Python lists, or None if not finite
+        firsts = [members[0] for key, members in groups.items() if key >= 0]
+        if firsts and len(firsts) * BULK_BOXES_PER_SLOT >= len(originals):
             lows, highs = (x[firsts].tolist() for x in read_boxes())
             boxes = {k: None if math.isnan(lo[0]) else (lo, hi)
                      for k, lo, hi in zip(firsts, lows, highs, strict=True)}
         out = np.empty(len(originals), dtype=np.int32)
-        alone, alone_slot = [], []  # (the groups of one object, assigned at once)
         for key, members in groups.items():
             first = originals[members[0]]
             box = ASK
@@ -173,22 +172,17 @@ class _Gather:
             shown = ("mesh", key) if key >= 0 else ("object", first.as_pointer())
             j = self.slot_index.get(shown)
             if j is None:
-                j = self._object_slot(first, shown, keys, box, is_mesh=key >= 0 or None)
+                j = self._object_slot(first, shown, keys, box)
             else:
                 self.slots[j][1].extend(keys)
-            if len(members) == 1:
-                alone.append(members[0])
-                alone_slot.append(j)
-            else:
-                out[members] = j
-        out[alone] = alone_slot
+            out[members] = j
         return out
 
-    def _object_slot(self, original, shows, keys, box=ASK, is_mesh=None):
+    def _object_slot(self, original, shows, keys, box=ASK):
         """A new slot for ``original``'s geometry: from the cache, or read when a ray first
         reaches it, its box standing in until then.  ``box``: its ``stand_in_box`` if known (read
         off the original; None: not finite), ``ASK`` to read it off the evaluated object, as for
-        a mesh in Edit Mode.  ``is_mesh``: whether it is a mesh, if known."""
+        a mesh in Edit Mode."""
         cache, depsgraph = self.cache, self.depsgraph
         geo = next((g for g in map(cache.entries.get, keys) if g is not None), None)
         if geo is not None:
@@ -199,8 +193,7 @@ class _Gather:
             # (a curve's, a text's, a surface's box may leave out what its evaluation adds, a
             # bevel or an extrusion: those are read at once, as is a mesh without a finite box)
             if box is ASK:
-                is_mesh = original.type == "MESH" if is_mesh is None else is_mesh
-                box = stand_in_box(original.evaluated_get(depsgraph)) if is_mesh else None
+                box = stand_in_box(original.evaluated_get(depsgraph)) if original.type == "MESH" else None
             slot = GeometrySlot(loader=load, box=box) if box is not None else GeometrySlot(load())
         return self._new_slot(shows, slot, keys)
 
