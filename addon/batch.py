@@ -43,8 +43,13 @@ def pixel_rays(view, tile):
     """World rays through the pixel centres of a tile (x + 0.5, y + 0.5; columns, rows from the
     top), in ``_tile_pixels``' order, the single ray's numbers (``rays.screen_ray_grid``):
     (origins, directions), each (n, 3)."""
+    return tuple(np.stack(x, axis=-1) for x in pixel_ray_columns(view, tile))
+
+
+def pixel_ray_columns(view, tile):
+    """``pixel_rays`` as coordinate columns (``rays.screen_ray_grid_columns``)."""
     tx0, tx1, ty0, ty1 = tile
-    return rays.screen_ray_grid(np.arange(tx0, tx1) + 0.5, np.arange(ty0, ty1) + 0.5, view)
+    return rays.screen_ray_grid_columns(np.arange(tx0, tx1) + 0.5, np.arange(ty0, ty1) + 0.5, view)
 
 
 def _tiles(x0, x1, y0, y1):
@@ -135,30 +140,36 @@ def _object_tiles(view, item):
                     + float(np.abs(item.matrix_world[:3, :3]).max()) * geo.sphere_radius)
     bins, starts = _bin_by_tile(tris, x0, x1, y0, y1, (bx0, bx1, by0, by1))
     terms = triangles.triangle_terms(geo.tri_a, geo.tri_b, geo.tri_c)  # (what no ray changes, once)
+    corners = tuple(tuple(np.ascontiguousarray(x[:, k]) for k in range(3)) for x in (geo.tri_a, geo.tri_b, geo.tri_c))
 
     def tile_hits(tile, in_tile):
+        # the tile's rays as coordinate columns (x, y, z), each (n,): the rays' numbers as the
+        # single ray's functions make them on (n, 3) rows, several times quicker
         pixels = _tile_pixels(tile, width)
-        origins, directions = pixel_rays(view, tile)
-        s = rays.transform_points(item.inverse_world, origins)   # step 3, for the tile's rays
-        d = rays.transform_vectors(item.inverse_world, directions)
+        origins, directions = pixel_ray_columns(view, tile)
+        s = rays.transform_columns(item.inverse_world, origins)   # step 3, for the tile's rays
+        d = rays.transform_columns(item.inverse_world, directions, translate=False)
         # step 5 from a start near the geometry, as clusters.nearest solves it for the single ray
-        t_shift, s_near = rays.start_near(s, d, geo.sphere_centre, geo.sphere_radius)   # (as ray_volumes writes them)
-        z_start, z_rate = dot3(origins, forward[:3]) + forward[3], dot3(directions, forward[:3])
-        found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), geo, terms, s_near, d, t_shift,
+        t_shift, s_near = rays.start_near_columns(s, d, geo.sphere_centre, geo.sphere_radius)  # (as ray_volumes)
+        z_start = origins[0] * forward[0] + origins[1] * forward[1] + origins[2] * forward[2] + forward[3]
+        z_rate = directions[0] * forward[0] + directions[1] * forward[1] + directions[2] * forward[2]
+        found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), corners, terms, s_near, d, t_shift,
                                    (nearest, z_start, z_rate, slack))
         if found is None:
             return None
         local, k, t_near = found
+        s_hit, d_hit = (np.stack([x[local] for x in cols], axis=-1) for cols in (s_near, d))  # (m, 3) rows
         # the object's own volumes (step 4), as PickScene.bounds_t tests them for the single ray,
         # for the rays that hit a triangle (a ray its volumes stop never reaches the triangles;
         # each ray's test is its own, so testing only these answers as testing them all)
-        t_sphere, t_box = bounds.volumes_from_near(t_shift[local], s_near[local], d[local], geo.sphere_centre,
+        t_sphere, t_box = bounds.volumes_from_near(t_shift[local], s_hit, d_hit, geo.sphere_centre,
                                                    geo.sphere_radius, geo.box_min, geo.box_max)
         passed = np.isfinite(t_sphere) & np.isfinite(t_box)
         if not passed.all():
             local, k, t_near = local[passed], k[passed], t_near[passed]
-        p = triangles.point_on_ray(s_near[local], d[local], t_near)  # (as clusters.nearest gives it)
-        return pixels[local], geo.polygon[k], _distances(item, p, origins[local])
+            s_hit, d_hit = s_hit[passed], d_hit[passed]
+        p = triangles.point_on_ray(s_hit, d_hit, t_near)  # (as clusters.nearest gives it)
+        return pixels[local], geo.polygon[k], _distances(item, p, np.stack([x[local] for x in origins], axis=-1))
 
     jobs = []
     across = _tiles_across(bx1 - bx0)
@@ -204,12 +215,12 @@ def _bin_by_tile(tris, x0, x1, y0, y1, rect):
     return tri[order], starts
 
 
-def _nearest_per_pixel(tile, tris, rects, geo, terms, s_near, d, t_shift, depths):
+def _nearest_per_pixel(tile, tris, rects, corners, terms, s_near, d, t_shift, depths):
     """The nearest triangle hit at each pixel of ``tile`` among triangles ``tris`` (their image
     rectangles ``rects``), as ``triangles.nearest_hit`` orders hits: (local pixels, triangle k,
-    t' from the start near the geometry), or None.  ``terms``: ``triangles.triangle_terms`` of
-    the geometry's triangles.  s_near, d, t_shift: the tile's rays in the object's space, per
-    local pixel.
+    t' from the start near the geometry), or None.  ``corners``: the geometry's triangles' a, b, c
+    as coordinate columns; ``terms``: their ``triangles.triangle_terms``.  s_near, d, t_shift:
+    the tile's rays in the object's space, per local pixel (s_near and d as coordinate columns).
 
     ``tris`` come nearest first and are solved in chunks: ``depths`` = (each triangle's nearest
     view depth, each pixel's ray's view depth at t = 0 and its rate per t, a rounding slack).  A
@@ -217,7 +228,6 @@ def _nearest_per_pixel(tile, tris, rects, geo, terms, s_near, d, t_shift, depths
     point is deeper than the hit cannot be hit nearer), so the back of a closed mesh is mostly
     never solved; what the slack keeps is solved and loses."""
     nearest, z_start, z_rate, slack = depths
-    s_cols, d_cols = (tuple(np.ascontiguousarray(x[:, k]) for k in range(3)) for x in (s_near, d))
     tx0, tx1, ty0, ty1 = tile
     tw = tx1 - tx0
     x0, x1, y0, y1 = (np.clip(r[tris], lo, hi) - lo for r, lo, hi in zip(rects, (tx0, tx0, ty0, ty0),
@@ -237,13 +247,14 @@ def _nearest_per_pixel(tile, tris, rects, geo, terms, s_near, d, t_shift, depths
         tri = tris[which]
         keep = nearest[tri] <= deepest[pix]
         pix, tri = pix[keep], tri[keep]
-        t, u, v = triangles.ray_triangle_terms(tuple(x[pix] for x in s_cols), tuple(x[pix] for x in d_cols),
+        t, u, v = triangles.ray_triangle_terms(tuple(x[pix] for x in s_near), tuple(x[pix] for x in d),
                                                terms.take(tri), -t_shift[pix])
         hit = np.isfinite(t)
         pix, tri, t, u, v = pix[hit], tri[hit], t[hit], u[hit], v[hit]
         if not len(pix):
             continue
-        depth = triangles.depth_along(d[pix], geo.tri_a[tri], geo.tri_b[tri], geo.tri_c[tri], u, v)
+        depth = triangles.depth_along_columns(tuple(x[pix] for x in d),
+                                              *(tuple(x[tri] for x in cols) for cols in corners), u, v)
         # per pixel the smallest (depth, index), as triangles.nearest_hit orders them, merged
         # with what it had
         first = _smallest_per_pixel(n, pix, depth, tri)

@@ -138,7 +138,14 @@ def screen_ray(x_s, y_s, view):
 def screen_ray_grid(x_s, y_s, view):
     """``screen_ray`` through every point of a grid: columns ``x_s`` (W,) by rows ``y_s`` (H,),
     row after row (the point of row i and column j at i W + j): (origins, directions), each
-    (H W, 3), the same numbers to the bit.
+    (H W, 3), the same numbers to the bit (``screen_ray_grid_columns``, stacked)."""
+    origins, directions = screen_ray_grid_columns(x_s, y_s, view)
+    return np.stack(origins, axis=-1), np.stack(directions, axis=-1)
+
+
+def screen_ray_grid_columns(x_s, y_s, view):
+    """``screen_ray_grid`` as coordinate columns: ((x, y, z) of the origins, of the directions),
+    each (H W,), row after row.
 
     Step 1 (``camera_ray``) gives a camera-space x that depends on the column alone and a y that
     depends on the row alone, so it runs once per column and once per row; step 2's products
@@ -148,17 +155,16 @@ def screen_ray_grid(x_s, y_s, view):
     column_start, column_direction = camera_ray(x_s, 0.0, view)  # (W, 3): x of each column
     row_start, row_direction = camera_ray(0.0, y_s, view)        # (H, 3): y of each row
     inv = inverse_view(view.view_matrix)
-    lin, tr = inv[:3, :3], inv[:3, 3]
+    shape = (len(y_s), len(x_s))
 
-    def world(column, row):  # c0 m[:, 0] + c1 m[:, 1] + c2 m[:, 2], c2 the same for every point
-        return (column[None, :, 0:1] * lin[:, 0] + row[:, None, 1:2] * lin[:, 1]
-                + row[:1, None, 2:3] * lin[:, 2])
+    def world(column, row, i, translate):  # c0 m[i, 0] + c1 m[i, 1] + c2 m[i, 2] (+ m[i, 3]), c2 one number
+        part = (column[:, 0] * inv[i, 0])[None, :] + (row[:, 1] * inv[i, 1])[:, None] + row[:1, 2] * inv[i, 2]
+        if translate:
+            part = part + inv[i, 3]
+        return np.broadcast_to(part, shape).reshape(-1)
 
-    shape = (len(y_s), len(x_s), 3)
-    origins = world(column_start, row_start) + tr
-    directions = world(column_direction, row_direction)
-    return (np.broadcast_to(origins, shape).reshape(-1, 3),
-            np.ascontiguousarray(np.broadcast_to(directions, shape)).reshape(-1, 3))
+    return (tuple(world(column_start, row_start, i, True) for i in range(3)),
+            tuple(world(column_direction, row_direction, i, False) for i in range(3)))
 
 
 def det3(m):
@@ -261,6 +267,10 @@ def start_near(s, d, centre, radius):
     would lose the hit's: a mesh with a vertex 1e38 away, hit at t = 9, shifted by 1e38."""
     s = np.asarray(s, dtype=float)
     d = np.asarray(d, dtype=float)
+    if s.shape == d.shape and s.size >= 3 * BY_COORDINATE:  # (many rays: coordinate by coordinate)
+        t_shift, near = start_near_columns(tuple(s[..., k] for k in range(3)), tuple(d[..., k] for k in range(3)),
+                                           centre, radius)
+        return t_shift, np.stack(near, axis=-1)
     rel = s - centre
     t_shift = np.maximum(-dot3(rel, d) / dot3(d, d), 0.0)
     with np.errstate(over="ignore"):  # (a radius past 1e154: every start is near it)
@@ -268,6 +278,25 @@ def start_near(s, d, centre, radius):
     p, p_err = two_product(t_shift[..., None], d)
     q, q_err = two_sum(s, p)
     return t_shift, q + (q_err + p_err)
+
+
+def start_near_columns(s, d, centre, radius):
+    """``start_near`` for rays given as coordinate columns (s = (x, y, z), d too; see
+    ``BY_COORDINATE``): (t_shift, the new starts' columns), every number as ``start_near``
+    computes it, in its order."""
+    centre = np.asarray(centre, dtype=float)
+    rel = [s[k] - centre[..., k] for k in range(3)]
+    t_shift = np.maximum(-(rel[0] * d[0] + rel[1] * d[1] + rel[2] * d[2])
+                         / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]), 0.0)
+    with np.errstate(over="ignore"):  # (a radius past 1e154: every start is near it)
+        t_shift = np.where(rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] <= (NEAR_RADII * radius) ** 2,
+                           0.0, t_shift)
+    near = []
+    for k in range(3):
+        p, p_err = two_product(t_shift, d[k])
+        q, q_err = two_sum(s[k], p)
+        near.append(q + (q_err + p_err))
+    return t_shift, tuple(near)
 
 
 def start_near_one(s, d, centre, radius):
@@ -334,17 +363,44 @@ def transform_point_one(m, p):
     return [p0 * r0 + p1 * r1 + p2 * r2 + r3 for r0, r1, r2, r3 in np.asarray(m, dtype=float)[:3].tolist()]
 
 
+#: vectors from which ``transform_vectors`` works coordinate by coordinate: numpy is slow on a
+#: (n, 3) array against a (3,) one, each of its inner loops three numbers long (16,384 rays:
+#: 0.67 ms against 0.11), and quick on few, where one call beats three
+BY_COORDINATE = 1024
+
+
 def transform_vectors(m, v):
     """M's 3 × 3 part times vectors v (..., 3), written out element by element: the same rounding
     for one ray and for a whole image of them (a matrix product may not round alike)."""
-    v = np.asarray(v, dtype=float)
-    lin = np.asarray(m, dtype=float)[:3, :3]
-    return v[..., 0:1] * lin[:, 0] + v[..., 1:2] * lin[:, 1] + v[..., 2:3] * lin[:, 2]
+    return _transform(np.asarray(v, dtype=float), np.asarray(m, dtype=float), False)
 
 
 def transform_points(m, p):
     """M times points p (..., 3): ``transform_vectors`` plus M's translation."""
-    return transform_vectors(m, p) + np.asarray(m, dtype=float)[:3, 3]
+    return _transform(np.asarray(p, dtype=float), np.asarray(m, dtype=float), True)
+
+
+def _transform(v, m, translate):
+    """Row i of the answer: v_x m[i, 0] + v_y m[i, 1] + v_z m[i, 2] (+ m[i, 3]), summed in that
+    order, whole (3,)-rows at once or one coordinate at a time: the same numbers."""
+    lin = m[:3, :3]
+    if v.size < 3 * BY_COORDINATE:
+        out = v[..., 0:1] * lin[:, 0] + v[..., 1:2] * lin[:, 1] + v[..., 2:3] * lin[:, 2]
+        return out + m[:3, 3] if translate else out
+    out = np.empty(v.shape)
+    for i, row in enumerate(transform_columns(m, (v[..., 0], v[..., 1], v[..., 2]), translate)):
+        out[..., i] = row
+    return out
+
+
+def transform_columns(m, columns, translate=True):
+    """``transform_points`` (``translate``) or ``transform_vectors`` on points given as their
+    coordinate columns (x, y, z): the answer's columns, the same numbers."""
+    x, y, z = columns
+    m = np.asarray(m, dtype=float)
+    if translate:
+        return tuple(x * m[i, 0] + y * m[i, 1] + z * m[i, 2] + m[i, 3] for i in range(3))
+    return tuple(x * m[i, 0] + y * m[i, 1] + z * m[i, 2] for i in range(3))
 
 
 def project_to_screen(points_w, view):

@@ -162,6 +162,14 @@ def depth_along(d, a, b, c, u, v):
     return dot3(barycentric_point(a, b, c, u, v), np.asarray(d, dtype=float))
 
 
+def depth_along_columns(d, a, b, c, u, v):
+    """``depth_along`` on coordinate columns (d, a, b, c each (x, y, z)): the same numbers, without
+    numpy's slow (n, 3) arithmetic against (n, 1) weights (``rays.BY_COORDINATE``)."""
+    w = 1.0 - u - v
+    p = [u * a[k] + v * b[k] + w * c[k] for k in range(3)]
+    return p[0] * d[0] + p[1] * d[1] + p[2] * d[2]
+
+
 #: hits of a batch up to which ``nearest_hit`` orders them on Python floats
 FEW_HITS = 8
 

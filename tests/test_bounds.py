@@ -122,7 +122,8 @@ def test_property_culling_never_loses_a_hit(pb, seed):
 def test_one_ray_forms_answer_as_numpys_bit_for_bit(pb, rng):
     """Steps 3 and 4 for one ray on Python floats (``rays.object_ray_one``, ``start_near_one``,
     ``bounds.ray_volumes_one``: a pick's few rows) give numpy's numbers, to the bit (NaN for
-    NaN), on 20,000 rays of ordinary and awkward numbers (huge, tiny, zero, infinite, NaN; starts
+    NaN), numpy's worked row by row and, for many rays, coordinate by coordinate
+    (``rays.BY_COORDINATE``), on 20,000 rays of ordinary and awkward numbers (huge, tiny, zero, infinite, NaN; starts
     on a box's planes, directions along its axes) against volumes as awkward, in every mode."""
     rays, bounds = pb.addon.rays, pb.addon.bounds
     with np.errstate(all="ignore"):  # (the awkward numbers are made in numpy too)
@@ -144,6 +145,7 @@ def test_one_ray_forms_answer_as_numpys_bit_for_bit(pb, rng):
         t_shift, near = rays.start_near(s, d, centre, radius)
         s_obj = np.array([rays.transform_points(m, p) for m, p in zip(inv[:2000], s[:2000], strict=True)])
         d_obj = np.array([rays.transform_vectors(m, p) for m, p in zip(inv[:2000], d[:2000], strict=True)])
+        s_all, d_all = rays.transform_points(inv[0], s), rays.transform_vectors(inv[0], d)  # (coordinate by coordinate)
         volumes = {mode: bounds.ray_volumes(s, d, centre, radius, lo, hi, mode) for mode in ("exact", "sphere", "box")}
     one = [rays.start_near_one(*(x.tolist() for x in (s[k], d[k], centre[k])), float(radius[k])) for k in range(n)]
     np.testing.assert_array_equal(np.array([t for t, _ in one]), t_shift)
@@ -151,6 +153,10 @@ def test_one_ray_forms_answer_as_numpys_bit_for_bit(pb, rng):
     objects = [rays.object_ray_one(s[k].tolist(), d[k].tolist(), inv[k].tolist()) for k in range(2000)]
     np.testing.assert_array_equal(np.array([o for o, _ in objects]), s_obj)
     np.testing.assert_array_equal(np.array([v for _, v in objects]), d_obj)
+    assert n >= 3 * rays.BY_COORDINATE
+    objects = [rays.object_ray_one(s[k].tolist(), d[k].tolist(), inv[0].tolist()) for k in range(n)]
+    np.testing.assert_array_equal(np.array([o for o, _ in objects]), s_all)
+    np.testing.assert_array_equal(np.array([v for _, v in objects]), d_all)
     for mode, (t_sphere, t_box) in volumes.items():
         ones = np.array([bounds.ray_volumes_one(*(x[k].tolist() for x in (s, d, centre)), float(radius[k]),
                                                 lo[k].tolist(), hi[k].tolist(), mode) for k in range(n)])

@@ -213,3 +213,22 @@ def test_one_ray_triangles_answer_as_the_columns_do_bit_for_bit(pb, rng):
                 depth = triangles.depth_along(d, a[hit], b[hit], c[hit], u[hit], v[hit])
             assert found[0] == depth.min() and found[1] == hit[np.flatnonzero(depth == depth.min())[0]]
     assert hits > 200
+
+
+def test_depth_along_by_coordinate_is_depth_along_bit_for_bit(pb, rng):
+    """``depth_along_columns`` (a pick map's hits, coordinate by coordinate) gives
+    ``depth_along``'s numbers to the bit (NaN for NaN): float32 corners and float64 weights and
+    directions, ordinary and awkward (huge, tiny, zero, infinite, NaN)."""
+    triangles = pb.addon.triangles
+    for k in range(40):
+        n = int(rng.integers(1, 5000))
+        with np.errstate(all="ignore"):
+            if k % 2:
+                a, b, c = (awkward_numbers(rng, (n, 3)).astype(np.float32) for _ in range(3))
+                d, u, v = awkward_numbers(rng, (n, 3)), awkward_numbers(rng, n), awkward_numbers(rng, n)
+            else:
+                a, b, c = (rng.normal(size=(n, 3)).astype(np.float32) for _ in range(3))
+                d, u, v = rng.normal(size=(n, 3)), rng.random(n), rng.random(n) * 0.5
+            rows = triangles.depth_along(d, a, b, c, u, v)
+            columns = triangles.depth_along_columns(*(tuple(x[:, i] for i in range(3)) for x in (d, a, b, c)), u, v)
+        np.testing.assert_array_equal(columns, rows)
