@@ -13,10 +13,12 @@ What is shared between rays is the culling, done per packet of rays.  Per object
 projected onto the image, and only the pixels inside that rectangle go on; their rays, in the
 object's space (step 3), take the object's sphere and box tests (step 4).  Then each triangle is
 projected, and the rays it is tested against (step 5) are the packet of pixels whose centres lie
-in its projected rectangle: a ray through a pixel centre meets a triangle only if the centre lies
-in the triangle's projection, so no hit is lost, and a triangle meets a handful of rays instead of
-all of them.  The triangles come nearest first, and a pixel with a hit no longer takes those
-wholly behind it (the back of a closed mesh is mostly never solved).  The rays' own volume tests
+in its projected rectangle and, of those, whose centres lie in the projected triangle itself (its
+three edge functions, with a slack far above their round-off): a ray through a pixel centre
+meets a triangle only if the centre lies in the triangle's projection, so no hit is lost, and a
+triangle meets a handful of rays instead of all of them.  The triangles come nearest first, and
+a pixel with a hit no longer takes those wholly behind it (the back of a closed mesh is mostly
+never solved).  The rays' own volume tests
 (step 4) are made for the rays that hit a triangle: a ray its volumes stop has no hit, and each
 ray's test is its own.  (The single ray walks the cluster hierarchy instead: ``clusters``.)
 """
@@ -124,7 +126,7 @@ def _object_tiles(view, item):
     if bx1 <= bx0 or by1 <= by0:
         return []
     width = int(view.width)
-    x0, x1, y0, y1, nearest = _triangle_rectangles(view, item)
+    x0, x1, y0, y1, nearest, edges = _triangle_rectangles(view, item)
     x0, x1, y0, y1 = np.clip(x0, bx0, bx1), np.clip(x1, bx0, bx1), np.clip(y0, by0, by1), np.clip(y1, by0, by1)
     tris = np.flatnonzero((x1 > x0) & (y1 > y0))
     # nearest first (and so in every tile).  Only the work depends on this order, not the answer
@@ -153,7 +155,7 @@ def _object_tiles(view, item):
         t_shift, s_near = rays.start_near_columns(s, d, geo.sphere_centre, geo.sphere_radius)  # (as ray_volumes)
         z_start = origins[0] * forward[0] + origins[1] * forward[1] + origins[2] * forward[2] + forward[3]
         z_rate = directions[0] * forward[0] + directions[1] * forward[1] + directions[2] * forward[2]
-        found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), corners, terms, s_near, d, t_shift,
+        found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), edges, corners, terms, s_near, d, t_shift,
                                    (nearest, z_start, z_rate, slack))
         if found is None:
             return None
@@ -215,12 +217,13 @@ def _bin_by_tile(tris, x0, x1, y0, y1, rect):
     return tri[order], starts
 
 
-def _nearest_per_pixel(tile, tris, rects, corners, terms, s_near, d, t_shift, depths):
+def _nearest_per_pixel(tile, tris, rects, edges, corners, terms, s_near, d, t_shift, depths):
     """The nearest triangle hit at each pixel of ``tile`` among triangles ``tris`` (their image
-    rectangles ``rects``), as ``triangles.nearest_hit`` orders hits: (local pixels, triangle k,
-    t' from the start near the geometry), or None.  ``corners``: the geometry's triangles' a, b, c
-    as coordinate columns; ``terms``: their ``triangles.triangle_terms``.  s_near, d, t_shift:
-    the tile's rays in the object's space, per local pixel (s_near and d as coordinate columns).
+    rectangles ``rects``, their projections' ``edges``), as ``triangles.nearest_hit`` orders hits:
+    (local pixels, triangle k, t' from the start near the geometry), or None.  ``corners``: the
+    geometry's triangles' a, b, c as coordinate columns; ``terms``: their
+    ``triangles.triangle_terms``.  s_near, d, t_shift: the tile's rays in the object's space, per
+    local pixel (s_near and d as coordinate columns).
 
     ``tris`` come nearest first and are solved in chunks: ``depths`` = (each triangle's nearest
     view depth, each pixel's ray's view depth at t = 0 and its rate per t, a rounding slack).  A
@@ -246,6 +249,8 @@ def _nearest_per_pixel(tile, tris, rects, corners, terms, s_near, d, t_shift, de
         pix, which = _pairs(x0, x1, y0, y1, tw, chunk)   # local pixel, index into tris
         tri = tris[which]
         keep = nearest[tri] <= deepest[pix]
+        pix, tri = pix[keep], tri[keep]
+        keep = _inside_edges(tx0 + 0.5 + pix % tw, ty0 + 0.5 + pix // tw, edges, tri)
         pix, tri = pix[keep], tri[keep]
         t, u, v = triangles.ray_triangle_terms(tuple(x[pix] for x in s_near), tuple(x[pix] for x in d),
                                                terms.take(tri), -t_shift[pix])
@@ -290,7 +295,8 @@ def _triangle_rectangles(view, item):
     centres its projection may contain (a ray through a pixel centre meets the triangle only if
     the centre lies in the triangle's projection).  A triangle reaching behind the start plane of
     a perspective view gets the whole image; one wholly nearer than the near plane, none.  Also
-    each triangle's nearest view depth (the least of its corners')."""
+    each triangle's nearest view depth (the least of its corners') and its projection's edges
+    (``_projected_edges``)."""
     geo = item.geometry
     # object space straight to clip space and to view depth: one 4 × 4 each, row by row on the
     # coordinate columns (the rectangles' slack and the depths' are far above its rounding)
@@ -320,8 +326,55 @@ def _triangle_rectangles(view, item):
     x1 = np.where(near, x0, x1)
     x0, x1 = np.nan_to_num(x0, nan=0), np.nan_to_num(x1, nan=w)
     y0, y1 = np.nan_to_num(y0, nan=0), np.nan_to_num(y1, nan=h)
+    edges = _projected_edges(xs, ys, behind if view.is_perspective else None)
     return (np.clip(x0, 0, w).astype(np.int64), np.clip(x1, 0, w).astype(np.int64),
-            np.clip(y0, 0, h).astype(np.int64), np.clip(y1, 0, h).astype(np.int64), depth.min(axis=0))
+            np.clip(y0, 0, h).astype(np.int64), np.clip(y1, 0, h).astype(np.int64), depth.min(axis=0), edges)
+
+
+#: pixels: projected corners up to this far from the image's corner are tested edge by edge (the
+#: edge functions' round-off is then some 1e-9 of a pixel, far below their slack); farther ones
+#: (a triangle beside the eye) are kept for every pixel of their rectangles
+EDGE_REACH = 1e7
+
+
+def _projected_edges(xs, ys, behind):
+    """The edges of each triangle's projection (corners xs, ys (3, T) in pixels), for
+    ``_inside_edges``: per edge k (a→b, b→c, c→a) the terms (p_k, q_k, r_k) of
+    F_k(x, y) = x p_k − y q_k − r_k, which is at least 0 at a pixel centre (x, y) that lies in the
+    projection or within 1e-3 pixel of it (the rectangles' slack, far above the projection's
+    round-off): the edge function σ E_k = σ ((x − x_i) dy − (y − y_i) dx), of one sign σ inside
+    (the triangle's orientation on the image), plus that slack.  A ray through a pixel centre
+    where some F_k < 0 does not meet the triangle.
+
+    A triangle too thin for its orientation to be told beside the slack, one behind a
+    perspective camera's start plane, or with corners past ``EDGE_REACH`` or not finite, gets
+    terms that pass every pixel of its rectangle."""
+    d = [(xs[j] - xs[i], ys[j] - ys[i], i) for i, j in ((0, 1), (1, 2), (2, 0))]
+    slack = [1e-3 * (np.abs(dx) + np.abs(dy)) for dx, dy, _ in d]
+    twice_area = d[0][0] * d[1][1] - d[0][1] * d[1][0]
+    sign = np.where(twice_area > 0, -1.0, 1.0)  # (E_k < 0 inside a triangle turning counter-clockwise)
+    with np.errstate(invalid="ignore"):
+        known = ((np.abs(xs) <= EDGE_REACH) & (np.abs(ys) <= EDGE_REACH)).all(axis=0)
+        known &= np.abs(twice_area) > 2.0 * (slack[0] + slack[1] + slack[2])  # (σ E_k sum to 2|area|)
+    if behind is not None:
+        known &= ~behind
+    terms = []
+    for (dx, dy, i), m in zip(d, slack, strict=True):
+        p, q = sign * dy, sign * dx
+        r = sign * (xs[i] * dy - ys[i] * dx) - m
+        terms += [np.where(known, p, 0.0), np.where(known, q, 0.0), np.where(known, r, -np.inf)]
+    return tuple(terms)
+
+
+def _inside_edges(x, y, edges, tri):
+    """Which pixel centres (x, y) may lie in the projections of triangles ``tri`` (one each; see
+    ``_projected_edges``)."""
+    inside = None
+    for k in range(3):
+        p, q, r = (e[tri] for e in edges[3 * k:3 * k + 3])
+        fits = x * p - y * q - r >= 0.0
+        inside = fits if inside is None else inside & fits
+    return inside
 
 
 def _volume_tiles(view, item, mode):
