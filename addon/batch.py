@@ -129,6 +129,10 @@ def _object_tiles(view, item):
     x0, x1, y0, y1, nearest, edges = _triangle_rectangles(view, item)
     x0, x1, y0, y1 = np.clip(x0, bx0, bx1), np.clip(x1, bx0, bx1), np.clip(y0, by0, by1), np.clip(y1, by0, by1)
     tris = np.flatnonzero((x1 > x0) & (y1 > y0))
+    # the edge test where the rectangles are big enough for it to pay (a rectangle of one pixel or
+    # two costs as much to test as to solve)
+    pairs = int(((x1[tris] - x0[tris]) * (y1[tris] - y0[tris])).sum())
+    edges = edges() if pairs >= EDGE_TEST_FROM * len(tris) else None
     # nearest first (and so in every tile).  Only the work depends on this order, not the answer
     # (a pixel's hit is the least (depth, index) of the triangles not culled, and a culled one lies
     # wholly behind a hit): so numpy's quicker sort, which may put equal depths in any order
@@ -219,7 +223,7 @@ def _bin_by_tile(tris, x0, x1, y0, y1, rect):
 
 def _nearest_per_pixel(tile, tris, rects, edges, corners, terms, s_near, d, t_shift, depths):
     """The nearest triangle hit at each pixel of ``tile`` among triangles ``tris`` (their image
-    rectangles ``rects``, their projections' ``edges``), as ``triangles.nearest_hit`` orders hits:
+    rectangles ``rects``, their projections' ``edges`` or None), as ``triangles.nearest_hit`` orders hits:
     (local pixels, triangle k, t' from the start near the geometry), or None.  ``corners``: the
     geometry's triangles' a, b, c as coordinate columns; ``terms``: their
     ``triangles.triangle_terms``.  s_near, d, t_shift: the tile's rays in the object's space, per
@@ -250,8 +254,9 @@ def _nearest_per_pixel(tile, tris, rects, edges, corners, terms, s_near, d, t_sh
         tri = tris[which]
         keep = nearest[tri] <= deepest[pix]
         pix, tri = pix[keep], tri[keep]
-        keep = _inside_edges(tx0 + 0.5 + pix % tw, ty0 + 0.5 + pix // tw, edges, tri)
-        pix, tri = pix[keep], tri[keep]
+        if edges is not None:
+            keep = _inside_edges(tx0 + 0.5 + pix % tw, ty0 + 0.5 + pix // tw, edges, tri)
+            pix, tri = pix[keep], tri[keep]
         t, u, v = triangles.ray_triangle_terms(tuple(x[pix] for x in s_near), tuple(x[pix] for x in d),
                                                terms.take(tri), -t_shift[pix])
         hit = np.isfinite(t)
@@ -295,8 +300,8 @@ def _triangle_rectangles(view, item):
     centres its projection may contain (a ray through a pixel centre meets the triangle only if
     the centre lies in the triangle's projection).  A triangle reaching behind the start plane of
     a perspective view gets the whole image; one wholly nearer than the near plane, none.  Also
-    each triangle's nearest view depth (the least of its corners') and its projection's edges
-    (``_projected_edges``)."""
+    each triangle's nearest view depth (the least of its corners') and, as a function of no
+    arguments, its projection's edges (``_projected_edges``)."""
     geo = item.geometry
     # object space straight to clip space and to view depth: one 4 × 4 each, row by row on the
     # coordinate columns (the rectangles' slack and the depths' are far above its rounding)
@@ -326,10 +331,14 @@ def _triangle_rectangles(view, item):
     x1 = np.where(near, x0, x1)
     x0, x1 = np.nan_to_num(x0, nan=0), np.nan_to_num(x1, nan=w)
     y0, y1 = np.nan_to_num(y0, nan=0), np.nan_to_num(y1, nan=h)
-    edges = _projected_edges(xs, ys, behind if view.is_perspective else None)
+    edges = functools.partial(_projected_edges, xs, ys, behind if view.is_perspective else None)
     return (np.clip(x0, 0, w).astype(np.int64), np.clip(x1, 0, w).astype(np.int64),
             np.clip(y0, 0, h).astype(np.int64), np.clip(y1, 0, h).astype(np.int64), depth.min(axis=0), edges)
 
+
+#: pixel centres a triangle's rectangle holds on average from which its pairs also take the edge
+#: test (scene A's icosphere at 640 × 360: 1.2, where the test costs more than it saves)
+EDGE_TEST_FROM = 3
 
 #: pixels: projected corners up to this far from the image's corner are tested edge by edge (the
 #: edge functions' round-off is then some 1e-9 of a pixel, far below their slack); farther ones
