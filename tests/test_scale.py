@@ -131,6 +131,44 @@ def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
     assert hits > 500
 
 
+def test_pick_map_through_triangles_behind_the_camera(pb, clean_scene, rng):
+    """Triangles reaching behind a perspective camera project to no triangle on the image (their
+    corners behind it come out mirrored): the pick map takes every pixel of the image for them, and
+    no edge test.  A ground of two big triangles under the camera and a wall beside it, both
+    reaching far behind it, and a box in front: every pixel of a 64 × 48 map is the single ray's
+    answer, and the ground and the wall are hit."""
+    scene = clean_scene
+    ground = bpy.data.meshes.new("Ground")
+    ground.from_pydata([(-50, -50, 0), (50, -50, 0), (50, 50, 0), (-50, 50, 0)], [], [(0, 1, 2), (0, 2, 3)])
+    wall = bpy.data.meshes.new("Wall")
+    wall.from_pydata([(3, -40, -1), (3, 40, -1), (3, 0, 9)], [], [(0, 1, 2)])
+    box = bpy.data.meshes.new("Box")
+    box.from_pydata([(x, y, z) for x in (-1, 1) for y in (9, 11) for z in (0, 2)], [],
+                    [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)])
+    for mesh in (ground, wall, box):
+        mesh.validate()
+        scene.collection.objects.link(bpy.data.objects.new(mesh.name, mesh))
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(cam)
+    cam.location, cam.rotation_euler = (0.0, 0.0, 2.0), (1.35, 0.0, rng.uniform(-0.1, 0.1))
+    bpy.context.view_layer.update()
+    view = pb.addon.blender.views.view_from_camera(scene, cam, 64, 48)
+    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    obj, poly, depth, picked = pb.addon.batch.pick_map(items, view)
+    names = set()
+    for row in range(48):
+        for col in range(64):
+            o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
+            hit, _ = pb.addon.picking.pick(items, o, d)
+            if hit is None:
+                assert obj[row, col] == -1, (row, col)
+                continue
+            names.add(hit.name)
+            assert picked[obj[row, col]] is hit.item, (row, col)
+            assert poly[row, col] == hit.polygon and depth[row, col] == hit.distance, (row, col)
+    assert names == {"Ground", "Wall", "Box"}
+
+
 @pytest.mark.parametrize("lens", ["PERSP", "ORTHO"])
 def test_pick_map_nearest_first_answers_as_every_triangle(pb, clean_scene, monkeypatch, lens):
     """The pick map solves a tile's triangles nearest first and a pixel with a hit no longer
