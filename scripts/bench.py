@@ -559,7 +559,8 @@ def parser():
     parser.add_argument("--out", help="where the scenes and images go (default: a new temporary folder)")
     parser.add_argument("--against", metavar="REV",
                         help="also measure the add-on of commit REV (git), on the same scenes, in processes "
-                             "interleaved with this checkout's, and print both with their ratio")
+                             "interleaved with this checkout's, and print both with their ratio, also with each "
+                             "side first divided by the Blender figure of its own processes")
     parser.add_argument("--rounds", type=int, default=2,
                         help="with --against: how many processes of each code, alternating (default %(default)s)")
     parser.add_argument("--code", metavar="DIR", help=argparse.SUPPRESS)  # --against's children
@@ -667,12 +668,18 @@ def run_against(args, parts, commit):
                 sys.exit(f"bench.py: the run of {name} ({codes[name]}) failed with exit status {child.returncode}")
             runs[name].append(json.loads(figures.read_text()))
             print(f"round {k + 1}: {name} done", flush=True)
-    print(f"\n{'part':4s} {'row':46s} {'REV':>9s} {'this':>9s} {'this/REV':>8s}   Blender (REV's run, this run)")
+    # "by Blender's": this/REV with each side first divided by the Blender figure measured in its
+    # own processes (the machine's speed can move between the halves of a run more than the code
+    # does; the same Cycles has taken 0.75-1.10x in one half what it took in the other)
+    print(f"\n{'part':4s} {'row':46s} {'REV':>9s} {'this':>9s} {'this/REV':>8s} {'by Blender':>10s}   "
+          "Blender (REV's run, this run)")
     for i, row in enumerate(runs["this"][0]):
         med = {name: statistics.median(r[i]["ours"] for r in rs) for name, rs in runs.items()}
         blender = {name: statistics.median(r[i]["blender"] for r in rs) for name, rs in runs.items()}
         ratio = med["this"] / med["REV"]
-        print(f"{row['part']:4s} {row['row']:46s} {med['REV']:9.3f} {med['this']:9.3f} {ratio:7.2f}×   "
+        fair = (f"{ratio * blender['REV'] / blender['this']:9.2f}×" if min(blender.values()) > 0
+                and med["REV"] > 0 else f"{'-':>10s}")
+        print(f"{row['part']:4s} {row['row']:46s} {med['REV']:9.3f} {med['this']:9.3f} {ratio:7.2f}× {fair}   "
               f"{row['blender_row']}: {blender['REV']:.3f}, {blender['this']:.3f}")
 
 
