@@ -430,12 +430,30 @@ def pick_map(items, view, progress=None, mode="exact", workers=1):
 #: oldest unmerged one start while it finishes, and what they hold (an object's triangles'
 #: rectangles, their terms) stays bounded.
 AHEAD = 2
+#: Triangles from which an object is big.  With more than one worker, the objects below it are
+#: solved one after another, set-up and tiles together, on one thread of their own, and the big
+#: ones tile by tile on the others: a small object's work is many short numpy calls, which hold
+#: the interpreter, and two threads of them wait on each other (scene A's 56 small spheres in
+#: view at 640 × 360: 103 ms on one thread, 156 ms on two; its map 0.18–0.23 s, now 0.15–0.17 s).
+BIG_OBJECT = 65_536
+#: Small objects solved and not merged yet (each holds its hits alone), beyond which the map waits.
+SMALL_AHEAD = 256
 
 
 def _in_errstate(work, *args):
     """work(*args) with IEEE specials as data (numpy's error state is each thread's own)."""
     with np.errstate(**IEEE_SPECIALS_ARE_DATA):
         return work(*args)
+
+
+class _Solved:
+    """A tile solved already, read as its future would be."""
+
+    def __init__(self, found):
+        self.found = found
+
+    def result(self):
+        return self.found
 
 
 def _pick_map(scene, view, progress, mode, workers=1):
@@ -445,12 +463,21 @@ def _pick_map(scene, view, progress, mode, workers=1):
     poly = np.full(w * h, -1, dtype=np.int32)
     dist = np.full(w * h, np.inf)
     tiles = _object_tiles if mode == "exact" else functools.partial(_volume_tiles, mode=mode)
+    rows = np.flatnonzero(~np.asarray(scene.empty, dtype=bool)).tolist()
+    big = {i: len(scene.items[i].geometry.tri_a) >= BIG_OBJECT for i in rows}
+    # a thread of its own for the small objects, beside the big ones' (small ones alone keep every
+    # worker: their tiles are bigger in a big image, and there two threads are quicker than one)
+    lanes = workers > 1 and any(big.values()) and not all(big.values())
 
     def start(item):  # (in a worker) an object's set-up, then its tiles, each a task of its own
         return [pool.submit(_in_errstate, job) for job in tiles(view, item)]
 
+    def solve(item):  # (in the small objects' thread) an object's set-up, then its tiles
+        return [_Solved(job()) for job in tiles(view, item)]
+
     def merge_oldest():  # in object order, as one thread merges them: the same image
-        i, started = pending.popleft()
+        i, lane, started = pending.popleft()
+        waiting[lane] -= 1
         jobs = started.result()
         for done, job in enumerate(jobs, 1):
             found = job.result()
@@ -460,16 +487,25 @@ def _pick_map(scene, view, progress, mode, workers=1):
                 progress(i, len(scene.items), done, len(jobs))
 
     pending = collections.deque()
-    pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="pickball-map")
+    waiting = {"big": 0, "small": 0}  # objects not merged yet, by lane
+    limit = {"big": AHEAD * workers, "small": SMALL_AHEAD}
+    pool = ThreadPoolExecutor(max_workers=workers - 1 if lanes else workers, thread_name_prefix="pickball-map")
+    small = ThreadPoolExecutor(max_workers=1, thread_name_prefix="pickball-map-small") if lanes else None
     try:
-        for i in np.flatnonzero(~np.asarray(scene.empty, dtype=bool)).tolist():
-            pending.append((i, pool.submit(_in_errstate, start, scene.items[i])))
-            if len(pending) > AHEAD * workers:
+        for i in rows:
+            lane = "small" if lanes and not big[i] else "big"
+            while waiting[lane] >= limit[lane]:
                 merge_oldest()
+            work = (small.submit(_in_errstate, solve, scene.items[i]) if lane == "small"
+                    else pool.submit(_in_errstate, start, scene.items[i]))
+            pending.append((i, lane, work))
+            waiting[lane] += 1
         while pending:
             merge_oldest()
     finally:  # (an error, a signal: the tiles not yet started are not started)
-        pool.shutdown(wait=True, cancel_futures=True)
+        for executor in (small, pool):
+            if executor is not None:
+                executor.shutdown(wait=True, cancel_futures=True)
     shape = (h, w)
     return obj.reshape(shape), poly.reshape(shape), dist.reshape(shape), scene.items
 

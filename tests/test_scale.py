@@ -131,6 +131,40 @@ def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
     assert hits > 500
 
 
+def test_pick_map_lanes_give_the_same_map(pb, rng, monkeypatch):
+    """With more than one worker, the pick map solves its small objects on a thread of their own
+    and its big ones tile by tile on the others (``batch.BIG_OBJECT``): the random scene with the
+    line between them at its median object, so both kinds are there.  The map from 2 and 3
+    workers is the 1-worker map to the bit, and its pixels are the single ray's answers."""
+    build_random_scene(rng)
+    scene = bpy.context.scene
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(cam)
+    cam.location, cam.rotation_euler = (3.0, -19.0, 6.0), (1.3, 0.0, 0.15)
+    bpy.context.view_layer.update()
+    view = pb.addon.blender.views.view_from_camera(scene, cam, 80, 45)
+    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    items.load()
+    sizes = [len(item.geometry.tri_a) for item in items.items]
+    monkeypatch.setattr(pb.addon.batch, "BIG_OBJECT", int(np.median(sizes)))
+    assert min(sizes) < pb.addon.batch.BIG_OBJECT <= max(sizes)
+    obj, poly, depth, picked = pb.addon.batch.pick_map(items, view)
+    for workers in (2, 3):
+        other = pb.addon.batch.pick_map(items, view, workers=workers)
+        assert all(a.tobytes() == b.tobytes() for a, b in zip((obj, poly, depth), other[:3], strict=True)), workers
+    hits = 0
+    for row, col in zip(rng.integers(0, 45, 400), rng.integers(0, 80, 400), strict=True):
+        o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
+        hit, _ = pb.addon.picking.pick(items, o, d)
+        if hit is None:
+            assert obj[row, col] == -1, (row, col)
+            continue
+        hits += 1
+        assert picked[obj[row, col]] is hit.item and poly[row, col] == hit.polygon, (row, col)
+        assert depth[row, col] == hit.distance, (row, col)
+    assert hits > 50
+
+
 def test_pick_map_through_triangles_behind_the_camera(pb, clean_scene, rng):
     """Triangles reaching behind a perspective camera project to no triangle on the image (their
     corners behind it come out mirrored): the pick map takes every pixel of the image for them, and
