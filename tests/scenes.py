@@ -207,6 +207,25 @@ def snapshot(obj):
             tuple(obj.location), tuple(obj.scale))
 
 
+def map_pixels_are_single_rays(pb, items, view, pick_map, pixels, mode="exact"):
+    """Each (row, column) of ``pixels``: the pick map's object, polygon and depth (``pick_map``,
+    as ``batch.pick_map`` returns them) are what ``picking.pick`` answers that pixel centre's ray
+    in ``mode``, exactly (asserted).  Returns how many of them hit."""
+    obj, poly, depth, picked = pick_map
+    hits = 0
+    for row, col in pixels:
+        o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
+        hit, _ = pb.addon.picking.pick(items, o, d, mode)
+        if hit is None:
+            assert obj[row, col] == -1 and poly[row, col] == -1 and depth[row, col] == np.inf, (row, col)
+            continue
+        hits += 1
+        assert picked[obj[row, col]] is hit.item, (row, col)
+        polygon = -1 if hit.polygon is None else hit.polygon  # (the volume modes have none)
+        assert poly[row, col] == polygon and depth[row, col] == hit.distance, (row, col)
+    return hits
+
+
 def awkward_numbers(rng, shape):
     """Numbers of every size and kind a step may meet: ordinary, huge, tiny, subnormal, zero of
     both signs, infinite, NaN, and whole numbers (rays starting on a plane, parallel to one)."""

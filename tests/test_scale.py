@@ -7,7 +7,7 @@ import bpy
 import numpy as np
 import pytest
 
-from scenes import build_random_scene, random_rays
+from scenes import build_random_scene, map_pixels_are_single_rays, random_rays
 
 
 def loop_triangles(mesh):
@@ -116,19 +116,8 @@ def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
         other = pb.addon.batch.pick_map(items, view, mode=mode, workers=workers)
         assert all(a.tobytes() == b.tobytes() for a, b in zip((obj, poly, depth), other[:3], strict=True)), workers
         assert [i is j for i, j in zip(picked, other[3], strict=True)] == [True] * len(picked)
-    hits = 0
-    for row in range(54):
-        for col in range(96):
-            o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
-            hit, _ = pb.addon.picking.pick(items, o, d, mode)
-            if hit is None:
-                assert obj[row, col] == -1 and poly[row, col] == -1 and depth[row, col] == np.inf
-                continue
-            hits += 1
-            assert picked[obj[row, col]] is hit.item, (row, col)
-            polygon = -1 if hit.polygon is None else hit.polygon  # the volume modes have none
-            assert poly[row, col] == polygon and depth[row, col] == hit.distance, (row, col)
-    assert hits > 500
+    every = [(row, col) for row in range(54) for col in range(96)]
+    assert map_pixels_are_single_rays(pb, items, view, (obj, poly, depth, picked), every, mode) > 500
 
 
 def test_pick_map_lanes_give_the_same_map(pb, rng, monkeypatch):
@@ -148,21 +137,12 @@ def test_pick_map_lanes_give_the_same_map(pb, rng, monkeypatch):
     sizes = [len(item.geometry.tri_a) for item in items.items]
     monkeypatch.setattr(pb.addon.batch, "BIG_OBJECT", int(np.median(sizes)))
     assert min(sizes) < pb.addon.batch.BIG_OBJECT <= max(sizes)
-    obj, poly, depth, picked = pb.addon.batch.pick_map(items, view)
+    one = pb.addon.batch.pick_map(items, view)
     for workers in (2, 3):
         other = pb.addon.batch.pick_map(items, view, workers=workers)
-        assert all(a.tobytes() == b.tobytes() for a, b in zip((obj, poly, depth), other[:3], strict=True)), workers
-    hits = 0
-    for row, col in zip(rng.integers(0, 45, 400), rng.integers(0, 80, 400), strict=True):
-        o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
-        hit, _ = pb.addon.picking.pick(items, o, d)
-        if hit is None:
-            assert obj[row, col] == -1, (row, col)
-            continue
-        hits += 1
-        assert picked[obj[row, col]] is hit.item and poly[row, col] == hit.polygon, (row, col)
-        assert depth[row, col] == hit.distance, (row, col)
-    assert hits > 50
+        assert all(a.tobytes() == b.tobytes() for a, b in zip(one[:3], other[:3], strict=True)), workers
+    sample = zip(rng.integers(0, 45, 400).tolist(), rng.integers(0, 80, 400).tolist(), strict=True)
+    assert map_pixels_are_single_rays(pb, items, view, one, sample) > 50
 
 
 def test_pick_map_through_triangles_behind_the_camera(pb, clean_scene, rng):
@@ -189,18 +169,9 @@ def test_pick_map_through_triangles_behind_the_camera(pb, clean_scene, rng):
     view = pb.addon.blender.views.view_from_camera(scene, cam, 64, 48)
     items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
     obj, poly, depth, picked = pb.addon.batch.pick_map(items, view)
-    names = set()
-    for row in range(48):
-        for col in range(64):
-            o, d = pb.addon.rays.screen_ray(col + 0.5, row + 0.5, view)
-            hit, _ = pb.addon.picking.pick(items, o, d)
-            if hit is None:
-                assert obj[row, col] == -1, (row, col)
-                continue
-            names.add(hit.name)
-            assert picked[obj[row, col]] is hit.item, (row, col)
-            assert poly[row, col] == hit.polygon and depth[row, col] == hit.distance, (row, col)
-    assert names == {"Ground", "Wall", "Box"}
+    every = [(row, col) for row in range(48) for col in range(64)]
+    assert map_pixels_are_single_rays(pb, items, view, (obj, poly, depth, picked), every) > 1000
+    assert {picked[k].name for k in np.unique(obj[obj >= 0])} == {"Ground", "Wall", "Box"}
 
 
 @pytest.mark.parametrize("lens", ["PERSP", "ORTHO"])
