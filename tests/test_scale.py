@@ -98,26 +98,38 @@ def test_leaf_spheres_one_by_one_as_at_once(pb, rng, monkeypatch):
     assert kept > 1000
 
 
-@pytest.mark.parametrize("mode", ["exact", "sphere", "box"])
-def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
-    """Every pixel of a 96 × 54 pick map of the random scene: object, polygon and depth as
-    ``picking.pick`` answers that pixel's ray, exactly, in every mode (issue #9: the volume modes
-    once answered with triangles); and the same map, to the bit, from 1, 2 and 3 threads."""
+def random_scene_through_a_camera(pb, rng, width, height):
+    """The random scene and a camera looking over it: (its PickScene, the camera's view at
+    width × height)."""
     build_random_scene(rng)
     scene = bpy.context.scene
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
     scene.collection.objects.link(cam)
     cam.location, cam.rotation_euler = (3.0, -19.0, 6.0), (1.3, 0.0, 0.15)
     bpy.context.view_layer.update()
-    view = pb.addon.blender.views.view_from_camera(scene, cam, 96, 54)
-    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
-    obj, poly, depth, picked = pb.addon.batch.pick_map(items, view, mode=mode)
+    view = pb.addon.blender.views.view_from_camera(scene, cam, width, height)
+    return pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get())), view
+
+
+def map_from_any_number_of_workers(pb, items, view, mode="exact"):
+    """The 1-worker pick map, asserted the same to the bit (arrays and items) from 2 and 3."""
+    one = pb.addon.batch.pick_map(items, view, mode=mode)
     for workers in (2, 3):
         other = pb.addon.batch.pick_map(items, view, mode=mode, workers=workers)
-        assert all(a.tobytes() == b.tobytes() for a, b in zip((obj, poly, depth), other[:3], strict=True)), workers
-        assert [i is j for i, j in zip(picked, other[3], strict=True)] == [True] * len(picked)
+        assert all(a.tobytes() == b.tobytes() for a, b in zip(one[:3], other[:3], strict=True)), workers
+        assert [i is j for i, j in zip(one[3], other[3], strict=True)] == [True] * len(one[3])
+    return one
+
+
+@pytest.mark.parametrize("mode", ["exact", "sphere", "box"])
+def test_pick_map_is_the_single_ray_path_pixel_by_pixel(pb, rng, mode):
+    """Every pixel of a 96 × 54 pick map of the random scene: object, polygon and depth as
+    ``picking.pick`` answers that pixel's ray, exactly, in every mode (issue #9: the volume modes
+    once answered with triangles); and the same map, to the bit, from 1, 2 and 3 threads."""
+    items, view = random_scene_through_a_camera(pb, rng, 96, 54)
+    one = map_from_any_number_of_workers(pb, items, view, mode)
     every = [(row, col) for row in range(54) for col in range(96)]
-    assert map_pixels_are_single_rays(pb, items, view, (obj, poly, depth, picked), every, mode) > 500
+    assert map_pixels_are_single_rays(pb, items, view, one, every, mode) > 500
 
 
 def test_pick_map_lanes_give_the_same_map(pb, rng, monkeypatch):
@@ -125,22 +137,12 @@ def test_pick_map_lanes_give_the_same_map(pb, rng, monkeypatch):
     and its big ones tile by tile on the others (``batch.BIG_OBJECT``): the random scene with the
     line between them at its median object, so both kinds are there.  The map from 2 and 3
     workers is the 1-worker map to the bit, and its pixels are the single ray's answers."""
-    build_random_scene(rng)
-    scene = bpy.context.scene
-    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    scene.collection.objects.link(cam)
-    cam.location, cam.rotation_euler = (3.0, -19.0, 6.0), (1.3, 0.0, 0.15)
-    bpy.context.view_layer.update()
-    view = pb.addon.blender.views.view_from_camera(scene, cam, 80, 45)
-    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    items, view = random_scene_through_a_camera(pb, rng, 80, 45)
     items.load()
     sizes = [len(item.geometry.tri_a) for item in items.items]
     monkeypatch.setattr(pb.addon.batch, "BIG_OBJECT", int(np.median(sizes)))
     assert min(sizes) < pb.addon.batch.BIG_OBJECT <= max(sizes)
-    one = pb.addon.batch.pick_map(items, view)
-    for workers in (2, 3):
-        other = pb.addon.batch.pick_map(items, view, workers=workers)
-        assert all(a.tobytes() == b.tobytes() for a, b in zip(one[:3], other[:3], strict=True)), workers
+    one = map_from_any_number_of_workers(pb, items, view)
     sample = zip(rng.integers(0, 45, 400).tolist(), rng.integers(0, 80, 400).tolist(), strict=True)
     assert map_pixels_are_single_rays(pb, items, view, one, sample) > 50
 
