@@ -18,9 +18,8 @@ three edge functions, with a slack far above their round-off): a ray through a p
 meets a triangle only if the centre lies in the triangle's projection, so no hit is lost, and a
 triangle meets a handful of rays instead of all of them.  The triangles come nearest first, and
 a pixel with a hit no longer takes those wholly behind it (the back of a closed mesh is mostly
-never solved).  The rays' own volume tests
-(step 4) are made for the rays that hit a triangle: a ray its volumes stop has no hit, and each
-ray's test is its own.  (The single ray walks the cluster hierarchy instead: ``clusters``.)
+never solved).  The rays' own volume tests (step 4) are made for the rays that hit a triangle:
+a ray its volumes stop has no hit, and each ray's test is its own.  (The single ray walks the cluster hierarchy instead: ``clusters``.)
 """
 
 import collections
@@ -223,8 +222,8 @@ def _bin_by_tile(tris, x0, x1, y0, y1, rect):
 
 def _nearest_per_pixel(tile, tris, rects, edges, corners, terms, s_near, d, t_shift, depths):
     """The nearest triangle hit at each pixel of ``tile`` among triangles ``tris`` (their image
-    rectangles ``rects``, their projections' ``edges`` or None), as ``triangles.nearest_hit`` orders hits:
-    (local pixels, triangle k, t' from the start near the geometry), or None.  ``corners``: the
+    rectangles ``rects``, their projections' ``edges`` or None), as ``triangles.nearest_hit``
+    orders hits: (local pixels, triangle k, t' from the start near the geometry), or None.  ``corners``: the
     geometry's triangles' a, b, c as coordinate columns; ``terms``: their
     ``triangles.triangle_terms``.  s_near, d, t_shift: the tile's rays in the object's space, per
     local pixel (s_near and d as coordinate columns).
