@@ -19,7 +19,8 @@ meets a triangle only if the centre lies in the triangle's projection, so no hit
 triangle meets a handful of rays instead of all of them.  The triangles come nearest first, and
 a pixel with a hit no longer takes those wholly behind it (the back of a closed mesh is mostly
 never solved).  The rays' own volume tests (step 4) are made for the rays that hit a triangle:
-a ray its volumes stop has no hit, and each ray's test is its own.  (The single ray walks the cluster hierarchy instead: ``clusters``.)
+a ray its volumes stop has no hit, and each ray's test is its own.  (The single ray walks the
+cluster hierarchy instead: ``clusters``.)
 """
 
 import collections
