@@ -605,6 +605,7 @@ def main():
         return run_against(args, parts, against)
     global CODE
     CODE = Path(args.code) if args.code else CODE
+    byte_compile(CODE)
     import bpy
     import numpy as np
     cli.import_path("pickball", CODE)
@@ -620,6 +621,18 @@ def main():
         print("\n".join(report), flush=True)
     if args.json:
         cli.write_atomic(args.json, lambda tmp: Path(tmp).write_text(json.dumps(FIGURES, allow_nan=False)))
+
+
+def byte_compile(code):
+    """The add-on's and the scripts' bytecode in ``code``, written before anything is measured,
+    as pip writes bpy's own at install and Python or Blender writes an add-on's at its first import.
+    Without it, a tree with no bytecode (a fresh clone, an archived REV, or any checkout where
+    PYTHONDONTWRITEBYTECODE is set, as on the machines these figures come from) compiles the
+    modules it imports from source in every process: 0.14-0.25 s of each ``pick.py --pick-map``
+    process at 640 x 360, which the whole-process rows count against Pickball alone."""
+    subprocess.run([sys.executable, "-m", "compileall", "-q", "-j", "0",
+                    *(str(Path(code) / part) for part in ("__init__.py", "addon", "operators", "scripts"))],
+                   check=True, capture_output=True)
 
 
 def resolve_commit(rev):
@@ -644,11 +657,8 @@ def run_against(args, parts, commit):
         archive = subprocess.run(["git", "-C", str(HERE.parent), "archive", commit], capture_output=True, check=True)
         subprocess.run(["tar", "-x", "-C", str(theirs_dir)], input=archive.stdout, check=True)
     codes = {"REV": theirs_dir, "this": HERE.parent}
-    for code in codes.values():  # both byte-compiled first: else REV's tree (never imported before,
-        # and the children write no bytecode) compiles its modules in every process it runs,
-        # which the whole-process rows (the pick map) would count against it
-        subprocess.run([sys.executable, "-m", "compileall", "-q", "-j", "0", *(str(Path(code) / part) for part in
-                        ("__init__.py", "addon", "operators", "scripts"))], check=True, capture_output=True)
+    for code in codes.values():  # (each child compiles its own again: a no-op then)
+        byte_compile(code)
     runs = {name: [] for name in codes}
     passthrough = ["--rays", args.rays, "--repeat", args.repeat, "--first", args.first, "--clicks", args.clicks,
                    "--only", ",".join(parts), "--out", out]
