@@ -457,7 +457,9 @@ class _Solved:
 
 
 def _pick_map(scene, view, progress, mode, workers=1):
-    scene.load()  # (Blender's data read here, in this thread; the workers see only numpy arrays)
+    # (Blender's data read here, in this thread, the big geometries built alongside; the workers
+    # see only numpy arrays)
+    scene.load(workers=workers)
     w, h = int(view.width), int(view.height)
     obj = np.full(w * h, -1, dtype=np.int32)
     poly = np.full(w * h, -1, dtype=np.int32)

@@ -16,6 +16,7 @@ items whose volumes the ray passes, front to back, through each geometry's clust
 import dataclasses
 import functools
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,10 +34,15 @@ MODES = ("exact", "sphere", "box")
 class GeometrySlot:
     """An object's Geometry, read the first time a ray needs it.  Until then only a box known to
     contain it (Blender's own bounding box of the evaluated object) stands for it, so a pick reads
-    no mesh whose box the ray misses.  Instances of one geometry share one slot."""
+    no mesh whose box the ray misses.  Instances of one geometry share one slot.
 
-    def __init__(self, geometry=None, loader=None, box=None):
-        self._geometry, self._loader, self.box = geometry, loader, box
+    ``loader`` gives the Geometry.  Or ``reader`` reads what it is built from, where the scene's
+    data may be read (Blender's: its main thread), and gives (its triangles, a function of no
+    arguments that builds it from numpy arrays alone, in any thread): ``PickScene.load`` builds
+    big geometries on another thread while it reads the next ones."""
+
+    def __init__(self, geometry=None, loader=None, box=None, reader=None):
+        self._geometry, self._loader, self._reader, self.box = geometry, loader, reader, box
 
     @property
     def loaded(self):
@@ -44,8 +50,19 @@ class GeometrySlot:
 
     def get(self):
         if self._geometry is None:
-            self._geometry, self._loader = self._loader(), None
+            self.built(self.read()[1]())
         return self._geometry
+
+    def read(self):
+        """(triangles, build): the reader's, or the loader's Geometry (triangles 0: nothing to
+        build on another thread).  Then ``built(build())``, in this thread."""
+        if self._reader is not None:
+            return self._reader()
+        geometry = self._geometry if self._geometry is not None else self._loader()
+        return 0, lambda: geometry
+
+    def built(self, geometry):
+        self._geometry, self._loader, self._reader = geometry, None, None
 
 
 @dataclass(frozen=True)
@@ -110,6 +127,11 @@ KEEP_INVERSES = 4096
 FEW_ROWS = 8
 #: rows whose world boxes a geometry's first reading tightens at once (``PickScene._tighten``)
 TIGHTEN_ROWS = 4096
+#: triangles from which a geometry is big: its build is a few numpy calls on long arrays, which let
+#: go of the interpreter (``PickScene._build_alongside``; ``batch`` solves a pick map's small
+#: objects on a thread of their own by the same measure).  Scene A's icosphere, 327,680 triangles:
+#: 94 ms to build; its 100 small spheres, 2,560 each: 71 ms to read, 96 ms to build.
+BIG_GEOMETRY = 65_536
 
 
 class PickScene:
@@ -183,17 +205,47 @@ class PickScene:
         self.slot_loaded[j] = True
         self.slot_empty[j] = geo.empty
 
-    def load(self, ks=None):
+    def load(self, ks=None, workers=1):
         """Read the geometry of these rows (default: all) if it is not read yet (the world boxes
-        keep the stand-in's, which contains it).  Returns how many geometries were read."""
+        keep the stand-in's, which contains it).  Returns how many geometries were read.  With
+        ``workers`` > 1, the big ones are built alongside (``_build_alongside``)."""
         wanted = np.zeros(len(self.slot_loaded), dtype=bool)  # (not np.unique: its first call imports numpy.ma)
         wanted[self.slot_of if ks is None else self.slot_of[np.asarray(ks, dtype=np.int64)]] = True
-        todo = np.flatnonzero(wanted & ~self.slot_loaded)
+        todo = np.flatnonzero(wanted & ~self.slot_loaded).tolist()
+        if workers > 1 and len(todo) > 1:
+            self._build_alongside(todo, workers)
         for j in todo:
-            self._fill_slot(int(j))
+            self._fill_slot(j)
         if len(todo):
             self._tighten(todo)
         return len(todo)
+
+    def _build_alongside(self, todo, workers):
+        """Each slot's geometry read in this thread, in order; a big one's build (``BIG_GEOMETRY``
+        triangles or more: a few numpy calls on long arrays, which let go of the interpreter)
+        handed to ``workers`` − 1 other threads, a small one's (many short calls, which hold it)
+        done here at once.  Then this thread takes the big builds no thread has started, last
+        first.  Each geometry is built from its own arrays as ``get`` builds it: the same."""
+        slots = self.table.slots
+        state = np.geterr()  # (numpy's error state is each thread's own: the builds run in the caller's)
+
+        def build(work):
+            with np.errstate(**state):
+                return work()
+
+        big = []
+        with ThreadPoolExecutor(max_workers=workers - 1, thread_name_prefix="pickball-read") as pool:
+            try:
+                for j in todo:
+                    triangles, work = slots[j].read()
+                    if triangles >= BIG_GEOMETRY:
+                        big.append((j, work, pool.submit(build, work)))
+                    else:
+                        slots[j].built(work())
+                for j, work, future in reversed(big):
+                    slots[j].built(work() if future.cancel() else future.result())
+            finally:  # (an error: the builds not yet started are not started)
+                pool.shutdown(wait=True, cancel_futures=True)
 
     def _held(self, slots):
         """What the world boxes of rows showing these slots hold, in object space: (lo, hi), per

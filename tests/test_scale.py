@@ -3,6 +3,8 @@
 read against Blender's loop triangles, the cluster hierarchy against every triangle, the pick map
 against the single-ray path pixel by pixel, the geometry cache against depsgraph updates, memory."""
 
+import threading
+
 import bpy
 import numpy as np
 import pytest
@@ -145,6 +147,56 @@ def test_pick_map_lanes_give_the_same_map(pb, rng, monkeypatch):
     one = map_from_any_number_of_workers(pb, items, view)
     sample = zip(rng.integers(0, 45, 400).tolist(), rng.integers(0, 80, 400).tolist(), strict=True)
     assert map_pixels_are_single_rays(pb, items, view, one, sample) > 50
+
+
+def test_geometry_built_alongside_is_the_geometry_built_in_turn(pb, rng, monkeypatch):
+    """``PickScene.load(workers=N)`` reads every geometry in this thread and builds the big ones
+    (``picking.BIG_GEOMETRY``, here the random scene's median) on N − 1 others: every slot gets
+    the geometry one thread builds, to the bit (its triangles in their order, its sphere and box),
+    the cache counts each build once, and the items' rows are the same.  An error in a build on
+    another thread comes out of ``load``, with no reading thread left behind."""
+    picking, cache = pb.addon.picking, pb.addon.blender.cache
+    build_random_scene(rng)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+
+    def loaded(workers):
+        kept = cache.GeometryCache()
+        scene = picking.PickScene(pb.addon.blender.pickables.pickables(depsgraph, cache=kept))
+        before = kept.builds  # (what the gather reads at once: a curve, a mesh without a finite box)
+        read = scene.load(workers=workers)
+        assert read > 8 and kept.builds == before + read
+        return scene
+
+    one = loaded(1)
+    sizes = [len(slot.get().tri_a) for slot in one.table.slots if slot.loaded]
+    monkeypatch.setattr(picking, "BIG_GEOMETRY", int(np.median(sizes)))
+    assert min(sizes) < picking.BIG_GEOMETRY <= max(sizes)
+    fields = ("tri_a", "tri_b", "tri_c", "polygon", "triangle", "sphere_centre", "box_min", "box_max")
+    for workers in (2, 3):
+        other = loaded(workers)
+        assert np.array_equal(one.rows, other.rows) and np.array_equal(one.slot_of, other.slot_of)
+        assert [a.loaded for a in one.table.slots] == [b.loaded for b in other.table.slots]
+        for a, b in zip(one.table.slots, other.table.slots, strict=True):
+            if not a.loaded:
+                continue
+            ga, gb = a.get(), b.get()
+            assert all(getattr(ga, f).tobytes() == getattr(gb, f).tobytes() for f in fields), workers
+            assert ga.sphere_radius == gb.sphere_radius
+        for f in ("slot_centre", "slot_radius", "slot_lo", "slot_hi"):
+            assert getattr(one, f).tobytes() == getattr(other, f).tobytes(), (workers, f)
+
+    built = pb.addon.geometry.Geometry.from_arrays.__func__
+
+    def big_fails(cls, vertices, triangles, polygons=None):
+        if threading.current_thread().name.startswith("pickball-read"):
+            raise MemoryError("a big build")
+        return built(cls, vertices, triangles, polygons)
+
+    monkeypatch.setattr(pb.addon.geometry.Geometry, "from_arrays", classmethod(big_fails))
+    scene = picking.PickScene(pb.addon.blender.pickables.pickables(depsgraph, cache=cache.GeometryCache()))
+    with pytest.raises(MemoryError, match="a big build"):
+        scene.load(workers=2)
+    assert not [t for t in threading.enumerate() if t.name.startswith("pickball-read")]
 
 
 def test_pick_map_through_triangles_behind_the_camera(pb, clean_scene, rng):

@@ -2,6 +2,8 @@
 """The object-space geometry kept between picks, and the handlers that keep it in step with
 Blender (depsgraph updates drop what was re-evaluated; a file load drops everything)."""
 
+import threading
+
 import bpy
 
 
@@ -14,6 +16,7 @@ class GeometryCache:
     def __init__(self):
         self.entries = {}   # key -> Geometry;  key = (owner session_uid, which geometry)
         self.builds = 0     # how many geometries were read and built (for tests and benchmarks)
+        self._lock = threading.Lock()  # (``put`` may come from the threads that build geometry)
 
     def get(self, key, read):
         geo = self.entries.get(key)
@@ -25,9 +28,10 @@ class GeometryCache:
     def put(self, keys, geo):
         """Keep ``geo``, just read and built, under every key that shows it (linked duplicates
         share one geometry); returns it."""
-        for key in keys:
-            self.entries[key] = geo
-        self.builds += 1
+        with self._lock:
+            for key in keys:
+                self.entries[key] = geo
+            self.builds += 1
         return geo
 
     def forget_unseen(self, seen):

@@ -127,10 +127,18 @@ def read_geometry(obj_eval):
     "Object.to_mesh()"); on an object in Edit Mode it copies the edit mesh's final evaluation
     (Blender's ``mesh_new_from_mesh_object``: "use evaluated mesh from edit structure, matching to
     what viewport is using"), which is what ``Scene.ray_cast`` casts against."""
+    return Geometry.from_arrays(*read_arrays(obj_eval))
+
+
+def read_arrays(obj_eval):
+    """What ``read_geometry`` builds the Geometry from: (vertices, triangles, polygons) of
+    ``mesh_arrays``, numpy arrays of their own (the mesh ``to_mesh`` made is freed after)."""
     if obj_eval.type == "MESH" and not obj_eval.data.is_editmode:
-        return Geometry.from_arrays(*mesh_arrays(obj_eval.data))
+        return mesh_arrays(obj_eval.data)
     mesh = obj_eval.to_mesh()
     try:
-        return Geometry.from_arrays(*mesh_arrays(mesh)) if mesh is not None else Geometry.from_arrays([], [])
+        if mesh is None:
+            return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32), np.zeros(0, np.int32)
+        return mesh_arrays(mesh)
     finally:
         obj_eval.to_mesh_clear()

@@ -29,7 +29,7 @@ from ..geometry import Geometry
 from ..instances import InstanceTable
 from ..picking import GeometrySlot
 from . import cache as geometry_cache
-from .meshes import mesh_arrays, read_geometry
+from .meshes import mesh_arrays, read_arrays, read_geometry
 
 #: Object types whose evaluated geometry is a mesh that the viewport draws (and Blender's
 #: ray casts hit): meshes with their modifiers, curves, text and surfaces, metaballs.
@@ -188,13 +188,16 @@ class _Gather:
         if geo is not None:
             slot = GeometrySlot(geo)
         else:
-            def load():
-                return cache.put(keys, read_geometry(original.evaluated_get(depsgraph)))
+            def read():  # (Blender's data, in this thread; the build from numpy arrays alone)
+                arrays = read_arrays(original.evaluated_get(depsgraph))
+                return len(arrays[1]), lambda: cache.put(keys, Geometry.from_arrays(*arrays))
             # (a curve's, a text's, a surface's box may leave out what its evaluation adds, a
             # bevel or an extrusion: those are read at once, as is a mesh without a finite box)
             if box is ASK:
                 box = stand_in_box(original.evaluated_get(depsgraph)) if original.type == "MESH" else None
-            slot = GeometrySlot(loader=load, box=box) if box is not None else GeometrySlot(load())
+            slot = GeometrySlot(reader=read, box=box)
+            if box is None:
+                slot.get()
         return self._new_slot(shows, slot, keys)
 
     def read_slot(self, shows, key, read):
