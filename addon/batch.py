@@ -31,7 +31,6 @@ import numpy as np
 
 from . import bounds, rays, triangles
 from .picking import IEEE_SPECIALS_ARE_DATA, MODES, PickScene, distance, volume_point
-from .vec3 import dot3
 
 TILE = 128                # pixels: the image is worked through in tiles of TILE × TILE
 PAIRS_PER_CHUNK = 200_000  # (pixel, triangle) pairs solved at once
@@ -71,21 +70,28 @@ def _tile_pixels(tile, width):
     return (np.arange(ty0, ty1)[:, None] * width + np.arange(tx0, tx1)).ravel()
 
 
-def _rectangles(view, item, lo, hi):
-    """Boxes (C, 3) of an item projected onto the image: pixel column and row ranges
-    [x0, x1) × [y0, y1) of the pixel centres they may cover (the whole image for a box reaching
-    behind a perspective camera)."""
-    corners = np.stack([np.where(np.array([i & 1, i & 2, i & 4], bool), hi, lo) for i in range(8)], axis=1)
-    world = rays.transform_points(item.matrix_world, corners)  # (C, 8, 3)
+def _box_rectangles(view, matrices, lo, hi):
+    """Boxes (N, 3), each in the object space of its matrix (``matrices`` (N, 4, 4)), projected
+    onto the image: pixel column and row ranges [x0, x1) × [y0, y1) of the pixel centres they
+    may cover (the whole image for a box reaching behind a perspective camera).  Each box's
+    numbers are those of ``rays.transform_points`` on its own corners: every object's box at once,
+    in some forty numpy calls, not as many for each object."""
+    corners = np.stack([np.where(np.array([i & 1, i & 2, i & 4], bool), hi[:, None], lo[:, None])[:, 0]
+                        for i in range(8)], axis=1)  # (N, 8, 3)
+    m = np.asarray(matrices, dtype=float)[:, None]  # (N, 1, 4, 4): row i of each, v_x m[i, 0] + ...
+    cx, cy, cz = corners[..., 0], corners[..., 1], corners[..., 2]
+    wx, wy, wz = (cx * m[..., i, 0] + cy * m[..., i, 1] + cz * m[..., i, 2] + m[..., i, 3] for i in range(3))
     pv = view.projection @ view.view_matrix
-    clip = np.stack([rays.transform_points(pv, world)[..., k] for k in range(3)]
-                    + [dot3(world, pv[3, :3]) + pv[3, 3]], axis=-1)
+    clip = np.stack([wx * pv[k, 0] + wy * pv[k, 1] + wz * pv[k, 2] + pv[k, 3] for k in range(4)], axis=-1)
     w, h = int(view.width), int(view.height)
     with np.errstate(divide="ignore", invalid="ignore"):
         ndc = clip[..., :2] / clip[..., 3:4]
     sx = (ndc[..., 0] + 1.0) * view.width / 2.0
     sy = (1.0 - ndc[..., 1]) * view.height / 2.0
-    behind = (clip[..., 3] <= 1e-9 * np.abs(clip).max()).any(axis=1) if view.is_perspective else np.zeros(len(lo), bool)
+    if view.is_perspective:
+        behind = (clip[..., 3] <= 1e-9 * np.abs(clip).max(axis=(1, 2))[:, None]).any(axis=1)
+    else:
+        behind = np.zeros(len(lo), bool)
     slack = 1.0  # a pixel of slack for the rounding of the projection
     # fmin/fmax pass over NaN corners (0/0: a corner at the eye) and say nothing when all are
     x0 = np.floor(np.fmin.reduce(sx, axis=1) - 0.5 - slack)
@@ -98,6 +104,17 @@ def _rectangles(view, item, lo, hi):
     x0, x1 = np.clip(x0, 0, w).astype(np.int64), np.clip(x1, 0, w).astype(np.int64)
     y0, y1 = np.clip(y0, 0, h).astype(np.int64), np.clip(y1, 0, h).astype(np.int64)
     return x0, x1, y0, y1
+
+
+def _volumes_boxes(items, mode):
+    """What ``_box_rectangles`` projects for each item in ``mode``: (lo, hi), (N, 3) each: the
+    geometry's box (the exact mode's, whose triangles lie in it, and the box mode's), or the box
+    of its sphere."""
+    geos = [item.geometry for item in items]
+    if mode == "sphere":
+        centre, radius = np.array([g.sphere_centre for g in geos]), np.array([g.sphere_radius for g in geos])
+        return centre - radius[:, None], centre + radius[:, None]
+    return np.array([g.box_min for g in geos]), np.array([g.box_max for g in geos])
 
 
 def _pairs(x0, x1, y0, y1, width, leaves):
@@ -115,19 +132,19 @@ def _pairs(x0, x1, y0, y1, width, leaves):
     return py * width + px, leaf
 
 
-def _object_tiles(view, item):
-    """For one object, the work of each tile its box may cover, as functions of no arguments
-    (independent of each other), each giving the pixels its triangles are hit at, their polygons
-    and the hits' distances from the rays' starts, as the single ray finds them (step 3, step 4,
-    step 5 from the start near the geometry), or None.  The setup shared by the tiles (the
-    triangles' image rectangles, binned by tile, nearest first) is done here."""
+def _object_tiles(view, item, box):
+    """For one object, the work of each tile its box may cover (``box``: its rectangle on the
+    image, ``_box_rectangles``), as functions of no arguments (independent of each other), each
+    giving the pixels its triangles are hit at, their polygons and the hits' distances from the
+    rays' starts, as the single ray finds them (step 3, step 4, step 5 from the start near the
+    geometry), or None.  The setup shared by the tiles (the triangles' image rectangles, binned by
+    tile, nearest first) is done here."""
     geo = item.geometry
-    bx0, bx1, by0, by1 = (int(v[0]) for v in _rectangles(view, item, geo.box_min[None], geo.box_max[None]))
+    bx0, bx1, by0, by1 = box
     if bx1 <= bx0 or by1 <= by0:
         return []
     width = int(view.width)
-    x0, x1, y0, y1, nearest, edges = _triangle_rectangles(view, item)
-    x0, x1, y0, y1 = np.clip(x0, bx0, bx1), np.clip(x1, bx0, bx1), np.clip(y0, by0, by1), np.clip(y1, by0, by1)
+    x0, x1, y0, y1, nearest, edges = _triangle_rectangles(view, item, box)
     tris = np.flatnonzero((x1 > x0) & (y1 > y0))
     # the edge test where the rectangles are big enough for it to pay (a rectangle of one pixel or
     # two costs as much to test as to solve)
@@ -295,11 +312,12 @@ def _smallest_per_pixel(n, pix, depth, tri):
     return keep
 
 
-def _triangle_rectangles(view, item):
+def _triangle_rectangles(view, item, box=None):
     """Each triangle projected onto the image: the pixel columns and rows [x0, x1) × [y0, y1) whose
     centres its projection may contain (a ray through a pixel centre meets the triangle only if
-    the centre lies in the triangle's projection).  A triangle reaching behind the start plane of
-    a perspective view gets the whole image; one wholly nearer than the near plane, none.  Also
+    the centre lies in the triangle's projection), cut to ``box`` (x0, x1, y0, y1: the object's
+    rectangle; default the whole image).  A triangle reaching behind the start plane of a
+    perspective view gets the whole image (the box); one wholly nearer than the near plane, none.  Also
     each triangle's nearest view depth (the least of its corners') and, as a function of no
     arguments, its projection's edges (``_projected_edges``)."""
     geo = item.geometry
@@ -309,14 +327,14 @@ def _triangle_rectangles(view, item):
     vm = -(view.view_matrix @ item.matrix_world)[2]
     w, h = int(view.width), int(view.height)
     xs, ys, ws, depth = [], [], [], []
-    for tri in (geo.tri_a, geo.tri_b, geo.tri_c):
-        px, py, pz = (tri[:, k].astype(np.float64) for k in range(3))
-        cx, cy, cw = (px * r[0] + py * r[1] + pz * r[2] + r[3] for r in (pvm[0], pvm[1], pvm[3]))
-        with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for tri in (geo.tri_a, geo.tri_b, geo.tri_c):
+            px, py, pz = (tri[:, k].astype(np.float64) for k in range(3))
+            cx, cy, cw = (px * r[0] + py * r[1] + pz * r[2] + r[3] for r in (pvm[0], pvm[1], pvm[3]))
             xs.append((cx / cw + 1.0) * (w / 2.0))
             ys.append((1.0 - cy / cw) * (h / 2.0))
-        ws.append(cw)
-        depth.append(px * vm[0] + py * vm[1] + pz * vm[2] + vm[3])
+            ws.append(cw)
+            depth.append(px * vm[0] + py * vm[1] + pz * vm[2] + vm[3])
     xs, ys, ws, depth = np.array(xs), np.array(ys), np.array(ws), np.array(depth)
     eps = 1e-3  # pixels: far more than the projection's round-off
     x0 = np.ceil(xs.min(axis=0) - 0.5 - eps)
@@ -329,11 +347,13 @@ def _triangle_rectangles(view, item):
         y0, y1 = np.where(behind, 0, y0), np.where(behind, h, y1)
     near = (depth < view.near * (1 - 1e-9)).all(axis=0)  # every ray starts on the near plane, forward
     x1 = np.where(near, x0, x1)
-    x0, x1 = np.nan_to_num(x0, nan=0), np.nan_to_num(x1, nan=w)
-    y0, y1 = np.nan_to_num(y0, nan=0), np.nan_to_num(y1, nan=h)
     edges = functools.partial(_projected_edges, xs, ys, behind if view.is_perspective else None)
-    return (np.clip(x0, 0, w).astype(np.int64), np.clip(x1, 0, w).astype(np.int64),
-            np.clip(y0, 0, h).astype(np.int64), np.clip(y1, 0, h).astype(np.int64), depth.min(axis=0), edges)
+    # into the box, a NaN start to its start and a NaN end to its end (fmax and fmin pass over
+    # NaN: what np.nan_to_num, then np.clip to the image, then to the box gave, in a tenth of the time)
+    bx0, bx1, by0, by1 = (0, w, 0, h) if box is None else box
+    return (np.fmin(np.fmax(x0, bx0), bx1).astype(np.int64), np.fmax(np.fmin(x1, bx1), bx0).astype(np.int64),
+            np.fmin(np.fmax(y0, by0), by1).astype(np.int64), np.fmax(np.fmin(y1, by1), by0).astype(np.int64),
+            depth.min(axis=0), edges)
 
 
 #: pixel centres a triangle's rectangle holds on average from which its pairs also take the edge
@@ -386,16 +406,13 @@ def _inside_edges(x, y, edges, tri):
     return inside
 
 
-def _volume_tiles(view, item, mode):
+def _volume_tiles(view, item, box, mode):
     """``_object_tiles`` in a bounding-volume mode ("sphere", "box"): per tile the pixels hit,
     -1 for their polygons and the distances to where their rays meet the volume, as the single
-    ray's ``picking.item_hit`` finds them."""
+    ray's ``picking.item_hit`` finds them (``box``: the rectangle of the volume's box, of the
+    sphere's in the sphere mode)."""
     geo = item.geometry
-    if mode == "sphere":  # the pixels inside the projection of the sphere's own box
-        lo, hi = geo.sphere_centre - geo.sphere_radius, geo.sphere_centre + geo.sphere_radius
-    else:
-        lo, hi = geo.box_min, geo.box_max
-    bx0, bx1, by0, by1 = (int(v[0]) for v in _rectangles(view, item, lo[None], hi[None]))
+    bx0, bx1, by0, by1 = box
     if bx1 <= bx0 or by1 <= by0:
         return []
 
@@ -467,15 +484,22 @@ def _pick_map(scene, view, progress, mode, workers=1):
     tiles = _object_tiles if mode == "exact" else functools.partial(_volume_tiles, mode=mode)
     rows = np.flatnonzero(~np.asarray(scene.empty, dtype=bool)).tolist()
     big = {i: len(scene.items[i].geometry.tri_a) >= BIG_OBJECT for i in rows}
+    # every object's box on the image at once (numpy's cost a call, not the arithmetic, is the
+    # cost of one box)
+    items = [scene.items[i] for i in rows]
+    boxes = (zip(*(x.tolist() for x in _box_rectangles(view, np.array([x.matrix_world for x in items]),
+                                                         *_volumes_boxes(items, mode))), strict=True)
+             if rows else ())
+    box_of = dict(zip(rows, boxes, strict=True))
     # a thread of its own for the small objects, beside the big ones' (small ones alone keep every
     # worker: their tiles are bigger in a big image, and there two threads are quicker than one)
     lanes = workers > 1 and any(big.values()) and not all(big.values())
 
-    def start(item):  # (in a worker) an object's set-up, then its tiles, each a task of its own
-        return [pool.submit(_in_errstate, job) for job in tiles(view, item)]
+    def start(i):  # (in a worker) an object's set-up, then its tiles, each a task of its own
+        return [pool.submit(_in_errstate, job) for job in tiles(view, scene.items[i], box_of[i])]
 
-    def solve(item):  # (in the small objects' thread) an object's set-up, then its tiles
-        return [_Solved(job()) for job in tiles(view, item)]
+    def solve(i):  # (in the small objects' thread) an object's set-up, then its tiles
+        return [_Solved(job()) for job in tiles(view, scene.items[i], box_of[i])]
 
     def merge_oldest():  # in object order, as one thread merges them: the same image
         i, lane, started = pending.popleft()
@@ -498,8 +522,7 @@ def _pick_map(scene, view, progress, mode, workers=1):
             lane = "small" if lanes and not big[i] else "big"
             while waiting[lane] >= limit[lane]:
                 merge_oldest()
-            work = (small.submit(_in_errstate, solve, scene.items[i]) if lane == "small"
-                    else pool.submit(_in_errstate, start, scene.items[i]))
+            work = (small.submit(_in_errstate, solve, i) if lane == "small" else pool.submit(_in_errstate, start, i))
             pending.append((i, lane, work))
             waiting[lane] += 1
         while pending:
