@@ -30,7 +30,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from . import bounds, rays, triangles
-from .picking import IEEE_SPECIALS_ARE_DATA, MODES, PickScene, distance, volume_point
+from .picking import BIG_GEOMETRY, IEEE_SPECIALS_ARE_DATA, MODES, PickScene, distance, volume_point
 
 TILE = 128                # pixels: the image is worked through in tiles of TILE × TILE
 PAIRS_PER_CHUNK = 200_000  # (pixel, triangle) pairs solved at once
@@ -448,12 +448,13 @@ def pick_map(items, view, progress=None, mode="exact", workers=1):
 #: oldest unmerged one start while it finishes, and what they hold (an object's triangles'
 #: rectangles, their terms) stays bounded.
 AHEAD = 2
-#: Triangles from which an object is big.  With more than one worker, the objects below it are
-#: solved one after another, set-up and tiles together, on one thread of their own, and the big
-#: ones tile by tile on the others: a small object's work is many short numpy calls, which hold
-#: the interpreter, and two threads of them wait on each other (scene A's 56 small spheres in
-#: view at 640 × 360: 103 ms on one thread, 156 ms on two; its map 0.18–0.23 s, now 0.15–0.17 s).
-BIG_OBJECT = 65_536
+#: Triangles from which an object is big (``picking.BIG_GEOMETRY``).  With more than one worker,
+#: the objects below it are solved one after another, set-up and tiles together, on one thread of
+#: their own, and the big ones tile by tile on the others: a small object's work is many short
+#: numpy calls, which hold the interpreter, and two threads of them wait on each other (scene A's
+#: 56 small spheres in view at 640 × 360: 103 ms on one thread, 156 ms on two; its map
+#: 0.18–0.23 s, now 0.15–0.17 s).
+BIG_OBJECT = BIG_GEOMETRY
 #: Small objects solved and not merged yet (each holds its hits alone), beyond which the map waits.
 SMALL_AHEAD = 256
 

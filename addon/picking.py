@@ -128,9 +128,9 @@ FEW_ROWS = 8
 #: rows whose world boxes a geometry's first reading tightens at once (``PickScene._tighten``)
 TIGHTEN_ROWS = 4096
 #: triangles from which a geometry is big: its build is a few numpy calls on long arrays, which let
-#: go of the interpreter (``PickScene._build_alongside``; ``batch`` solves a pick map's small
-#: objects on a thread of their own by the same measure).  Scene A's icosphere, 327,680 triangles:
-#: 94 ms to build; its 100 small spheres, 2,560 each: 71 ms to read, 96 ms to build.
+#: go of the interpreter (``PickScene._build_alongside``; ``batch.BIG_OBJECT`` is the same measure
+#: for a pick map's tiles).  Scene A's icosphere, 327,680 triangles: 58 ms to build; its 100 small
+#: spheres, 2,560 each: 40 ms to read, 58 ms to build (bpy 5.3, in one process).
 BIG_GEOMETRY = 65_536
 
 

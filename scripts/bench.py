@@ -628,7 +628,7 @@ def byte_compile(code):
     as pip writes bpy's own at install and Python or Blender writes an add-on's at its first import.
     Without it, a tree with no bytecode (a fresh clone, an archived REV, or any checkout where
     PYTHONDONTWRITEBYTECODE is set, as on the machines these figures come from) compiles the
-    modules it imports from source in every process: 0.14-0.25 s of each ``pick.py --pick-map``
+    modules it imports from source in every process: 0.14-0.6 s of each ``pick.py --pick-map``
     process at 640 x 360, which the whole-process rows count against Pickball alone."""
     subprocess.run([sys.executable, "-m", "compileall", "-q", "-j", "0",
                     *(str(Path(code) / part) for part in ("__init__.py", "addon", "operators", "scripts"))],
