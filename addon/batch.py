@@ -476,15 +476,19 @@ class _Solved:
 
 
 def _pick_map(scene, view, progress, mode, workers=1):
-    # (Blender's data read here, in this thread, the big geometries built alongside; the workers
-    # see only numpy arrays)
-    scene.load(workers=workers)
+    # the rows whose geometry may be hit at a pixel centre: whose boxes, read or not, reach the
+    # image (``PickScene.held_boxes``); the others' geometries are never read.  (Blender's data
+    # read here, in this thread, the big geometries built alongside; the workers see only numpy
+    # arrays.)
+    reach = _box_rectangles(view, scene.table.matrices[scene.rows], *scene.held_boxes(mode))
+    seen = np.flatnonzero((reach[1] > reach[0]) & (reach[3] > reach[2]))
+    scene.load(seen, workers=workers)
     w, h = int(view.width), int(view.height)
     obj = np.full(w * h, -1, dtype=np.int32)
     poly = np.full(w * h, -1, dtype=np.int32)
     dist = np.full(w * h, np.inf)
     tiles = _object_tiles if mode == "exact" else functools.partial(_volume_tiles, mode=mode)
-    rows = np.flatnonzero(~np.asarray(scene.empty, dtype=bool)).tolist()
+    rows = seen[~np.asarray(scene.empty, dtype=bool)[seen]].tolist()
     big = {i: len(scene.items[i].geometry.tri_a) >= BIG_OBJECT for i in rows}
     # every object's box on the image at once (numpy's cost a call, not the arithmetic, is the
     # cost of one box)

@@ -247,6 +247,16 @@ class PickScene:
             finally:  # (an error: the builds not yet started are not started)
                 pool.shutdown(wait=True, cancel_futures=True)
 
+    def held_boxes(self, mode="exact"):
+        """Per row (k), in its object's space, a box that holds all of its geometry a pick in
+        ``mode`` can hit, whether the geometry is read or not: (lo, hi), (N, 3) each.  The box
+        (``_held``) in the exact and box modes; in the sphere mode, the box of the sphere, of the
+        stand-in's sphere for a geometry not read yet (which holds the geometry's own)."""
+        if mode != "sphere":
+            return self._held(self.slot_of)
+        centre, radius = self.centres, self.radii[:, None]
+        return centre - radius, centre + radius
+
     def _held(self, slots):
         """What the world boxes of rows showing these slots hold, in object space: (lo, hi), per
         slot.  A read geometry's box and sphere (every mode's volumes: the sphere mode tests the

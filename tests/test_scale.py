@@ -149,6 +149,38 @@ def test_pick_map_lanes_give_the_same_map(pb, rng, monkeypatch):
     assert map_pixels_are_single_rays(pb, items, view, one, sample) > 50
 
 
+@pytest.mark.parametrize("mode", ["exact", "box", "sphere"])
+def test_pick_map_reads_only_the_geometry_that_reaches_the_image(pb, clean_scene, mode):
+    """A pick map reads the geometry of the objects whose boxes, read or not, reach the image, and
+    no other (``PickScene.held_boxes``): three cubes in view, three beside it.  One of those is
+    just past the image's right edge, where its bounding sphere reaches in and its box does not:
+    the sphere mode reads it and hits it there, as the single ray does; the others do not read it.
+    Every pixel is the single ray's answer."""
+    picking = pb.addon.picking
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    clean_scene.collection.objects.link(cam)
+    cam.data.type, cam.data.ortho_scale = "ORTHO", 8.0
+    cam.location = (0.0, 0.0, 10.0)
+    w, h = 64, 32  # (8 × 4 units: 8 pixels a unit)
+    places = {"in 1": (-2.0, 0.5), "in 2": (0.0, -1.0), "in 3": (2.5, 0.0),
+              "edge": (4.0 + 0.25 + 0.5, 0.0), "out 1": (9.0, 0.0), "out 2": (0.0, -7.0)}
+    for name, (x, y) in places.items():
+        bpy.ops.mesh.primitive_cube_add(size=1.0, location=(x, y, 0.0))
+        bpy.context.object.name = name
+    bpy.context.view_layer.update()
+    view = pb.addon.blender.views.view_from_camera(clean_scene, cam, w, h)
+    scene = picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    assert not scene.loaded.any()
+    result = pb.addon.batch.pick_map(scene, view, mode=mode)
+    read = {item.name for item, loaded in zip(scene.items, scene.loaded, strict=True) if loaded}
+    assert read == {"in 1", "in 2", "in 3"} | ({"edge"} if mode == "sphere" else set()), read
+    obj, _, _, picked = result
+    hit = {picked[k].name for k in np.unique(obj[obj >= 0]).tolist()}
+    assert hit == {"in 1", "in 2", "in 3"} | ({"edge"} if mode == "sphere" else set()), hit
+    every = [(row, col) for row in range(h) for col in range(w)]
+    assert map_pixels_are_single_rays(pb, scene, view, result, every, mode) > 100
+
+
 def test_geometry_built_alongside_is_the_geometry_built_in_turn(pb, rng, monkeypatch):
     """``PickScene.load(workers=N)`` reads every geometry in this thread and builds the big ones
     (``picking.BIG_GEOMETRY``, here the random scene's median) on N − 1 others: every slot gets
