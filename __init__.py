@@ -3,15 +3,19 @@
 
 Blender loads this file as the extension's package (``bl_ext.<repo>.pickball``): it only
 registers and unregisters.  The lecture's math lives in ``addon/``, what the user touches in
-``operators/``.
+``operators/``, which ``register`` imports: the scripts that import the package for ``addon/``
+alone (``scripts/pick.py``, headless) do not pay for the user interface's 40 modules (22 ms).
 """
 
-from . import operators
 
 
 def register():
+    from . import operators  # (here, not on import: a script's ``import`` of the package needs none of it)
+
     operators.register()
 
 
 def unregister():
+    from . import operators
+
     operators.unregister()

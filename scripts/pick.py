@@ -14,7 +14,6 @@ Bad input: one line on stderr, exit status 2.
 import argparse
 import re
 import runpy
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -187,6 +186,8 @@ def main():
         times.append(write_pick_map(pick_map, items, view, args.mode, out, scene.render.threads)
                      + (setup if not times else 0.0))
     if args.timing:
+        import statistics  # (only here: 4 ms of imports a run without --timing does not need)
+
         rest = sorted(times[1:])
         out.write(cli.json_line({"timing": {
             "load_s": load_s, "first_pick_ms": times[0] * 1e3 if times else None,
