@@ -244,6 +244,32 @@ def load_pickball():
     return import_path("pickball", ROOT)
 
 
+class ImportAlongside:
+    """Modules imported on a thread of their own while this one works on, for ``join`` to wait
+    for (re-raising what their import raised).  For the lecture's pure modules, and numpy, which
+    bpy 4.2 does not import (45 ms), while Blender reads a .blend: its file load lets go of the
+    interpreter (bpy 4.2, scene A: numpy and the load 86 ms one after the other, 50 ms together;
+    ``pick.py --pick-map`` at 640 × 360, 0.954 s -> 0.905 s).  Never for a module that reads
+    Blender's data, or its types, as it is imported: Blender's data is the loading thread's."""
+
+    def __init__(self, names):
+        self.error = None
+
+        def run():
+            try:
+                for name in names:
+                    importlib.import_module(name)
+            except BaseException as exc:  # (handed to join, which raises it in its own thread)
+                self.error = exc
+        self.thread = threading.Thread(target=run, name="pickball-import", daemon=True)
+        self.thread.start()
+
+    def join(self):
+        self.thread.join()
+        if self.error is not None:
+            raise self.error
+
+
 def load_script(name):
     """``scripts/<name>.py`` or the package ``scripts/<name>/``, as ``pickball_<name>``."""
     here = ROOT / "scripts"

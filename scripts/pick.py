@@ -131,12 +131,15 @@ def set_up(args, queries, pick_map):
     wrong, before the first answer."""
     import bpy
     cli.load_pickball()
+    importing = cli.ImportAlongside(["numpy", "pickball.addon.batch"])  # (pure modules, while the file loads)
+    started = time.perf_counter()
+    try:
+        scene = cli.load_scene(bpy, args.blend)
+    finally:
+        importing.join()
+    load_s = time.perf_counter() - started
     from pickball.addon import batch, rays
     from pickball.addon.blender import views
-
-    started = time.perf_counter()
-    scene = cli.load_scene(bpy, args.blend)
-    load_s = time.perf_counter() - started
     view = None
     if any(kind == "pixel" for kind, _ in queries) or pick_map:
         camera = cli.find_camera(bpy, scene, args.camera)

@@ -263,3 +263,21 @@ def test_the_pick_maps_npz_is_numpys_on_any_number_of_threads(tmp_path, rng):
             np.testing.assert_array_equal(got[name], a)
     np.savez_compressed(tmp_path / "numpy.npz", **arrays)
     assert files[1].stat().st_size < 1.2 * (tmp_path / "numpy.npz").stat().st_size
+
+
+def test_modules_imported_alongside_raise_where_they_are_waited_for():
+    """``cli.ImportAlongside`` (pick.py's numpy and lecture modules, imported while Blender reads
+    the .blend): ``join`` waits for the imports, and an import that failed raises there, in the
+    waiting thread, with no importing thread left behind."""
+    import runpy
+    import threading
+
+    cli = runpy.run_path(str(commands.REPO / "scripts" / "cli.py"))
+    names = ("json", "pickball_no_such_module", "tabnanny")
+    importing = cli["ImportAlongside"](list(names))
+    with pytest.raises(ModuleNotFoundError, match="pickball_no_such_module"):
+        importing.join()
+    assert "json" in sys.modules and "tabnanny" not in sys.modules  # (in order, up to the failure)
+    cli["ImportAlongside"](["colorsys"]).join()
+    assert "colorsys" in sys.modules
+    assert not [t for t in threading.enumerate() if t.name == "pickball-import"]
