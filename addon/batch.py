@@ -32,7 +32,10 @@ import numpy as np
 from . import bounds, rays, triangles
 from .picking import BIG_GEOMETRY, IEEE_SPECIALS_ARE_DATA, MODES, PickScene, distance, volume_point
 
-TILE = 128                # pixels: the image is worked through in tiles of TILE × TILE
+#: pixels: the image is worked through in tiles of TILE × TILE (read and map of scene A, in one
+#: process, against 128: at 1920 × 1080 0.849 -> 0.701 s on bpy 5.3, 0.776 -> 0.693 s on bpy 4.2;
+#: 160 to 256 alike; at 640 × 360 and 3840 × 2160 no change beyond the noise)
+TILE = 192
 PAIRS_PER_CHUNK = 200_000  # (pixel, triangle) pairs solved at once
 #: Memory a pick map holds per pixel: its answers (object, polygon, depth: 16 bytes) and, for
 #: writing them, as much again; everything else is per tile (rays, pairs), bounded by TILE and

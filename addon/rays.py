@@ -150,7 +150,7 @@ def screen_ray_grid_columns(x_s, y_s, view):
     Step 1 (``camera_ray``) gives a camera-space x that depends on the column alone and a y that
     depends on the row alone, so it runs once per column and once per row; step 2's products
     with M_view⁻¹'s columns too, and only its sums, in ``transform_points``' order, are made per
-    point: a pick map's tile of 128 × 128 rays takes a third of the work."""
+    point: a pick map's tile of 128 × 128 rays took a third of the work."""
     x_s, y_s = np.asarray(x_s, dtype=float).reshape(-1), np.asarray(y_s, dtype=float).reshape(-1)
     column_start, column_direction = camera_ray(x_s, 0.0, view)  # (W, 3): x of each column
     row_start, row_direction = camera_ray(0.0, y_s, view)        # (H, 3): y of each row
