@@ -4,9 +4,9 @@
 Blender loads this file as the extension's package (``bl_ext.<repo>.pickball``): it only
 registers and unregisters.  The lecture's math lives in ``addon/``, what the user touches in
 ``operators/``, which ``register`` imports: the scripts that import the package for ``addon/``
-alone (``scripts/pick.py``, headless) do not pay for the user interface's 40 modules (22 ms).
+alone (``scripts/pick.py``, headless) do not pay for the user interface's modules (the package
+and what pick.py uses took 22 ms to import with them, 13–17 ms without).
 """
-
 
 
 def register():
