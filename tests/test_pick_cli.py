@@ -281,3 +281,28 @@ def test_modules_imported_alongside_raise_where_they_are_waited_for():
     cli["ImportAlongside"](["colorsys"]).join()
     assert "colorsys" in sys.modules
     assert not [t for t in threading.enumerate() if t.name == "pickball-import"]
+
+
+def test_the_package_imports_its_user_interface_only_when_registered():
+    """The add-on's package, imported as pick.py imports it (``cli.load_pickball``), with the
+    modules pick.py uses, brings in none of ``operators/`` (the user interface, which
+    ``register`` imports), in a process of its own."""
+    probe = (
+        "import runpy, sys\n"
+        "import bpy\n"
+        f"cli = runpy.run_path({str(commands.REPO / 'scripts' / 'cli.py')!r})['load']('probe.py')\n"
+        "package = cli.load_pickball()\n"
+        "import pickball.addon.batch, pickball.addon.blender.views, pickball.addon.blender.pickables\n"
+        "print(sorted(m for m in sys.modules if m.startswith('pickball.operators')))\n"
+        "package.register()\n"
+        "print('pickball.operators.pick' in sys.modules)\n"
+        "package.unregister()\n")
+    if commands.BINARY:
+        cmd = [bpy.app.binary_path, "--background", "--factory-startup", "--python-expr", probe]
+    else:
+        cmd = [sys.executable, "-c", probe]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr[-2000:]
+    lines = p.stdout.splitlines()  # (a binary's banner before them, its "Blender quit" after)
+    at = lines.index("[]")
+    assert lines[at + 1] == "True", p.stdout
