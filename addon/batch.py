@@ -329,27 +329,38 @@ def _triangle_rectangles(view, item, box=None):
     pvm = view.projection @ view.view_matrix @ item.matrix_world
     vm = -(view.view_matrix @ item.matrix_world)[2]
     w, h = int(view.width), int(view.height)
-    # (each corner's numbers written into rows of (3, T) blocks: the same operations, without
-    # stacking lists of rows after, 12 of the 63 ms a 327,680-triangle object took)
-    xs, ys, ws, depth = (np.empty((3, len(geo.tri_a))) for _ in range(4))
+    # (each corner's image position written into rows of (3, T) blocks, which the edges keep: the
+    # same operations, without stacking lists of rows after, 12 of the 63 ms a 327,680-triangle
+    # object took; its w and depth only folded into the triangle's, one corner after another:
+    # two (3, T) blocks fewer, and fresh memory can be slow to touch, 3 to 150 ms for 64 MB the
+    # first time in a process on these machines)
+    xs, ys = (np.empty((3, len(geo.tri_a))) for _ in range(2))
+    behind = nearest = near = None
     with np.errstate(divide="ignore", invalid="ignore"):
         for c, tri in enumerate((geo.tri_a, geo.tri_b, geo.tri_c)):
             px, py, pz = (tri[:, k].astype(np.float64) for k in range(3))
             cx, cy = (px * r[0] + py * r[1] + pz * r[2] + r[3] for r in (pvm[0], pvm[1]))
-            cw = np.add(px * pvm[3][0] + py * pvm[3][1] + pz * pvm[3][2], pvm[3][3], out=ws[c])
+            cw = px * pvm[3][0] + py * pvm[3][1] + pz * pvm[3][2] + pvm[3][3]
             np.multiply(cx / cw + 1.0, w / 2.0, out=xs[c])
             np.multiply(1.0 - cy / cw, h / 2.0, out=ys[c])
-            np.add(px * vm[0] + py * vm[1] + pz * vm[2], vm[3], out=depth[c])
+            depth = px * vm[0] + py * vm[1] + pz * vm[2] + vm[3]
+            # (the least depth of the corners, as .min over them; every ray starts on the near
+            # plane, forward: a triangle with every corner nearer is never hit)
+            corner_near = depth < view.near * (1 - 1e-9)
+            if c == 0:
+                behind, nearest, near = cw <= 0, depth, corner_near
+            else:
+                behind |= cw <= 0
+                np.minimum(nearest, depth, out=nearest)
+                near &= corner_near
     eps = 1e-3  # pixels: far more than the projection's round-off
     x0 = np.ceil(xs.min(axis=0) - 0.5 - eps)
     x1 = np.floor(xs.max(axis=0) - 0.5 + eps) + 1
     y0 = np.ceil(ys.min(axis=0) - 0.5 - eps)
     y1 = np.floor(ys.max(axis=0) - 0.5 + eps) + 1
     if view.is_perspective:
-        behind = (ws <= 0).any(axis=0)
         x0, x1 = np.where(behind, 0, x0), np.where(behind, w, x1)
         y0, y1 = np.where(behind, 0, y0), np.where(behind, h, y1)
-    near = (depth < view.near * (1 - 1e-9)).all(axis=0)  # every ray starts on the near plane, forward
     x1 = np.where(near, x0, x1)
     edges = functools.partial(_projected_edges, xs, ys, behind if view.is_perspective else None)
     # into the box, a NaN start to its start and a NaN end to its end (fmax and fmin pass over
@@ -357,7 +368,7 @@ def _triangle_rectangles(view, item, box=None):
     bx0, bx1, by0, by1 = (0, w, 0, h) if box is None else box
     return (np.fmin(np.fmax(x0, bx0), bx1).astype(np.int64), np.fmax(np.fmin(x1, bx1), bx0).astype(np.int64),
             np.fmin(np.fmax(y0, by0), by1).astype(np.int64), np.fmax(np.fmin(y1, by1), by0).astype(np.int64),
-            depth.min(axis=0), edges)
+            nearest, edges)
 
 
 #: pixel centres a triangle's rectangle holds on average from which its pairs also take the edge
