@@ -42,7 +42,10 @@ class GeometrySlot:
     big geometries on another thread while it reads the next ones."""
 
     def __init__(self, geometry=None, loader=None, box=None, reader=None):
-        self._geometry, self._loader, self._reader, self.box = geometry, loader, reader, box
+        if loader is not None and reader is None:
+            def reader():  # (a loader's Geometry: nothing to build on another thread)
+                return 0, loader
+        self._geometry, self._reader, self.box = geometry, reader, box
 
     @property
     def loaded(self):
@@ -54,15 +57,15 @@ class GeometrySlot:
         return self._geometry
 
     def read(self):
-        """(triangles, build): the reader's, or the loader's Geometry (triangles 0: nothing to
-        build on another thread).  Then ``built(build())``, in this thread."""
+        """(triangles, build): the reader's (a loader's with triangles 0), or the Geometry held.
+        Then ``built(build())``: here for a small one, anywhere for a big one."""
         if self._reader is not None:
             return self._reader()
-        geometry = self._geometry if self._geometry is not None else self._loader()
+        geometry = self._geometry
         return 0, lambda: geometry
 
     def built(self, geometry):
-        self._geometry, self._loader, self._reader = geometry, None, None
+        self._geometry, self._reader = geometry, None
 
 
 @dataclass(frozen=True)
