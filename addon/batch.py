@@ -109,17 +109,6 @@ def _box_rectangles(view, matrices, lo, hi):
     return x0, x1, y0, y1
 
 
-def _volumes_boxes(items, mode):
-    """What ``_box_rectangles`` projects for each item in ``mode``: (lo, hi), (N, 3) each: the
-    geometry's box (the exact mode's, whose triangles lie in it, and the box mode's), or the box
-    of its sphere."""
-    geos = [item.geometry for item in items]
-    if mode == "sphere":
-        centre, radius = np.array([g.sphere_centre for g in geos]), np.array([g.sphere_radius for g in geos])
-        return centre - radius[:, None], centre + radius[:, None]
-    return np.array([g.box_min for g in geos]), np.array([g.box_max for g in geos])
-
-
 def _pairs(x0, x1, y0, y1, width, leaves):
     """Every (pixel, element) with the pixel inside the element's rectangle, for the given
     elements (rows of the rectangle arrays)."""
@@ -504,13 +493,11 @@ def _pick_map(scene, view, progress, mode, workers=1):
     tiles = _object_tiles if mode == "exact" else functools.partial(_volume_tiles, mode=mode)
     rows = seen[~np.asarray(scene.empty, dtype=bool)[seen]].tolist()
     big = {i: len(scene.items[i].geometry.tri_a) >= BIG_OBJECT for i in rows}
-    # every object's box on the image at once (numpy's cost a call, not the arithmetic, is the
-    # cost of one box)
-    items = [scene.items[i] for i in rows]
-    boxes = (zip(*(x.tolist() for x in _box_rectangles(view, np.array([x.matrix_world for x in items]),
-                                                         *_volumes_boxes(items, mode))), strict=True)
-             if rows else ())
-    box_of = dict(zip(rows, boxes, strict=True))
+    # every object's box on the image at once, read now (numpy's cost a call, not the arithmetic,
+    # is the cost of one box)
+    ks = np.asarray(rows, dtype=np.int64)
+    boxes = _box_rectangles(view, scene.table.matrices[scene.rows[ks]], *scene.volume_boxes(ks, mode))
+    box_of = dict(zip(rows, zip(*(x.tolist() for x in boxes), strict=True), strict=True))
     # a thread of its own for the small objects, beside the big ones' (small ones alone keep every
     # worker: their tiles are bigger in a big image, and there two threads are quicker than one)
     lanes = workers > 1 and any(big.values()) and not all(big.values())

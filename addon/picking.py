@@ -255,9 +255,17 @@ class PickScene:
         ``mode`` can hit, whether the geometry is read or not: (lo, hi), (N, 3) each.  The box
         (``_held``) in the exact and box modes; in the sphere mode, the box of the sphere, of the
         stand-in's sphere for a geometry not read yet (which holds the geometry's own)."""
-        if mode != "sphere":
-            return self._held(self.slot_of)
-        centre, radius = self.centres, self.radii[:, None]
+        return self._held(self.slot_of) if mode != "sphere" else self._sphere_boxes(self.slot_of)
+
+    def volume_boxes(self, ks, mode="exact"):
+        """For rows ``ks`` whose geometry is read, in object space, the box of what ``mode``
+        tests: the geometry's box (its triangles lie in it), or its sphere's box in the sphere
+        mode: (lo, hi), (len(ks), 3) each."""
+        slots = self.slot_of[ks]
+        return (self.slot_lo[slots], self.slot_hi[slots]) if mode != "sphere" else self._sphere_boxes(slots)
+
+    def _sphere_boxes(self, slots):
+        centre, radius = self.slot_centre[slots], self.slot_radius[slots][:, None]
         return centre - radius, centre + radius
 
     def _held(self, slots):
