@@ -27,7 +27,27 @@ MESHES = {
     "tris and quads": lambda: bpy.ops.mesh.primitive_uv_sphere_add(segments=14, ring_count=9),
     "n-gons": lambda: bpy.ops.mesh.primitive_cylinder_add(vertices=9, end_fill_type="NGON"),
     "monkey": lambda: bpy.ops.mesh.primitive_monkey_add(),
+    # four corners a face on average, and not one quad: 1 triangle and 1 pentagon, 2 triangles
+    # and 1 hexagon, quads with one of each (each n-gon read as Blender triangulates it)
+    "faces of four corners on average": lambda: faces_object([3, 5, 3, 3, 6, 4, 4, 3, 5]),
 }
+
+
+def faces_object(sizes):
+    """A new active object of flat regular polygons with these many corners, in a row (no shared
+    vertices), made by ``Mesh.from_pydata``."""
+    verts, faces = [], []
+    for k, n in enumerate(sizes):
+        angles = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+        faces.append(list(range(len(verts), len(verts) + n)))
+        verts += [(3.0 * k + np.cos(a), np.sin(a), 0.1 * np.sin(3 * a)) for a in angles]
+    mesh = bpy.data.meshes.new("Corners")
+    mesh.from_pydata(verts, [], faces)
+    mesh.update()
+    obj = bpy.data.objects.new("Corners", mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    return obj
 
 
 @pytest.mark.parametrize("kind", MESHES)

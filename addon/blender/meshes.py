@@ -27,7 +27,11 @@ def mesh_arrays(mesh):
     as it is; a quad along its 0–2 diagonal, or 1–3 when 0–2 folds it: the same test as Blender's
     tessellation), from the corner-vertex attribute, which reads as one copy; meshes with n-gons
     read Blender's own loop triangles.  ``tests/test_scale.py`` checks both against
-    ``Mesh.loop_triangles``.
+    ``Mesh.loop_triangles``.  Every read is one copy on Blender's side: the faces' sizes come
+    from each loop triangle's face (``loop_triangle_polygons``), not from ``polygons``'
+    loop_start, which Blender reads out face by face (a 2,560-face UV sphere read fresh, bpy 5.3:
+    0.30 ms -> 0.19 ms).  A mesh whose faces have four corners on average is read as quads only
+    if every face is one.
     """
     nv, nl, nf = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
     co = _attribute(mesh, "position", nv * 3, np.float32, "vector")
@@ -36,35 +40,46 @@ def mesh_arrays(mesh):
         mesh.vertices.foreach_get("co", co)
     co = co.reshape(-1, 3)
     corner_vert = _attribute(mesh, ".corner_vert", nl, np.int32, "value")
-    if corner_vert is not None and nf and nl in (3 * nf, 4 * nf):
-        size = nl // nf
-        corners = corner_vert.reshape(nf, size)
-        if size == 3:
-            return co, corners, np.arange(nf, dtype=np.int32)
-        return (co, *_quads(co, corners, np.arange(nf, dtype=np.int32), np.arange(nf, dtype=np.int32)))
-    if corner_vert is not None and nf:
-        start = np.empty(nf, dtype=np.int32)
-        mesh.polygons.foreach_get("loop_start", start)
-        total = np.diff(np.append(start, nl))
-        if total.max() <= 4:
-            return (co, *_mixed(co, corner_vert, start, total))
+    if corner_vert is not None and nf and nl == 3 * nf:  # (no face has fewer than three corners)
+        return co, corner_vert.reshape(nf, 3), np.arange(nf, dtype=np.int32)
+    # the rest: each loop triangle's face, in one copy (``loop_triangle_polygons``: ``polygons``'
+    # loop_start and ``loop_triangles``' polygon_index are read out item by item).  A face of n
+    # corners has n − 2 of them, which gives each face's size: four corners a face on average is
+    # not a mesh of quads (a triangle and a pentagon)
     tris = mesh.loop_triangles
+    poly = np.empty(len(tris), dtype=np.int32)
+    mesh.loop_triangle_polygons.foreach_get("value", poly)
+    if corner_vert is not None and nf:
+        if nl == 4 * nf:  # (each face two triangles, 0 0 1 1 2 2 ...: quads alone)
+            face = np.arange(nf)
+            if np.array_equal(poly[0::2], face) and np.array_equal(poly[1::2], face):
+                return co, _quads(co, corner_vert.reshape(nf, 4)), poly
+        size = _triangles_per_face(poly, nf) + 2
+        if size.max() <= 4:
+            return co, _mixed(co, corner_vert, poly, size), poly
     tri = np.empty(len(tris) * 3, dtype=np.int32)
     tris.foreach_get("vertices", tri)
-    poly = np.empty(len(tris), dtype=np.int32)
-    tris.foreach_get("polygon_index", poly)
     return co, tri.reshape(-1, 3), poly
 
 
-def _quads(co, corners, faces, first_tri):
-    """Quads (F, 4) of vertex indices -> their two triangles each, in Blender's order and split.
+def _triangles_per_face(poly, nf):
+    """How many loop triangles each of ``nf`` faces has, from each triangle's face ``poly``
+    (Blender's loop triangles come face after face).  By the runs of equal faces: ``np.bincount``
+    on numpy 2 takes ten times as long on a million faces."""
+    count = np.zeros(nf, dtype=np.intp)
+    if len(poly):
+        starts = np.flatnonzero(np.concatenate(([True], poly[1:] != poly[:-1])))
+        count[poly[starts]] = np.diff(np.append(starts, len(poly)))
+    return count
 
-    Written out on coordinate rows (3, F) gathered with ``np.take``, the cross products as
-    ``np.cross`` computes them and the dot product summed in its order (x + y) + z, all in float32:
-    the same split to the bit, about four times quicker on a small mesh than ``np.cross`` over
-    (F, 3) arrays gathered by indexing."""
+
+def _quad_flips(co, c0, c1, c2, c3):
+    """Which quads (corner vertices c0..c3, each (F,)) Blender splits along 1–3: where the 0–2
+    diagonal folds the quad.  Written out on coordinate rows (3, F) gathered with ``np.take``,
+    the cross products as ``np.cross`` computes them and the dot product summed in its order
+    (x + y) + z, all in float32: the same split to the bit, about four times quicker on a small
+    mesh than ``np.cross`` over (F, 3) arrays gathered by indexing."""
     xyz = np.ascontiguousarray(co.T)
-    c0, c1, c2, c3 = (np.ascontiguousarray(corners[:, i]) for i in range(4))
     p0, p1, p2, p3 = (np.take(xyz, c, axis=1) for c in (c0, c1, c2, c3))
     # a quad with a coordinate that is not finite, or whose float32 products overflow, compares
     # False (split 0–2) without a word: its numbers are data, as in the pipeline
@@ -72,33 +87,41 @@ def _quads(co, corners, faces, first_tri):
         (ax, ay, az), (bx, by, bz), (cx, cy, cz) = p1 - p0, p2 - p0, p3 - p0
         ux, uy, uz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx  # (1 − 0) × (2 − 0)
         vx, vy, vz = cy * bz - cz * by, cz * bx - cx * bz, cx * by - cy * bx  # (3 − 0) × (2 − 0)
-        flip = (ux * vx + uy * vy) + uz * vz > 0  # 0–2 folds the quad: split 1–3
+        return (ux * vx + uy * vy) + uz * vz > 0  # 0–2 folds the quad: split 1–3
+
+
+def _quads(co, corners):
+    """Quads (F, 4) of vertex indices -> their two triangles each (2F, 3), in Blender's order and
+    split: 0 1 2 and 0 2 3, or 0 1 3 and 1 2 3 where 0–2 folds the quad (``_quad_flips``)."""
+    c0, c1, c2, c3 = (np.ascontiguousarray(corners[:, i]) for i in range(4))
+    flip = _quad_flips(co, c0, c1, c2, c3)
     tri = np.empty((2 * len(corners), 3), dtype=np.int32)
     tri[0::2, 0], tri[0::2, 1], tri[0::2, 2] = c0, c1, np.where(flip, c3, c2)  # 0 1 2, or 0 1 3
     tri[1::2, 0], tri[1::2, 1], tri[1::2, 2] = np.where(flip, c1, c0), c2, c3  # 0 2 3, or 1 2 3
-    poly = np.empty(2 * len(corners), dtype=np.int32)
-    poly[0::2] = poly[1::2] = faces
-    return tri, poly
+    return tri
 
 
-def _mixed(co, corner_vert, start, total):
-    """Triangles and quads mixed: each face's triangles at loop_start − 2·face, in face order."""
-    nf = len(start)
-    faces = np.arange(nf, dtype=np.int32)
-    first = start - 2 * faces
-    ntri = int(first[-1] + total[-1] - 2)
-    tri = np.empty((ntri, 3), dtype=np.int32)
-    poly = np.empty(ntri, dtype=np.int32)
-    is_tri = total == 3
-    ft = faces[is_tri]
-    tri[first[ft]] = corner_vert[start[ft, None] + np.arange(3)]
-    poly[first[ft]] = ft
-    fq = faces[~is_tri]
-    if len(fq):
-        qt, qp = _quads(co, corner_vert[start[fq, None] + np.arange(4)], fq, first[fq])
-        tri[first[fq]], tri[first[fq] + 1] = qt[0::2], qt[1::2]
-        poly[first[fq]] = poly[first[fq] + 1] = fq
-    return tri, poly
+def _mixed(co, corner_vert, poly, size):
+    """Triangles and quads mixed: the triangles (T, 3) of vertex indices, in Blender's order and
+    split, from each triangle's face ``poly`` (T,) and the faces' sizes (3 or 4).
+
+    Triangle i is the j-th (0 or 1) of its face, whose corners start at s; its corners are
+    s + (j & f), s + 1 + j, s + 2 + (j | f), with f 1 for a quad split along 1–3 (``_quad_flips``)
+    and 0 otherwise: 0 1 2 and 0 2 3, or 0 1 3 and 1 2 3, as ``_quads`` writes them."""
+    start = np.cumsum(size) - size  # (each face's first corner)
+    quads = np.flatnonzero(size == 4)
+    flip = np.zeros(len(size), dtype=np.intp)
+    if len(quads):
+        corners = corner_vert[start[quads, None] + np.arange(4)]
+        flip[quads] = _quad_flips(co, *(corners[:, k] for k in range(4)))
+    s = start[poly]
+    j = np.arange(len(poly)) - (s - 2 * poly.astype(np.intp))  # (face f's first triangle is start[f] − 2f)
+    f = flip[poly]
+    tri = np.empty((len(poly), 3), dtype=np.int32)
+    tri[:, 0] = np.take(corner_vert, s + (j & f))
+    tri[:, 1] = np.take(corner_vert, s + 1 + j)
+    tri[:, 2] = np.take(corner_vert, s + 2 + (j | f))
+    return tri
 
 
 def new_mesh(name, vertices, loop_start, corners):
