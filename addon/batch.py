@@ -20,11 +20,15 @@ triangle meets a handful of rays instead of all of them.  The triangles come nea
 a pixel with a hit no longer takes those wholly behind it (the back of a closed mesh is mostly
 never solved).  The rays' own volume tests (step 4) are made for the rays that hit a triangle:
 a ray its volumes stop has no hit, and each ray's test is its own.  (The single ray walks the
-cluster hierarchy instead: ``clusters``.)
+cluster hierarchy instead: ``clusters``.)  Across objects, the same rule: a small object that a
+big one may hide is solved after the big one, and a pixel then takes none of its triangles wholly
+behind the hit it has (nor the object at all, where every ray that may meet it has a nearer hit).
 """
 
 import collections
 import functools
+import threading
+from concurrent import futures
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -73,17 +77,23 @@ def _tile_pixels(tile, width):
     return (np.arange(ty0, ty1)[:, None] * width + np.arange(tx0, tx1)).ravel()
 
 
+def _world_corners(matrices, lo, hi):
+    """The 8 corners of boxes (N, 3), each in the object space of its matrix (``matrices``
+    (N, 4, 4)), in world space, as ``rays.transform_points`` computes them: (x, y, z), (N, 8) each."""
+    corners = np.stack([np.where(np.array([i & 1, i & 2, i & 4], bool), hi[:, None], lo[:, None])[:, 0]
+                        for i in range(8)], axis=1)  # (N, 8, 3)
+    m = np.asarray(matrices, dtype=float)[:, None]  # (N, 1, 4, 4): row i of each, v_x m[i, 0] + ...
+    cx, cy, cz = corners[..., 0], corners[..., 1], corners[..., 2]
+    return tuple(cx * m[..., i, 0] + cy * m[..., i, 1] + cz * m[..., i, 2] + m[..., i, 3] for i in range(3))
+
+
 def _box_rectangles(view, matrices, lo, hi):
     """Boxes (N, 3), each in the object space of its matrix (``matrices`` (N, 4, 4)), projected
     onto the image: pixel column and row ranges [x0, x1) × [y0, y1) of the pixel centres they
     may cover (the whole image for a box reaching behind a perspective camera).  Each box's
     numbers are those of ``rays.transform_points`` on its own corners: every object's box at once,
     in some forty numpy calls, not as many for each object."""
-    corners = np.stack([np.where(np.array([i & 1, i & 2, i & 4], bool), hi[:, None], lo[:, None])[:, 0]
-                        for i in range(8)], axis=1)  # (N, 8, 3)
-    m = np.asarray(matrices, dtype=float)[:, None]  # (N, 1, 4, 4): row i of each, v_x m[i, 0] + ...
-    cx, cy, cz = corners[..., 0], corners[..., 1], corners[..., 2]
-    wx, wy, wz = (cx * m[..., i, 0] + cy * m[..., i, 1] + cz * m[..., i, 2] + m[..., i, 3] for i in range(3))
+    wx, wy, wz = _world_corners(matrices, lo, hi)
     pv = view.projection @ view.view_matrix
     clip = np.stack([wx * pv[k, 0] + wy * pv[k, 1] + wz * pv[k, 2] + pv[k, 3] for k in range(4)], axis=-1)
     w, h = int(view.width), int(view.height)
@@ -124,13 +134,18 @@ def _pairs(x0, x1, y0, y1, width, leaves):
     return py * width + px, leaf
 
 
-def _object_tiles(view, item, box):
+def _object_tiles(view, item, box, occluded=None):
     """For one object, the work of each tile its box may cover (``box``: its rectangle on the
     image, ``_box_rectangles``), as functions of no arguments (independent of each other), each
     giving the pixels its triangles are hit at, their polygons and the hits' distances from the
     rays' starts, as the single ray finds them (step 3, step 4, step 5 from the start near the
     geometry), or None.  The setup shared by the tiles (the triangles' image rectangles, binned by
-    tile, nearest first) is done here."""
+    tile, nearest first) is done here.
+
+    ``occluded``: a function of flat pixel indices giving, per pixel, the distance of a hit of
+    another object found already (inf: none).  A pixel then takes no triangle wholly behind that
+    hit: such a triangle's hit would be farther than it, and lose to it (``_merge``), so the
+    pixels the object wins are the same, with the same hits."""
     geo = item.geometry
     bx0, bx1, by0, by1 = box
     if bx1 <= bx0 or by1 <= by0:
@@ -168,8 +183,10 @@ def _object_tiles(view, item, box):
         t_shift, s_near = rays.start_near_columns(s, d, geo.sphere_centre, geo.sphere_radius)  # (as ray_volumes)
         z_start = origins[0] * forward[0] + origins[1] * forward[1] + origins[2] * forward[2] + forward[3]
         z_rate = directions[0] * forward[0] + directions[1] * forward[1] + directions[2] * forward[2]
+        deepest = None if occluded is None else _depths_of_hits(occluded(pixels), origins, directions,
+                                                                z_start, z_rate, slack)
         found = _nearest_per_pixel(tile, in_tile, (x0, x1, y0, y1), edges, corners, terms, s_near, d, t_shift,
-                                   (nearest, z_start, z_rate, slack))
+                                   (nearest, z_start, z_rate, slack), deepest)
         if found is None:
             return None
         local, k, t_near = found
@@ -201,6 +218,76 @@ def _distances(item, p, origins):
     return distance(rays.transform_points(item.matrix_world, p), origins)
 
 
+def _depths_of_hits(dd, origins, directions, z_start, z_rate, slack):
+    """Per pixel of a tile, the view depth past which a triangle lies wholly behind a hit at
+    world distance ``dd`` from the pixel's ray start (inf: no hit there): the hit's depth along
+    the ray, z_start + (dd / |d|) z_rate, and a slack far above the rounding of either (the hit's
+    own numbers came from another object's matrices: its distance's share too)."""
+    length = np.sqrt(directions[0] * directions[0] + directions[1] * directions[1] + directions[2] * directions[2])
+    hit = np.isfinite(dd)
+    deepest = np.full(len(dd), np.inf)
+    z = z_start[hit] + dd[hit] / length[hit] * z_rate[hit]
+    deepest[hit] = z + (slack + 1e-9 * (np.abs(z) + np.abs(z_start[hit]) + dd[hit]))
+    return deepest
+
+
+def _world_boxes(matrices, lo, hi):
+    """Boxes (N, 3, each in the object space of its matrix) as world boxes that hold them: the
+    least and greatest of their corners' world coordinates (as ``_box_rectangles`` transforms
+    them), padded far past the rounding: (lo, hi), (N, 3) each."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        world = np.stack(_world_corners(matrices, lo, hi), axis=-1)  # (N, 8, 3)
+        low, high = world.min(axis=1), world.max(axis=1)
+        pad = 1e-9 * (np.abs(low) + np.abs(high)).max(axis=1, keepdims=True)
+    return low - pad, high + pad
+
+
+def _box_depths(view, lo, hi):
+    """The least view depth of each world box (``_world_boxes``): no point of it lies nearer."""
+    f = -np.asarray(view.view_matrix, dtype=float)[2]
+    with np.errstate(invalid="ignore", over="ignore"):
+        least = (np.where(f[:3] > 0, lo, hi) * f[:3]).sum(axis=1) + f[3]
+        least -= 1e-9 * ((np.abs(lo) + np.abs(hi)) @ np.abs(f[:3]) + abs(f[3]))
+    return np.where(np.isfinite(least), least, -np.inf)
+
+
+def _hidden(view, box, dd, lo, hi, centre, radius):
+    """Whether every pixel centre of an object's rectangle ``box`` whose ray may meet the object
+    has a hit already (world distances ``dd`` from the rays' starts, the rectangle's pixels row
+    by row) before the ray reaches it: then no ray through the rectangle meets the object before
+    what it has, and the object is not solved.  A ray may meet the object where it meets both the
+    object's world box (``lo``, ``hi``) and a world sphere that holds it (``centre``, ``radius``),
+    no sooner than it enters both."""
+    o, d = pixel_ray_columns(view, box)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        enter, leave = np.zeros(len(dd)), np.full(len(dd), np.inf)
+        for k in range(3):  # the slabs (a NaN, from a ray along a slab's plane, enters at once)
+            t1 = (lo[k] - o[k]) / d[k]
+            t2 = (hi[k] - o[k]) / d[k]
+            enter = np.fmax(enter, np.fmin(t1, t2))
+            leave = np.fmin(leave, np.fmax(t1, t2))
+        rel = [o[k] - centre[k] for k in range(3)]
+        a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+        b = d[0] * rel[0] + d[1] * rel[1] + d[2] * rel[2]
+        c = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - radius * radius
+        disc = b * b - a * c
+        met = ~(leave < enter) & ~(disc < 0.0)  # (NaN: may meet it)
+        root = np.sqrt(np.maximum(disc, 0.0))
+        enter = np.fmax(enter, (-b - root) / a)
+        before = dd[met] / np.sqrt(a[met]) < enter[met] * (1.0 - 1e-6)
+    return bool(before.all())
+
+
+def _world_sphere(item):
+    """A world sphere that holds an item's bounding sphere: its centre by the world matrix, its
+    radius by the matrix's largest stretch (its 2-norm), padded past the rounding."""
+    m = np.asarray(item.matrix_world, dtype=float)
+    geo = item.geometry
+    centre = m[:3, :3] @ geo.sphere_centre + m[:3, 3]
+    radius = float(np.linalg.norm(m[:3, :3], 2)) * geo.sphere_radius
+    return centre, radius * (1.0 + 1e-7) + 1e-9 * float(np.abs(centre).max())
+
+
 def _tiles_across(width):
     """How many tiles ``_tiles`` cuts a width of pixels into."""
     return (width - 1) // TILE + 1
@@ -230,7 +317,7 @@ def _bin_by_tile(tris, x0, x1, y0, y1, rect):
     return tri[order], starts
 
 
-def _nearest_per_pixel(tile, tris, rects, edges, corners, terms, s_near, d, t_shift, depths):
+def _nearest_per_pixel(tile, tris, rects, edges, corners, terms, s_near, d, t_shift, depths, deepest=None):
     """The nearest triangle hit at each pixel of ``tile`` among triangles ``tris`` (their image
     rectangles ``rects``, their projections' ``edges`` or None), as ``triangles.nearest_hit``
     orders hits: (local pixels, triangle k, t' from the start near the geometry), or None.  ``corners``: the
@@ -242,7 +329,8 @@ def _nearest_per_pixel(tile, tris, rects, edges, corners, terms, s_near, d, t_sh
     view depth, each pixel's ray's view depth at t = 0 and its rate per t, a rounding slack).  A
     pixel that has a hit no longer takes the triangles wholly behind it (a triangle whose nearest
     point is deeper than the hit cannot be hit nearer), so the back of a closed mesh is mostly
-    never solved; what the slack keeps is solved and loses."""
+    never solved; what the slack keeps is solved and loses.  ``deepest``: where each pixel's
+    triangles start being left out (``_depths_of_hits``; default: nowhere)."""
     nearest, z_start, z_rate, slack = depths
     tx0, tx1, ty0, ty1 = tile
     tw = tx1 - tx0
@@ -251,7 +339,8 @@ def _nearest_per_pixel(tile, tris, rects, edges, corners, terms, s_near, d, t_sh
     n = len(t_shift)
     best_t, best_k, best_depth = np.full(n, np.inf), np.full(n, -1, dtype=np.int64), np.full(n, np.inf)
     best_near = np.zeros(n)  # t' (from the start near the geometry) of the best hit
-    deepest = np.full(n, np.inf)   # per pixel: the view depth a triangle must reach to be solved
+    if deepest is None:  # per pixel: the view depth a triangle must reach to be solved
+        deepest = np.full(n, np.inf)
     area = (x1 - x0) * (y1 - y0)
     total = np.cumsum(area)
     step = min(PAIRS_PER_CHUNK, max(2 * n, 4096))
@@ -460,6 +549,9 @@ AHEAD = 2
 BIG_OBJECT = BIG_GEOMETRY
 #: Small objects solved and not merged yet (each holds its hits alone), beyond which the map waits.
 SMALL_AHEAD = 256
+#: Pixels of an object's rectangle up to which ``_hidden`` tests it whole (its rays at once); a
+#: bigger one goes to its tiles, each tested pixel by pixel.
+HIDDEN_TEST_PIXELS = 4 * TILE * TILE
 
 
 def _in_errstate(work, *args):
@@ -501,40 +593,115 @@ def _pick_map(scene, view, progress, mode, workers=1):
     # a thread of its own for the small objects, beside the big ones' (small ones alone keep every
     # worker: their tiles are bigger in a big image, and there two threads are quicker than one)
     lanes = workers > 1 and any(big.values()) and not all(big.values())
+    # the small objects that a big one may hide (their rectangles meet, and the small one's box
+    # lies behind the big one's nearest point) are solved last, once the big ones are merged,
+    # each pixel against the hit it has then (``_object_tiles``' ``occluded``): a small object
+    # wholly behind is not solved at all (``_hidden``).  Scene A at 640 x 360: 21 of the 61 small
+    # spheres in view are hidden behind the icosphere.  The objects are merged in any order, of
+    # equal distances the first object's kept (``_merge``): the same image.
+    behind = _behind_big(view, scene, rows, big, boxes, mode) if lanes and mode == "exact" else set()
+    order = ([i for i in rows if big[i]] + [i for i in rows if not big[i] and i not in behind]
+             + [i for i in rows if i in behind])
+    big_merged = threading.Event()  # (set when the last big object is merged, and on every way out)
+    big_left = [sum(big.values())]
+    merging = threading.Lock()  # (the image is merged into in this thread and read in the small objects')
+    world_box = {}
+    if behind:
+        ks_behind = np.asarray(sorted(behind), dtype=np.int64)
+        lo, hi = _world_boxes(scene.table.matrices[scene.rows[ks_behind]], *scene.volume_boxes(ks_behind, mode))
+        world_box = {i: (lo[k], hi[k], *_world_sphere(scene.items[i])) for k, i in enumerate(ks_behind.tolist())}
+
+    def occluded(pixels):  # the distances the image has at these pixels now (they only shrink)
+        with merging:
+            return dist[pixels]
 
     def start(i):  # (in a worker) an object's set-up, then its tiles, each a task of its own
-        return [pool.submit(_in_errstate, job) for job in tiles(view, scene.items[i], box_of[i])]
+        jobs = [(pool.submit(_in_errstate, job), job) for job in tiles(view, scene.items[i], box_of[i])]
+        if lanes:
+            big_tiles.extend(jobs)
+        return [future for future, _ in jobs]
 
     def solve(i):  # (in the small objects' thread) an object's set-up, then its tiles
-        return [_Solved(job()) for job in tiles(view, scene.items[i], box_of[i])]
+        if i not in behind:
+            return [_Solved(job()) for job in tiles(view, scene.items[i], box_of[i])]
+        x0, x1, y0, y1 = box_of[i]
+        if (x1 - x0) * (y1 - y0) <= HIDDEN_TEST_PIXELS and \
+                _hidden(view, box_of[i], occluded(_tile_pixels(box_of[i], w)), *world_box[i]):
+            return []
+        return [_Solved(job()) for job in _object_tiles(view, scene.items[i], box_of[i], occluded)]
 
-    def merge_oldest():  # in object order, as one thread merges them: the same image
-        i, lane, started = pending.popleft()
+    def help_big():
+        """(In the small objects' thread, its own objects done but those a big one may hide)
+        the big objects' tiles no worker has started, the last first (the workers go from the
+        first), until every big object is merged: both cores on them, not one idle."""
+        while not big_merged.is_set():
+            with stealing:
+                while big_tiles:
+                    future, work = big_tiles.pop()
+                    if future.cancel():  # (not started: this thread's now)
+                        taken = stolen[future] = futures.Future()
+                        break
+                else:
+                    taken = None
+            if taken is None:
+                big_merged.wait(0.001)  # (a big object's set-up under way: its tiles to come)
+                continue
+            try:
+                taken.set_result(_in_errstate(work))
+            except BaseException as exc:  # (handed to the merge, which raises it)
+                taken.set_exception(exc)
+
+    def tile_result(job):
+        try:
+            return job.result()
+        except futures.CancelledError:  # (taken by ``help_big``, after the merge began to wait)
+            with stealing:
+                taken = stolen.pop(job, None)
+            if taken is None:
+                raise
+            return taken.result()
+
+    def merge_oldest():  # one object's tiles, in order
+        n, i, lane, started = pending.popleft()
         waiting[lane] -= 1
         jobs = started.result()
         for done, job in enumerate(jobs, 1):
-            found = job.result()
+            found = tile_result(job)
             if found is not None:
-                _merge(obj, poly, dist, i, *found)
+                with merging:
+                    _merge(obj, poly, dist, i, *found)
             if progress:
-                progress(i, len(scene.items), done, len(jobs))
+                progress(n, len(order), done, len(jobs))
+        if big[i]:
+            big_left[0] -= 1
+            if not big_left[0]:
+                big_merged.set()
 
     pending = collections.deque()
+    big_tiles = collections.deque()  # (future, work) of the big objects' tiles, as they are handed out
+    stealing, stolen, helping = threading.Lock(), {}, []  # (``help_big``: the tiles it took, its task)
     waiting = {"big": 0, "small": 0}  # objects not merged yet, by lane
     limit = {"big": AHEAD * workers, "small": SMALL_AHEAD}
     pool = ThreadPoolExecutor(max_workers=workers - 1 if lanes else workers, thread_name_prefix="pickball-map")
     small = ThreadPoolExecutor(max_workers=1, thread_name_prefix="pickball-map-small") if lanes else None
     try:
-        for i in rows:
+        if not big_left[0]:
+            big_merged.set()
+        for n, i in enumerate(order):
             lane = "small" if lanes and not big[i] else "big"
             while waiting[lane] >= limit[lane]:
                 merge_oldest()
+            if lane == "small" and i in behind and not helping:
+                helping.append(small.submit(help_big))  # (before the objects that wait for the big ones)
             work = (small.submit(_in_errstate, solve, i) if lane == "small" else pool.submit(_in_errstate, start, i))
-            pending.append((i, lane, work))
+            pending.append((n, i, lane, work))
             waiting[lane] += 1
+        if lanes and not helping:
+            helping.append(small.submit(help_big))
         while pending:
             merge_oldest()
-    finally:  # (an error, a signal: the tiles not yet started are not started)
+    finally:  # (an error, a signal: the tiles not yet started are not started, none left waiting)
+        big_merged.set()
         for executor in (small, pool):
             if executor is not None:
                 executor.shutdown(wait=True, cancel_futures=True)
@@ -542,10 +709,26 @@ def _pick_map(scene, view, progress, mode, workers=1):
     return obj.reshape(shape), poly.reshape(shape), dist.reshape(shape), scene.items
 
 
+def _behind_big(view, scene, rows, big, boxes, mode):
+    """The small rows whose rectangle on the image meets a big row's and whose box lies wholly
+    behind that big row's nearest point (view depths of their boxes, ``_box_depths``)."""
+    ks = np.asarray(rows, dtype=np.int64)
+    x0, x1, y0, y1 = (np.asarray(r) for r in boxes)
+    depth = _box_depths(view, *_world_boxes(scene.table.matrices[scene.rows[ks]], *scene.volume_boxes(ks, mode)))
+    is_big = np.array([big[i] for i in rows], dtype=bool)
+    behind = np.zeros(len(rows), dtype=bool)
+    for b in np.flatnonzero(is_big).tolist():
+        meets = (x0 < x1[b]) & (x1 > x0[b]) & (y0 < y1[b]) & (y1 > y0[b])
+        behind |= meets & (depth > depth[b]) & ~is_big
+    return set(ks[behind].tolist())
+
+
 def _merge(obj, poly, dist, i, pixels, polygons, dd):
     """Object i's hits at ``pixels`` (their polygons, their distances ``dd``) into the image:
-    where they are nearer than what the pixel has (the objects are merged in index order, and of
-    equal distances the first object keeps it, as the single ray's ``hits_along`` orders them)."""
-    closer = dd < dist[pixels]
+    where they are nearer than what the pixel has, or as near and i is the first of the two
+    objects (as the single ray's ``hits_along`` orders them): the same image in any order of
+    merging.  A pixel's distance never grows."""
+    have = dist[pixels]
+    closer = (dd < have) | ((dd == have) & (i < obj[pixels]))
     sel = pixels[closer]
     obj[sel], poly[sel], dist[sel] = i, polygons[closer], dd[closer]

@@ -4,6 +4,7 @@ read against Blender's loop triangles, the cluster hierarchy against every trian
 against the single-ray path pixel by pixel, the geometry cache against depsgraph updates, memory."""
 
 import threading
+import time
 
 import bpy
 import numpy as np
@@ -167,6 +168,90 @@ def test_pick_map_lanes_give_the_same_map(pb, rng, monkeypatch):
     one = map_from_any_number_of_workers(pb, items, view)
     sample = zip(rng.integers(0, 45, 400).tolist(), rng.integers(0, 80, 400).tolist(), strict=True)
     assert map_pixels_are_single_rays(pb, items, view, one, sample) > 50
+
+
+def test_pick_map_solves_what_a_big_object_hides_after_it(pb, clean_scene, rng, monkeypatch):
+    """The small objects a big one may hide (behind its nearest point, their rectangles meeting)
+    are solved after the big one is merged, each pixel against the hit it has (``occluded``),
+    and one wholly behind it not at all (``_hidden``); the small objects' thread takes big tiles
+    no worker has started meanwhile (``help_big``: here the workers' big tiles are made slow, and
+    small, so that it does).  A big sphere and a big tilted wall behind it, small spheres in
+    front of the sphere, beside it, wholly behind it, half behind its rim and just in front of
+    the wall, two at one place (equal distances): the map from 2 and 3 workers is the 1-worker
+    map to the bit, its pixels are the single ray's answers, and every way was taken."""
+    batch = pb.addon.batch
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=48, ring_count=32, radius=2.0)
+    # a tilted wall behind everything, big too (its nearest point nearer than the small ones near it)
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=40, y_subdivisions=40, size=24.0, location=(0.0, 8.0, 0.0),
+                                    rotation=(np.radians(70.0), 0.0, 0.0))
+    # beside, in front, wholly behind the sphere (three), behind its rim with their centres hidden
+    # and their own rims not (two: its silhouette at depth 17 is 2.43 from the axis), beside
+    places = [(-3.5, -1.0, 0.3), (0.4, -4.0, 0.2), (0.0, 5.0, 0.0), (1.0, 6.0, -0.5), (-0.6, 4.0, 0.7),
+              (2.2, 3.0, 0.0), (0.0, 3.0, 2.3), (3.8, 2.0, -1.0)]
+    for k, place in enumerate(places):
+        bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=2 + k % 2, radius=0.35 + 0.05 * (k % 3), location=place)
+    # (0.02 before the leaning wall: the wall's hits lie just behind its rim)
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=3, radius=0.3, location=(-4.5, 7.296, -1.0))
+    twin = bpy.data.objects["Icosphere.007"].copy()  # (again, its mesh shared, at its place: equal distances)
+    clean_scene.collection.objects.link(twin)
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    clean_scene.collection.objects.link(cam)
+    clean_scene.camera = cam
+    cam.location, cam.rotation_euler = (0.0, -14.0, 0.5), (np.pi / 2, 0.0, 0.0)
+    bpy.context.view_layer.update()
+    view = pb.addon.blender.views.view_from_camera(clean_scene, cam, 120, 80)
+    items = pb.addon.picking.PickScene(pb.addon.blender.pickables.pickables(bpy.context.evaluated_depsgraph_get()))
+    items.load()
+    monkeypatch.setattr(batch, "BIG_OBJECT", 1500)  # (the sphere's 2,976 triangles, the wall's 3,200: big)
+    monkeypatch.setattr(batch, "TILE", 16)
+    seen = {"hidden": 0, "behind": 0, "helped": 0}
+    hidden, tiles = batch._hidden, batch._object_tiles
+
+    def counted_hidden(*args):
+        out = hidden(*args)
+        seen["hidden"] += out
+        return out
+
+    def counted_tiles(view, item, box, occluded=None):
+        seen["behind"] += occluded is not None
+        jobs = tiles(view, item, box, occluded)
+        if len(item.geometry.tri_a) < batch.BIG_OBJECT:
+            return jobs
+
+        def marked(job):  # (a big tile, noting the thread that solves it; slow in a worker)
+            def run():
+                helper = "small" in threading.current_thread().name
+                seen["helped"] += helper
+                if not helper:
+                    time.sleep(0.01)
+                return job()
+            return run
+        return [marked(job) for job in jobs]
+    monkeypatch.setattr(batch, "_hidden", counted_hidden)
+    monkeypatch.setattr(batch, "_object_tiles", counted_tiles)
+    one = map_from_any_number_of_workers(pb, items, view)
+    monkeypatch.undo()
+    every = [(row, col) for row in range(80) for col in range(120)]
+    assert map_pixels_are_single_rays(pb, items, view, one, every) > 1500
+    assert seen["hidden"] and seen["behind"] and seen["helped"], seen  # (in the runs of 2 and 3 workers)
+    names = {one[3][k].name for k in np.unique(one[0][one[0] >= 0])}
+    assert names == {"Sphere", "Grid", "Icosphere", "Icosphere.001", "Icosphere.005", "Icosphere.006",
+                     "Icosphere.007", "Icosphere.008"}
+
+
+def test_merge_keeps_the_first_object_of_equal_distances_in_any_order(pb):
+    """``_merge``: the nearer hit, and of equal distances the first object's, whichever object is
+    merged first."""
+    batch = pb.addon.batch
+    hits = {3: (np.array([0, 1, 2, 4]), np.array([30, 31, 32, 34], np.int32), np.array([1.0, 2.0, 3.0, 5.0])),
+            7: (np.array([1, 2, 3, 4]), np.array([71, 72, 73, 74], np.int32), np.array([2.0, 2.5, 1.0, 5.0]))}
+    images = []
+    for order in ([3, 7], [7, 3]):
+        obj, poly, dist = np.full(5, -1, np.int32), np.full(5, -1, np.int32), np.full(5, np.inf)
+        for i in order:
+            batch._merge(obj, poly, dist, i, *hits[i])
+        images.append((obj.tolist(), poly.tolist(), dist.tolist()))
+    assert images[0] == images[1] == ([3, 3, 7, 7, 3], [30, 31, 72, 73, 34], [1.0, 2.0, 2.5, 1.0, 5.0])
 
 
 @pytest.mark.parametrize("mode", ["exact", "box", "sphere"])
