@@ -257,23 +257,16 @@ def _hidden(view, box, dd, lo, hi, centre, radius):
     by row) before the ray reaches it: then no ray through the rectangle meets the object before
     what it has, and the object is not solved.  A ray may meet the object where it meets both the
     object's world box (``lo``, ``hi``) and a world sphere that holds it (``centre``, ``radius``),
-    no sooner than it enters both."""
-    o, d = pixel_ray_columns(view, box)
+    no sooner than it enters both: the lecture's slab test and sphere quadratic (``bounds``), on
+    the world rays."""
+    o, d = pixel_rays(view, box)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        enter, leave = np.zeros(len(dd)), np.full(len(dd), np.inf)
-        for k in range(3):  # the slabs (a NaN, from a ray along a slab's plane, enters at once)
-            t1 = (lo[k] - o[k]) / d[k]
-            t2 = (hi[k] - o[k]) / d[k]
-            enter = np.fmax(enter, np.fmin(t1, t2))
-            leave = np.fmin(leave, np.fmax(t1, t2))
-        rel = [o[k] - centre[k] for k in range(3)]
-        a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-        b = d[0] * rel[0] + d[1] * rel[1] + d[2] * rel[2]
-        c = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2] - radius * radius
-        disc = b * b - a * c
+        slab_in, slab_out = bounds.ray_aabb_slabs(o, d, lo, hi)
+        enter, leave = np.fmax(slab_in.max(axis=1), 0.0), slab_out.min(axis=1)
+        a, b, c, disc = bounds.ray_sphere_quadratic(o, d, centre, radius)
+        q = -0.5 * (b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b))  # (``ray_sphere``'s stable pair)
+        enter = np.fmax(enter, np.minimum(q / a, c / q))  # (where the ray enters the sphere)
         met = ~(leave < enter) & ~(disc < 0.0)  # (NaN: may meet it)
-        root = np.sqrt(np.maximum(disc, 0.0))
-        enter = np.fmax(enter, (-b - root) / a)
         before = dd[met] / np.sqrt(a[met]) < enter[met] * (1.0 - 1e-6)
     return bool(before.all())
 
@@ -599,17 +592,17 @@ def _pick_map(scene, view, progress, mode, workers=1):
     # wholly behind is not solved at all (``_hidden``).  Scene A at 640 x 360: 21 of the 61 small
     # spheres in view are hidden behind the icosphere.  The objects are merged in any order, of
     # equal distances the first object's kept (``_merge``): the same image.
-    behind = _behind_big(view, scene, rows, big, boxes, mode) if lanes and mode == "exact" else set()
+    behind, world_box = set(), {}
+    if lanes and mode == "exact":
+        world_lo, world_hi = _world_boxes(scene.table.matrices[scene.rows[ks]], *scene.volume_boxes(ks, mode))
+        for k in np.flatnonzero(_behind_big(view, boxes, world_lo, world_hi, np.array([big[i] for i in rows]))):
+            behind.add(rows[k])
+            world_box[rows[k]] = (world_lo[k], world_hi[k], *_world_sphere(scene.items[rows[k]]))
     order = ([i for i in rows if big[i]] + [i for i in rows if not big[i] and i not in behind]
              + [i for i in rows if i in behind])
     big_merged = threading.Event()  # (set when the last big object is merged, and on every way out)
     big_left = [sum(big.values())]
     merging = threading.Lock()  # (the image is merged into in this thread and read in the small objects')
-    world_box = {}
-    if behind:
-        ks_behind = np.asarray(sorted(behind), dtype=np.int64)
-        lo, hi = _world_boxes(scene.table.matrices[scene.rows[ks_behind]], *scene.volume_boxes(ks_behind, mode))
-        world_box = {i: (lo[k], hi[k], *_world_sphere(scene.items[i])) for k, i in enumerate(ks_behind.tolist())}
 
     def occluded(pixels):  # the distances the image has at these pixels now (they only shrink)
         with merging:
@@ -709,18 +702,16 @@ def _pick_map(scene, view, progress, mode, workers=1):
     return obj.reshape(shape), poly.reshape(shape), dist.reshape(shape), scene.items
 
 
-def _behind_big(view, scene, rows, big, boxes, mode):
-    """The small rows whose rectangle on the image meets a big row's and whose box lies wholly
-    behind that big row's nearest point (view depths of their boxes, ``_box_depths``)."""
-    ks = np.asarray(rows, dtype=np.int64)
+def _behind_big(view, boxes, world_lo, world_hi, is_big):
+    """Which rows (a mask) are small ones whose rectangle on the image (``boxes``) meets a big
+    row's and whose world box lies wholly behind that big row's nearest point (``_box_depths``)."""
     x0, x1, y0, y1 = (np.asarray(r) for r in boxes)
-    depth = _box_depths(view, *_world_boxes(scene.table.matrices[scene.rows[ks]], *scene.volume_boxes(ks, mode)))
-    is_big = np.array([big[i] for i in rows], dtype=bool)
-    behind = np.zeros(len(rows), dtype=bool)
+    depth = _box_depths(view, world_lo, world_hi)
+    behind = np.zeros(len(is_big), dtype=bool)
     for b in np.flatnonzero(is_big).tolist():
         meets = (x0 < x1[b]) & (x1 > x0[b]) & (y0 < y1[b]) & (y1 > y0[b])
         behind |= meets & (depth > depth[b]) & ~is_big
-    return set(ks[behind].tolist())
+    return behind
 
 
 def _merge(obj, poly, dist, i, pixels, polygons, dd):
