@@ -247,7 +247,7 @@ def load_pickball():
 class ImportAlongside:
     """Modules imported on a thread of their own while this one works on, for ``join`` to wait
     for (re-raising what their import raised).  For the lecture's pure modules, and numpy, which
-    bpy 4.2 does not import (45 ms; 62–114 ms in a slower hour), while Blender reads a .blend:
+    bpy 4.2 does not import (45 ms; 62–132 ms in a slower hour), while Blender reads a .blend:
     its file load lets go of the interpreter (bpy 4.2, scene A: numpy and the load 86 ms one
     after the other, 50 ms together;
     ``pick.py --pick-map`` at 640 × 360, 0.954 s -> 0.905 s).  Never for a module that reads
