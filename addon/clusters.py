@@ -219,14 +219,29 @@ ENTRY_SLACK = 1e-9
 
 def nearest(s, d, geometry):
     """The nearest triangle hit, as ``triangles.nearest_hit`` finds it over all of them, by way of
-    the hierarchy: (sorted index, t, u, v, the hit point) or None.  Solved from ``rays.start_near``
+    the hierarchy (a small geometry's first ray tests them all: ``Geometry.clusters_for_a_ray``):
+    (sorted index, t, u, v, the hit point) or None.  Solved from ``rays.start_near``
     the geometry's bounding-sphere centre, for t' = t − t_shift (t is returned; the point is
     ``triangles.point_on_ray`` from there)."""
     d = np.asarray(d, dtype=float)
     t_shift, s = rays.start_near_one(np.asarray(s, dtype=float).tolist(), d.tolist(),
                                      geometry.sphere_centre.tolist(), float(geometry.sphere_radius))
     s = np.array(s)
-    nodes, entry = leaf_candidates(s, d, geometry.clusters, -t_shift)
+    hierarchy = geometry.clusters_for_a_ray()
+    if hierarchy is None:  # (every triangle at once: a small geometry's first ray)
+        best = triangles.nearest_hit(s, d, geometry.tri_a, geometry.tri_b, geometry.tri_c, None, -t_shift)
+    else:
+        best = _walk_nearest(s, d, geometry, hierarchy, t_shift)
+    if best is None:
+        return None
+    _, k, t, u, v = best
+    return k, t_shift + t, u, v, triangles.point_on_ray(s, d, t)
+
+
+def _walk_nearest(s, d, geometry, hierarchy, t_shift):
+    """``nearest``'s walk of the hierarchy, batch after batch of leaves by entry: the best
+    ``triangles.nearest_hit`` of them, or None."""
+    nodes, entry = leaf_candidates(s, d, hierarchy, -t_shift)
     best = None
     n = len(geometry.tri_a)
     for start in range(0, len(nodes), BATCH):
@@ -239,7 +254,4 @@ def nearest(s, d, geometry):
                                       -t_shift)
         if found is not None and (best is None or found[:2] < best[:2]):
             best = found  # the smallest depth first; at the same depth (a shared edge) the lower index
-    if best is None:
-        return None
-    _, k, t, u, v = best
-    return k, t_shift + t, u, v, triangles.point_on_ray(s, d, t)
+    return best

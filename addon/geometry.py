@@ -6,7 +6,8 @@ Built once per evaluated geometry from flat arrays (as ``foreach_get`` reads the
 every instance of it; moving the object or the view changes only the ray.  The triangles are kept
 as float32 vertex triples in Morton order (Blender's own precision; the tests are solved in
 float64), with the mesh polygon and the loop-triangle index of each: 44 bytes a triangle, plus
-about two for the clusters, made when a ray first walks them (a pick map never does).
+about two for the clusters, made when a ray first walks them (a pick map never does; nor does a
+small geometry's first ray: ``clusters_for_a_ray``).
 """
 
 from dataclasses import dataclass
@@ -15,6 +16,12 @@ import numpy as np
 
 from . import bounds
 from . import clusters as cluster_tree
+
+#: Triangles up to which a geometry's first ray tests every one of them, not the cluster hierarchy
+#: (``Geometry.clusters_for_a_ray``): one test of them all costs less than building the hierarchy
+#: and walking it.  A UV sphere of 4,992 triangles: 0.73 ms against 1.22 ms (bpy 5.3); 16,384
+#: triangles: about 2.4 ms against 3.3 ms for the build alone.
+FIRST_RAY_TESTS_ALL = 16_384
 
 
 @dataclass(frozen=True)
@@ -29,6 +36,7 @@ class Geometry:
     box_min: np.ndarray
     box_max: np.ndarray
     _clusters: cluster_tree.Clusters | None = None  # (``clusters``: made when a ray first walks them)
+    _tested_whole: bool = False  # (``clusters_for_a_ray``: a ray has tested every triangle once)
 
     @property
     def empty(self):
@@ -48,6 +56,17 @@ class Geometry:
             size = float(np.abs(self.box_max - self.box_min).max())
             object.__setattr__(self, "_clusters", cluster_tree.build(self.tri_a, self.tri_b, self.tri_c, size))
         return self._clusters
+
+    def clusters_for_a_ray(self):
+        """The hierarchy a ray walks (``clusters``), or None: this ray tests every triangle.  A
+        geometry of up to ``FIRST_RAY_TESTS_ALL`` triangles is tested whole by its first ray,
+        which makes nothing (a first click in a scene of many small objects builds no hierarchy
+        of them); the second ray makes the hierarchy, which every later one walks.  The walk finds
+        what a test of every triangle finds, to the bit (``clusters.nearest``)."""
+        if self._clusters is None and not self._tested_whole and len(self.tri_a) <= FIRST_RAY_TESTS_ALL:
+            object.__setattr__(self, "_tested_whole", True)
+            return None
+        return self.clusters
 
     @property
     def nbytes(self):

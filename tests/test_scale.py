@@ -93,6 +93,39 @@ def test_hierarchy_finds_what_every_triangle_finds(pb, rng):
     assert hits > 100
 
 
+def test_a_small_geometrys_first_ray_tests_every_triangle(pb, rng, monkeypatch):
+    """A small geometry's first ray tests every triangle and builds no hierarchy; the second
+    builds it.  Either way the answer is the walk's, to the bit: 300 rays from near and far, each
+    the first ray of a geometry read anew, against the same ray through a geometry walked before.
+    A geometry of more than ``FIRST_RAY_TESTS_ALL`` triangles walks from its first ray."""
+    geometry = pb.addon.geometry
+    v = rng.normal(size=(3000, 3)) * [3.0, 1.0, 2.0]
+    tri = rng.integers(0, 3000, (6000, 3))
+    walked = geometry.Geometry.from_arrays(v, tri)
+    _ = walked.clusters
+    hits = 0
+    for k in range(300):
+        s = rng.normal(size=3) * 8 * 10.0 ** (k % 5)
+        d = rng.normal(size=3) * [3.0, 1.0, 2.0] - s
+        fresh = geometry.Geometry.from_arrays(v, tri)
+        first = pb.addon.clusters.nearest(s, d, fresh)
+        assert fresh._clusters is None
+        again = pb.addon.clusters.nearest(s, d, walked)
+        assert (first is None) == (again is None)
+        if first is not None:
+            hits += 1
+            assert first[:4] == again[:4]
+            assert np.array_equal(first[4], again[4])
+    assert hits > 100
+    second = pb.addon.clusters.nearest(s, d, fresh)  # (its second ray: walks)
+    assert fresh._clusters is not None
+    assert (second is None and first is None) or second[:4] == first[:4]
+    monkeypatch.setattr(geometry, "FIRST_RAY_TESTS_ALL", len(tri) - 1)
+    big = geometry.Geometry.from_arrays(v, tri)
+    pb.addon.clusters.nearest(s, d, big)
+    assert big._clusters is not None
+
+
 def test_leaf_spheres_one_by_one_as_at_once(pb, rng, monkeypatch):
     """A walk's leaf spheres tested one by one on Python floats (up to FEW_LEAVES leaves) keep
     the leaves, and the entries, that numpy's test of all at once keeps: on 600 rays from near
