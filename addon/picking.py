@@ -317,8 +317,8 @@ class PickScene:
     @property
     def inverse(self):
         """M_world⁻¹ of every row that can be hit (N, 4, 4), made when first asked for."""
-        if self._inverse is None:
-            self._inverse = self._inverses(self.table.matrices[self.rows])
+        if self._inverse is None or not self._inverted.all():
+            self._inverse_rows(np.arange(len(self.rows)))
         return self._inverse
 
     @staticmethod
@@ -327,14 +327,24 @@ class PickScene:
         return rays.inverse_world_many(matrices, np.ones(len(matrices), dtype=bool))[0]
 
     def inverse_of(self, ks):
-        """M_world⁻¹ of the rows ``ks`` (the same numbers as ``inverse[ks]``): from every row's,
-        made once, in a scene of up to ``KEEP_INVERSES`` rows (a warm pick then inverts nothing);
-        in a bigger one, of these rows alone (128 bytes a row kept would pass the 200 of a row)."""
-        if self._inverse is None and len(self.rows) <= KEEP_INVERSES:
-            _ = self.inverse  # (made and kept by the property)
-        if self._inverse is not None:
-            return self._inverse[ks]
-        return self._inverses(self.table.matrices[self.rows[ks]])
+        """M_world⁻¹ of the rows ``ks`` (the same numbers as ``inverse[ks]``): kept once made, in
+        a scene of up to ``KEEP_INVERSES`` rows (a warm pick then inverts nothing; a first pick
+        inverts the rows its ray reaches, not every row); in a bigger one, of these rows alone
+        (128 bytes a row kept would pass the 200 of a row), unless ``inverse`` made them all."""
+        if self._inverse is None and len(self.rows) > KEEP_INVERSES:
+            return self._inverses(self.table.matrices[self.rows[ks]])
+        return self._inverse_rows(np.asarray(ks, dtype=np.int64))
+
+    def _inverse_rows(self, ks):
+        """``inverse[ks]``, the rows not inverted yet inverted now and kept."""
+        if self._inverse is None:
+            self._inverse = np.zeros((len(self.rows), 4, 4))
+            self._inverted = np.zeros(len(self.rows), dtype=bool)
+        todo = ks[~self._inverted[ks]]
+        if len(todo):
+            self._inverse[todo] = self._inverses(self.table.matrices[self.rows[todo]])
+            self._inverted[todo] = True
+        return self._inverse[ks]
 
     def object_rays(self, origin_w, direction_w, ks=None):
         """Step 3 for every row (or the rows ``ks``): (s, d), each (N, 3), by the inverse world
@@ -417,7 +427,7 @@ class PickScene:
         table.forget(rows)
         ks, e = ks[kept], e[:, kept]
         if self._inverse is not None:
-            self._inverse[ks] = self._inverses(matrices[kept])
+            self._inverted[ks] = False  # (inverted again when next asked for)
         self.tree.refit(ks, *instances.world_boxes(e, *self._held(self.slot_of[ks])))
         return True
 

@@ -145,6 +145,31 @@ def test_the_world_boxes_leave_out_no_row_and_few_rows_answer_as_many(pb, rng, m
     assert hits > 20
 
 
+def test_inverses_made_for_the_rows_asked_and_made_again_when_they_move(pb, rng):
+    """A scene inverts the world matrices of the rows a ray asks for (a first pick in 100 objects
+    inverts the few its ray reaches), keeps them, and inverts a moved row's again: each one is
+    ``rays.inverse_world`` of the row's matrix at the time."""
+    picking, rays = pb.addon.picking, pb.addon.rays
+    shape = pb.addon.geometry.Geometry.from_arrays(rng.normal(size=(30, 3)), rng.integers(0, 30, (40, 3)))
+    matrices = random_matrices(rng, 120)
+    items = [picking.Pickable(f"o{k}", f"o{k}", None, None, m, shape) for k, m in enumerate(matrices)]
+    scene = picking.PickScene(items)
+
+    def check(ks, ms):
+        got = scene.inverse_of(np.asarray(ks))
+        for g, m in zip(got, ms, strict=True):
+            np.testing.assert_allclose(g, rays.inverse_world(m), rtol=1e-12, atol=1e-12 * np.abs(g).max())
+
+    check([7, 3], matrices[[7, 3]])
+    assert scene._inverted.sum() == 2
+    moved = matrices.copy()
+    moved[[3, 50], :3, 3] += 5.0
+    moved[3, :3, :3] *= 2.0
+    assert scene.move_rows(np.array([3, 50]), moved[[3, 50]])
+    check([3, 7, 50, 9], moved[[3, 7, 50, 9]])
+    np.testing.assert_allclose(scene.inverse, [rays.inverse_world(m) for m in moved], rtol=1e-12, atol=1e-9)
+
+
 @pytest.mark.parametrize("rows", [40, 5000])
 def test_world_boxes_of_geometry_not_read_hold_what_each_mode_tests(pb, rng, rows):
     """A geometry not read yet gives its rows world boxes of its box alone (what the exact and
