@@ -41,6 +41,8 @@ class GeometrySlot:
     arguments that builds it from numpy arrays alone, in any thread): ``PickScene.load`` builds
     big geometries on another thread while it reads the next ones."""
 
+    __slots__ = ("_geometry", "_reader", "box")  # (a first pick in 10,000 objects makes 10,000)
+
     def __init__(self, geometry=None, loader=None, box=None, reader=None):
         if loader is not None and reader is None:
             def reader():  # (a loader's Geometry: nothing to build on another thread)

@@ -184,7 +184,8 @@ class _Gather:
         off the original; None: not finite), ``ASK`` to read it off the evaluated object, as for
         a mesh in Edit Mode."""
         cache, depsgraph = self.cache, self.depsgraph
-        geo = next((g for g in map(cache.entries.get, keys) if g is not None), None)
+        entries = cache.entries  # (an empty cache, as a first pick's: nothing to look up)
+        geo = next((g for g in map(entries.get, keys) if g is not None), None) if entries else None
         if geo is not None:
             slot = GeometrySlot(geo)
         else:
