@@ -48,6 +48,18 @@ class Clusters:
         return sum(a.nbytes for a in (*self.levels, self.centres, self.radii))
 
 
+def _spread_bits(v):
+    """The 10 bits of v (< 1024) two places apart (bit i to bit 3 i): one axis of a Morton code."""
+    v = (v | (v << 16)) & 0x030000FF
+    v = (v | (v << 8)) & 0x0300F00F
+    v = (v | (v << 4)) & 0x030C30C3
+    return (v | (v << 2)) & 0x09249249
+
+
+#: ``_spread_bits`` of every 10-bit number: a Morton code is three lookups, not 24 bit operations
+SPREAD = _spread_bits(np.arange(1024, dtype=np.uint32))
+
+
 def morton_order(centroids):
     """The order that sorts points along a 3D Morton (Z-order) curve: 10 bits an axis over the
     points' bounding box, the bits of x, y, z interleaved."""
@@ -55,12 +67,8 @@ def morton_order(centroids):
     for axis in range(3):
         col = np.ascontiguousarray(centroids[:, axis], dtype=np.float64)
         lo, hi = col.min(), col.max()
-        v = ((col - lo) * (1023.0 / (hi - lo) if hi > lo else 0.0)).astype(np.uint32)
-        v = (v | (v << 16)) & 0x030000FF
-        v = (v | (v << 8)) & 0x0300F00F
-        v = (v | (v << 4)) & 0x030C30C3
-        v = (v | (v << 2)) & 0x09249249
-        code |= v << (2 - axis)
+        v = ((col - lo) * (1023.0 / (hi - lo) if hi > lo else 0.0)).astype(np.intp)
+        code |= SPREAD.take(v) << np.uint32(2 - axis)
     return np.argsort(code)  # (not stable: ties in any order, but always the same for the same input)
 
 

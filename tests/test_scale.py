@@ -93,6 +93,20 @@ def test_hierarchy_finds_what_every_triangle_finds(pb, rng):
     assert hits > 100
 
 
+def test_morton_order_sorts_by_interleaved_bits(pb, rng):
+    """The Morton code of a point puts bit i of its x, y, z cells (10 bits an axis over the
+    points' box) at bits 3 i + 2, 3 i + 1, 3 i: written out bit by bit here, sorting by it gives
+    ``morton_order``'s order (codes distinct: 400 points on distinct cells)."""
+    clusters = pb.addon.clusters
+    assert clusters.SPREAD.tolist() == [sum(((v >> i) & 1) << (3 * i) for i in range(10)) for v in range(1024)]
+    cells = rng.choice(1024 ** 3, 400, replace=False)
+    xyz = np.stack([cells % 1024, cells // 1024 % 1024, cells // 1024 ** 2], axis=1)
+    xyz[:2] = [[0, 0, 0], [1023, 1023, 1023]]  # (the box's corners: cell i spans [i, i + 1) exactly)
+    code = [sum(((int(c) >> i) & 1) << (3 * i + 2 - axis) for axis, c in enumerate(p) for i in range(10))
+            for p in xyz]
+    assert clusters.morton_order(xyz.astype(float) + 0.25 * (xyz < 1023)).tolist() == np.argsort(code).tolist()
+
+
 def test_a_small_geometrys_first_ray_tests_every_triangle(pb, rng, monkeypatch):
     """A small geometry's first ray tests every triangle and builds no hierarchy; the second
     builds it.  Either way the answer is the walk's, to the bit: 300 rays from near and far, each
