@@ -592,6 +592,8 @@ def main():
         out = cli.check_folder(args.out, "bench's folder") if args.out is not None else None
     except cli.UsageError as exc:
         cli.fail(str(exc))
+    if not args.ui:  # (a Python without bpy: run again in bpy 4.2's, set up if need be, as demo.py does)
+        cli.ensure_bpy("bench.py", __file__, cli.arguments(), "PICKBALL_BENCH_SETUP")
     if out is not None:
         try:
             out.mkdir(parents=True, exist_ok=True)
