@@ -125,7 +125,7 @@ class Hit:
 #: Blender's box, padded, and a sphere about the box's centre this many half-diagonals wide (the
 #: tight sphere's centre lies in the box and its radius is at most about one half-diagonal).
 STAND_IN_SPHERE = 2.2
-#: rows up to which a scene keeps every row's M_world⁻¹ once one is asked for (128 bytes a row)
+#: rows up to which a scene keeps each row's M_world⁻¹ once a ray asks for it (128 bytes a row)
 KEEP_INVERSES = 4096
 #: candidate rows up to which a ray's steps 3 and 4 run row by row on Python floats, not numpy
 #: (``PickScene.passing``: numpy's microsecond a call is more than a few rows' arithmetic)
