@@ -19,8 +19,8 @@ from . import clusters as cluster_tree
 
 #: Triangles up to which a geometry's first ray tests every one of them, not the cluster hierarchy
 #: (``Geometry.clusters_for_a_ray``): one test of them all costs less than building the hierarchy
-#: and walking it.  A UV sphere of 4,992 triangles: 0.73 ms against 1.22 ms (bpy 5.3); 16,384
-#: triangles: about 2.4 ms against 3.3 ms for the build alone.
+#: and walking it.  A UV sphere of 4,992 triangles: 0.73 ms against 1.22 ms (bpy 5.3); one of
+#: 16,384 (128 × 64): 1.66 ms against 1.67 ms, where the two meet.
 FIRST_RAY_TESTS_ALL = 16_384
 
 
