@@ -6,12 +6,14 @@ bounding volumes over spatially coherent clusters of an object's triangles.
 approximate a polygon mesh with a bounding volume ... If accurate results are required, we may
 resort to the ray-triangle intersection test or multiple bounding volume test."
 
-Built once per geometry, in object space, vectorized: the triangles are sorted by the Morton code
-of their centroids (so neighbours in the array are neighbours in space), cut into leaf clusters of
-``LEAF`` consecutive triangles with an AABB and a bounding sphere each, and those grouped ``FANOUT``
-at a time into coarser AABBs, level over level, until a few remain.  Ranges are implicit: node j
-of a level covers children j·FANOUT ... (j+1)·FANOUT − 1 of the level below, leaf i triangles
-i·LEAF ... (i+1)·LEAF − 1, so the hierarchy is nothing but boxes.
+Built once per geometry, in object space, vectorized: the triangles are put in the Morton order
+of their centroids (so neighbours in the order are neighbours in space), cut into leaf clusters
+of ``LEAF`` triangles consecutive in that order with an AABB and a bounding sphere each, and those
+grouped ``FANOUT`` at a time into coarser AABBs, level over level, until a few remain.  Ranges
+are implicit: node j of a level covers children j·FANOUT ... (j+1)·FANOUT − 1 of the level below,
+leaf i the triangles ``order[i·LEAF ... (i+1)·LEAF − 1]``, so the hierarchy is boxes and that
+order.  The geometry keeps its triangles in the mesh's order: a geometry no ray walks (a pick
+map's, a small one's first ray) never sorts them.
 
 A ray walks it top-down, keeping the nodes whose box its slab test passes; at the leaves the
 sphere's quadratic culls too, the surviving clusters are visited by entry distance, and the walk
@@ -39,13 +41,20 @@ class Clusters:
     levels: tuple        # per level (2, N, 3) float32: the boxes' low and high corners, rounded outward
     centres: np.ndarray  # leaves (C, 3) float64 (a leaf's size squared can underflow float32)
     radii: np.ndarray    # leaves (C,) float64
+    order: np.ndarray    # (T,) int32: the triangles in Morton order, LEAF of them a leaf
 
     lows = property(lambda self: tuple(level[0] for level in self.levels))
     highs = property(lambda self: tuple(level[1] for level in self.levels))
 
     @property
     def nbytes(self):
-        return sum(a.nbytes for a in (*self.levels, self.centres, self.radii))
+        return sum(a.nbytes for a in (*self.levels, self.centres, self.radii, self.order))
+
+    def triangles_of(self, leaves):
+        """The triangles (their places in the geometry) of the leaf clusters ``leaves``, leaf
+        after leaf."""
+        idx = (np.asarray(leaves)[:, None] * LEAF + np.arange(LEAF)).ravel()
+        return self.order[idx[idx < len(self.order)]]
 
 
 def _spread_bits(v):
@@ -94,10 +103,12 @@ def chunk_reduce(columns, size, reduce):
 
 
 def build(a, b, c, size):
-    """The hierarchy over triangles a, b, c (already in Morton order).  ``size`` is the object's
-    extent, for the padding.  Worked column by column ((3, N) arrays: contiguous reductions)."""
+    """The hierarchy over triangles a, b, c (each (T, 3), in any order: the hierarchy puts them in
+    Morton order).  ``size`` is the object's extent, for the padding.  Worked column by column
+    ((3, N) arrays: contiguous reductions)."""
     pad = PAD_REL * size  # relative to the object: the same at 1e-30 and at 1e30
-    at, bt, ct = (np.ascontiguousarray(v.T) for v in (a, b, c))
+    order = morton_order((a + b + c) / 3.0)
+    at, bt, ct = (np.ascontiguousarray(np.take(v, order, axis=0).T) for v in (a, b, c))
     lo = chunk_reduce(np.minimum(np.minimum(at, bt), ct), LEAF, np.min)  # (3, C)
     hi = chunk_reduce(np.maximum(np.maximum(at, bt), ct), LEAF, np.max)
     centre = (lo.astype(np.float64) + hi) / 2.0
@@ -113,7 +124,7 @@ def build(a, b, c, size):
             far[full] = max(far[full], float((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).max()))
     radii = np.sqrt(far) * (1 + 1e-6) + pad
     levels = box_levels(outward(lo.T - pad, -np.inf), outward(hi.T + pad, np.inf), FANOUT)
-    return Clusters(levels, np.ascontiguousarray(centre.T), radii)
+    return Clusters(levels, np.ascontiguousarray(centre.T), radii, order.astype(np.int32))
 
 
 def box_levels(lo, hi, fanout):
@@ -228,7 +239,7 @@ ENTRY_SLACK = 1e-9
 def nearest(s, d, geometry):
     """The nearest triangle hit, as ``triangles.nearest_hit`` finds it over all of them, by way of
     the hierarchy (a small geometry's first ray tests them all: ``Geometry.clusters_for_a_ray``):
-    (sorted index, t, u, v, the hit point) or None.  Solved from ``rays.start_near``
+    (its index, t, u, v, the hit point) or None.  Solved from ``rays.start_near``
     the geometry's bounding-sphere centre, for t' = t − t_shift (t is returned; the point is
     ``triangles.point_on_ray`` from there)."""
     d = np.asarray(d, dtype=float)
@@ -251,13 +262,10 @@ def _walk_nearest(s, d, geometry, hierarchy, t_shift):
     ``triangles.nearest_hit`` of them, or None."""
     nodes, entry = leaf_candidates(s, d, hierarchy, -t_shift)
     best = None
-    n = len(geometry.tri_a)
     for start in range(0, len(nodes), BATCH):
         if best is not None and entry[start] > best[2] + ENTRY_SLACK * (abs(best[2]) + t_shift):
             break
-        batch = nodes[start:start + BATCH]
-        idx = (batch[:, None] * LEAF + np.arange(LEAF)).ravel()
-        idx = idx[idx < n]
+        idx = hierarchy.triangles_of(nodes[start:start + BATCH])
         found = triangles.nearest_hit(s, d, geometry.tri_a[idx], geometry.tri_b[idx], geometry.tri_c[idx], idx,
                                       -t_shift)
         if found is not None and (best is None or found[:2] < best[:2]):

@@ -4,10 +4,11 @@ hierarchy of cluster volumes under them.
 
 Built once per evaluated geometry from flat arrays (as ``foreach_get`` reads them) and shared by
 every instance of it; moving the object or the view changes only the ray.  The triangles are kept
-as float32 vertex triples in Morton order (Blender's own precision; the tests are solved in
+as float32 vertex triples in the mesh's order (Blender's own precision; the tests are solved in
 float64), with the mesh polygon and the loop-triangle index of each: 44 bytes a triangle, plus
-about two for the clusters, made when a ray first walks them (a pick map never does; nor does a
-small geometry's first ray: ``clusters_for_a_ray``).
+about six for the clusters (their boxes and the triangles' Morton order), made when a ray first
+walks them (a pick map never does; nor does a small geometry's first ray:
+``clusters_for_a_ray``).
 """
 
 from dataclasses import dataclass
@@ -26,7 +27,7 @@ FIRST_RAY_TESTS_ALL = 16_384
 
 @dataclass(frozen=True)
 class Geometry:
-    tri_a: np.ndarray        # (T, 3) float32, Morton order
+    tri_a: np.ndarray        # (T, 3) float32, in the mesh's order
     tri_b: np.ndarray
     tri_c: np.ndarray
     polygon: np.ndarray      # (T,) int32: the mesh face (n-gons included) of each triangle
@@ -109,9 +110,6 @@ class Geometry:
         lo, hi = bounds.aabb(pts)
         # (np.take along the rows: the same copies as indexing, several times quicker for (T, 3))
         a, b, c = (np.take(v, tri[:, k], axis=0) for k in range(3))
-        order = cluster_tree.morton_order((a + b + c) / 3.0)
-        a, b, c = (np.take(x, order, axis=0) for x in (a, b, c))
-        poly, index = poly[order], index[order]
         return cls(a, b, c, poly, index, centre, float(radius), lo, hi)
 
     def points(self):

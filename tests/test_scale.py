@@ -107,6 +107,34 @@ def test_morton_order_sorts_by_interleaved_bits(pb, rng):
     assert clusters.morton_order(xyz.astype(float) + 0.25 * (xyz < 1023)).tolist() == np.argsort(code).tolist()
 
 
+def test_geometry_keeps_the_mesh_order_and_the_hierarchy_the_morton_order(pb, rng):
+    """The geometry's triangles are the mesh's loop triangles in their order (triangle k is
+    vertices tri[k], polygon poly[k]); the hierarchy holds the Morton order of their centroids, a
+    permutation of them, and each leaf's box and sphere hold the triangles ``triangles_of`` gives
+    it, all of them once (checked here in float64 against the float32 boxes, rounded outward)."""
+    clusters = pb.addon.clusters
+    v = rng.normal(size=(2000, 3)) * [3.0, 1.0, 2.0]
+    tri = rng.integers(0, 2000, (5000, 3))
+    poly = rng.permutation(5000)
+    g = pb.addon.geometry.Geometry.from_arrays(v, tri, poly)
+    for k, corner in enumerate((g.tri_a, g.tri_b, g.tri_c)):
+        np.testing.assert_array_equal(corner, v[tri[:, k]].astype(np.float32))
+    np.testing.assert_array_equal(g.polygon, poly)
+    np.testing.assert_array_equal(g.triangle, np.arange(len(tri)))
+    h = g.clusters
+    a, b, c = (x.astype(np.float64) for x in (g.tri_a, g.tri_b, g.tri_c))
+    np.testing.assert_array_equal(h.order, clusters.morton_order((g.tri_a + g.tri_b + g.tri_c) / 3.0))
+    leaves = np.arange(len(h.radii))
+    assert sorted(h.triangles_of(leaves).tolist()) == list(range(len(tri)))
+    low, high = h.levels[-1][0].astype(np.float64), h.levels[-1][1].astype(np.float64)  # the leaves
+    for leaf in rng.choice(leaves, 40, replace=False):
+        idx = h.triangles_of([leaf])
+        assert 0 < len(idx) <= clusters.LEAF
+        for corner in (a[idx], b[idx], c[idx]):
+            assert (corner >= low[leaf]).all() and (corner <= high[leaf]).all()
+            assert (np.linalg.norm(corner - h.centres[leaf], axis=1) <= h.radii[leaf]).all()
+
+
 def test_a_small_geometrys_first_ray_tests_every_triangle(pb, rng, monkeypatch):
     """A small geometry's first ray tests every triangle and builds no hierarchy; the second
     builds it.  Either way the answer is the walk's, to the bit: 300 rays from near and far, each

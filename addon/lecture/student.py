@@ -375,8 +375,7 @@ class Student:
             return range(min(n, MAX_TRIANGLES))
         with np.errstate(**picking.IEEE_SPECIALS_ARE_DATA):
             nodes, _ = clusters.leaf_candidates(s, d, geo.clusters, 0.0)
-        idx = (nodes[:, None] * clusters.LEAF + np.arange(clusters.LEAF)).ravel()
-        return [int(j) for j in idx[idx < n][:MAX_TRIANGLES]]
+        return geo.clusters.triangles_of(nodes)[:MAX_TRIANGLES].tolist()
 
     @staticmethod
     def _hit(item, k, t, origin_w, direction_w, n_obj, polygon, tri, bary):
