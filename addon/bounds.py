@@ -93,29 +93,36 @@ def bounding_sphere(points):
     circumsphere for rounded shapes.  ``sphere_tightness`` tells how tight.
     """
     pts = np.asarray(points, dtype=float)
-    cand = pts[extreme_points(*(np.ascontiguousarray(pts[:, k]) for k in range(3)))]
-    d2 = ((cand[:, None, :] - cand[None, :, :]) ** 2).sum(-1)
+    columns = tuple(np.ascontiguousarray(pts[:, k]) for k in range(3))  # (per coordinate: a few
+    cand = pts[extreme_points(*columns)]                                   # ufuncs, no axis sums)
+    dx, dy, dz = (x[:, None] - x[None, :] for x in cand.T)
+    d2 = dx * dx + dy * dy + dz * dz
     i, j = np.unravel_index(np.argmax(d2), d2.shape)
     centre = (cand[i] + cand[j]) / 2.0
     radius = np.sqrt(d2[i, j]) / 2.0
-    outside = pts
+    outside = columns
     for _ in range(64):  # a handful of passes usually; round-off must not keep it going
-        if not len(outside):
+        if not len(outside[0]):
             break
-        rel = outside - centre
-        dist = np.sqrt(np.einsum("ij,ij->i", rel, rel))
+        dist = np.sqrt(_distance2(outside, centre))
         beyond = dist > radius * (1.0 + 1e-12)
         if not beyond.any():
             break
-        outside, dist = outside[beyond], dist[beyond]
+        outside, dist = tuple(x[beyond] for x in outside), dist[beyond]
         k = int(np.argmax(dist))
         new_radius = (radius + dist[k]) / 2.0
-        centre = centre + (outside[k] - centre) * ((new_radius - radius) / dist[k])
+        far = np.array([x[k] for x in outside])
+        centre = centre + (far - centre) * ((new_radius - radius) / dist[k])
         radius = new_radius
-    rel = pts - centre
-    radius = max(radius, float(np.sqrt(np.einsum("ij,ij->i", rel, rel).max())))
+    radius = max(radius, float(np.sqrt(_distance2(columns, centre).max())))
     radius += PAD * max(radius, float(np.abs(centre).max()), 1e-300)
     return centre, radius
+
+
+def _distance2(columns, centre):
+    """|p − C|² of the points given as their three coordinate columns."""
+    dx, dy, dz = (x - c for x, c in zip(columns, centre.tolist(), strict=True))
+    return dx * dx + dy * dy + dz * dz
 
 
 def sphere_tightness(points, centre, radius):
