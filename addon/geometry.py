@@ -6,9 +6,9 @@ Built once per evaluated geometry from flat arrays (as ``foreach_get`` reads the
 every instance of it; moving the object or the view changes only the ray.  The triangles are kept
 as float32 vertex triples in the mesh's order (Blender's own precision; the tests are solved in
 float64), with the mesh polygon and the loop-triangle index of each: 44 bytes a triangle, plus
-about six for the clusters (their boxes and the triangles' Morton order), made when a ray first
-walks them (a pick map never does; nor does a small geometry's first ray:
-``clusters_for_a_ray``).
+about eight for the clusters (3.6 for their boxes and spheres, 4 for the triangles' Morton
+order), made when a ray first walks them (a pick map never does; nor does a small geometry's
+first ray: ``clusters_for_a_ray``).
 """
 
 from dataclasses import dataclass
