@@ -53,8 +53,14 @@ class Clusters:
     def triangles_of(self, leaves):
         """The triangles (their places in the geometry) of the leaf clusters ``leaves``, leaf
         after leaf."""
-        idx = (np.asarray(leaves)[:, None] * LEAF + np.arange(LEAF)).ravel()
-        return self.order[idx[idx < len(self.order)]]
+        return members_of(leaves, self.order, LEAF)
+
+
+def members_of(leaves, order, leaf_size):
+    """What the leaves ``leaves`` of a hierarchy hold, leaf after leaf, where leaf i holds
+    ``order[i·leaf_size ... (i+1)·leaf_size − 1]`` (the last leaf may hold fewer)."""
+    idx = (np.asarray(leaves)[:, None] * leaf_size + np.arange(leaf_size)).ravel()
+    return order[idx[idx < len(order)]]
 
 
 def _spread_bits(v):

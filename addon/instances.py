@@ -238,8 +238,7 @@ class InstanceTree:
             boxes = self.boxes
         else:
             leaves, _ = clusters.walk(origin, inv_d, self.levels, FANOUT)
-            rows = (leaves[:, None] * LEAF + np.arange(LEAF)).ravel()
-            rows = self.order[rows[rows < n]]
+            rows = clusters.members_of(leaves, self.order, LEAF)
             boxes = self.boxes[:, rows]
         t_in, t_out = clusters.slab(origin, inv_d, boxes, clusters.rounding_pad(origin))
         keep = (t_in <= t_out) & (t_out > 0.0)
