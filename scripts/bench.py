@@ -88,8 +88,8 @@ elif config == "emission":  # a flat emission material of its own on each object
             ob.data.materials.append(emission(f"flat {ob.name}"))
 elif config == "plain":  # the scene as it is: the Object Index pass needs no material at all
     scene.cycles.filter_width = 1.0
-elif config == "fastest":  # plain, the one sample at each pixel's centre, nothing after the render
-    scene.cycles.filter_width = 0.01
+elif config in ("fastest", "uncompressed"):  # plain, the one sample at each pixel's centre,
+    scene.cycles.filter_width = 0.01              # nothing after the render
     scene.render.use_compositing = False
     scene.render.use_sequencer = False
 else:
@@ -99,6 +99,8 @@ if hasattr(settings, "media_type"):  # Blender 5: a multilayer EXR is a media ty
     settings.media_type = "MULTI_LAYER_IMAGE"
 else:
     settings.file_format = "OPEN_EXR_MULTILAYER"
+if config == "uncompressed":  # the EXR written as it is (ZIP, the default, deflates it)
+    settings.exr_codec = "NONE"
 scene.render.filepath = out
 bpy.ops.render.render(write_still=True)
 '''
@@ -111,6 +113,8 @@ CYCLES_CONFIGS = {
     "plain": "no material change (the IndexOB pass needs none), box filter 1 px",
     "fastest": "no material change, box filter 0.01 px (the sample at the pixel centre), "
                "compositing and sequencer off",
+    "uncompressed": "fastest, the EXR written without compression (exr_codec NONE: 41.5 MB, not 129 kB, "
+                    "at 1920 x 1080)",
 }
 
 #: The image sizes of the pick-map comparison.
@@ -492,8 +496,8 @@ def bench_pick_map(args, report):
     report.append(f"\n## object-ID image of scene A (whole processes, medians of {args.repeat}; peak memory "
                   "of each process)")
     report.append("Cycles configurations (CPU, every core, 1 sample, no bounces, no denoising, the IndexOB pass):")
-    report += [f"  {name:9s} {what}" for name, what in CYCLES_CONFIGS.items()]
-    report.append(f"{'size':>11s}  {'pick.py --pick-map':>22s}  {'Cycles: fastest':>31s}  {'time':>6s}  "
+    report += [f"  {name:12s} {what}" for name, what in CYCLES_CONFIGS.items()]
+    report.append(f"{'size':>11s}  {'pick.py --pick-map':>22s}  {'Cycles: fastest':>34s}  {'time':>6s}  "
                   f"{'memory':>6s}  target ≤ 1.0× both   (each configuration: s, MB)")
     for w, h in MAP_SIZES:
         scene.render.resolution_x, scene.render.resolution_y = w, h
@@ -514,7 +518,7 @@ def bench_pick_map(args, report):
         met = o_s <= c_s and o_mb <= c_mb
         FIGURES.append({"part": "map", "row": f"pick map {w} x {h}, s", "ours": o_s,
                         "blender_row": f"Cycles ({best}), s", "blender": c_s})
-        report.append(f"{w:>5d} × {h:<4d}  {o_s:8.2f} s {o_mb:7.0f} MB  {best:>9s} {c_s:8.2f} s {c_mb:7.0f} MB  "
+        report.append(f"{w:>5d} × {h:<4d}  {o_s:8.2f} s {o_mb:7.0f} MB  {best:>12s} {c_s:8.2f} s {c_mb:7.0f} MB  "
                       f"{o_s / c_s:5.2f}×  {o_mb / c_mb:5.2f}×  {'met' if met else 'SHORT':5s}   "
                       + ", ".join(f"{name} {t:.2f} s {mb:.0f} MB" for name, (t, mb) in medians.items()))
 
