@@ -113,8 +113,7 @@ CYCLES_CONFIGS = {
     "plain": "no material change (the IndexOB pass needs none), box filter 1 px",
     "fastest": "no material change, box filter 0.01 px (the sample at the pixel centre), "
                "compositing and sequencer off",
-    "uncompressed": "fastest, the EXR written without compression (exr_codec NONE: 41.5 MB, not 129 kB, "
-                    "at 1920 x 1080)",
+    "uncompressed": "fastest, the EXR written without compression (exr_codec NONE)",
 }
 
 #: The image sizes of the pick-map comparison.
